@@ -1,0 +1,3 @@
+//! CLI
+/// entry
+pub fn main() -> std::process::ExitCode { std::process::ExitCode::SUCCESS }

@@ -1,0 +1,624 @@
+//! Identification of (H, σ) from a height map: paper §3.3, eq 7, done as a metrologist would.
+//!
+//! 1. NODATA is filled harmonically ([`fill_nodata`]) and a least-squares plane removed.
+//! 2. The periodogram of the tapered heights is taken per bin (one bin of each conjugate pair).
+//! 3. Within a band — automatic, or given — `ln Ŝ + γ` is regressed on `ln |f|` over the raw
+//!    periodogram points. Each point is exponentially distributed about its mean, so
+//!    `E ln Ŝ = ln S − γ` (Euler's γ) and the regression is unbiased after adding γ; equal-weight
+//!    log bins would instead let the few points of a flat roll-off steer the slope.
+//! 4. The taper's leakage (exact for a periodic field: a 3 × 3 convolution of the spectrum) is
+//!    divided out with the fitted slope, iterated to convergence; it matters in the lowest bins.
+//! 5. Intervals use the residual variance, inflated by the correlation that the taper induces
+//!    between neighbouring bins: for bins of squared coherence r, cov(ln Ŝ₁, ln Ŝ₂) = Li₂(r).
+//!
+//! The automatic band starts three bins above DC (the plane removal and taper disturb the
+//! lowest ones) and ends at the inscribed Nyquist circle, or, when the spectrum flattens into a
+//! white noise or quantisation floor, where the fitted law falls to ten times that floor.
+
+use std::fmt;
+use std::ops::Add;
+
+use super::spectrum::{Periodogram, PsdPoint, Window};
+use super::{Band, Heightmap, TerrainError, fill_nodata};
+
+/// Euler–Mascheroni constant: the mean of −ln of a unit exponential variable.
+const EULER_GAMMA: f64 = 0.577_215_664_901_532_9;
+/// Fewest periodogram points a fit accepts.
+const MIN_POINTS: usize = 20;
+/// The automatic band starts this many bins above DC.
+const LOW_BINS: f64 = 3.0;
+/// Leakage is corrected below this many bins from DC; above it, it is under 10⁻⁴ of the power.
+const LEAKAGE_BINS: f64 = 60.0;
+
+/// How to fit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FitOptions {
+    /// Frequency band, cycles/m; `None` selects it automatically (default).
+    pub band: Option<Band>,
+    /// Taper (default [`Window::Hann`]).
+    pub window: Window,
+}
+
+impl Default for FitOptions {
+    fn default() -> Self {
+        Self {
+            band: None,
+            window: Window::Hann,
+        }
+    }
+}
+
+/// Something the user should know about a fit.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FitWarning {
+    /// The fitted H is outside (0, 1): the scan is not fBm in this band.
+    NotFbm {
+        /// The fitted H.
+        hurst: f64,
+    },
+    /// The log-log spectrum curves: one power law does not describe it.
+    Curvature {
+        /// Change of the local H from the low to the high end of the band.
+        delta_hurst: f64,
+        /// The curvature's t statistic.
+        t: f64,
+    },
+    /// σ differs between x and y by more than sampling error.
+    Anisotropic {
+        /// σ from bins within 30° of the x axis.
+        sigma_x: f64,
+        /// σ from bins within 30° of the y axis.
+        sigma_y: f64,
+    },
+    /// A white floor (sensor noise, quantisation) was found and the band ends below it.
+    NoiseFloor {
+        /// RMS height of the white floor, m.
+        rms: f64,
+        /// Where the band was cut, cycles/m.
+        cut_per_m: f64,
+    },
+}
+
+impl fmt::Display for FitWarning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            FitWarning::NotFbm { hurst } => write!(
+                f,
+                "fitted H = {hurst:.3} is outside (0, 1): this scan is not fBm in the fitted band"
+            ),
+            FitWarning::Curvature { delta_hurst, t } => write!(
+                f,
+                "the spectrum curves (local H changes by {delta_hurst:+.2} across the band, t = {t:.1}): \
+                 one power law does not describe it; consider --band"
+            ),
+            FitWarning::Anisotropic { sigma_x, sigma_y } => write!(
+                f,
+                "the scan is anisotropic: sigma along x = {sigma_x:.3e}, along y = {sigma_y:.3e}"
+            ),
+            FitWarning::NoiseFloor { rms, cut_per_m } => write!(
+                f,
+                "a white noise floor of {:.2} mm RMS was found; the band stops at {cut_per_m:.1} cycles/m",
+                rms * 1e3
+            ),
+        }
+    }
+}
+
+/// The result of a fit.
+#[derive(Debug, Clone)]
+pub struct FitReport {
+    /// Hurst exponent H (reported even when outside (0, 1); see `warnings`).
+    pub hurst: f64,
+    /// σ in the convention of `DESIGN.md`.
+    pub sigma: f64,
+    /// 95% confidence interval of H.
+    pub hurst_ci: [f64; 2],
+    /// 95% confidence interval of σ.
+    pub sigma_ci: [f64; 2],
+    /// The band fitted, cycles/m.
+    pub band: Band,
+    /// Periodogram points in the band.
+    pub points: usize,
+    /// Coefficient of determination of the log-log regression.
+    pub r2: f64,
+    /// NODATA samples filled before the fit.
+    pub nodata: usize,
+    /// σ from bins near the x axis (with the global H).
+    pub sigma_x: f64,
+    /// σ from bins near the y axis (with the global H).
+    pub sigma_y: f64,
+    /// Warnings, empty when the scan looks like isotropic fBm.
+    pub warnings: Vec<FitWarning>,
+    /// The periodogram the fit used (for figures).
+    pub periodogram: Periodogram,
+}
+
+impl FitReport {
+    /// The fitted power law: expected power per bin at `f` cycles/m, m².
+    pub fn model_power(&self, f: f64) -> f64 {
+        let (lx, ly) = self.periodogram.size;
+        self.sigma * self.sigma / (lx * ly * f.powf(2.0 * self.hurst + 2.0))
+    }
+}
+
+/// Fits H and σ to `map`; NaN samples are NODATA.
+pub fn fit(map: &Heightmap, options: &FitOptions) -> Result<FitReport, TerrainError> {
+    let mut map = map.clone();
+    let nodata = fill_nodata(&mut map)?;
+    if let Some(k) = map.samples().iter().position(|z| !z.is_finite()) {
+        return Err(TerrainError::NonFinite {
+            i: k % map.nx(),
+            j: k / map.nx(),
+            value: map.samples()[k],
+        });
+    }
+    remove_plane(&mut map);
+    let pg = Periodogram::new(&map, options.window);
+    let spectrum = Spectrum::new(&pg);
+    let (band, floor, found) = match options.band {
+        Some(b) => (Band::new(b.min_per_m, b.max_per_m.min(pg.nyquist()))?, 0.0, None),
+        None => spectrum.auto_band()?,
+    };
+    let line = spectrum.fit_line(band, floor)?;
+    Ok(spectrum.report(line, band, floor, found, nodata))
+}
+
+/// Subtracts the least-squares plane z = c₀ + c₁x + c₂y.
+fn remove_plane(map: &mut Heightmap) {
+    let (nx, ny) = (map.nx(), map.ny());
+    // On a regular grid the centred coordinates are orthogonal, so the normal equations decouple.
+    let (xc, yc) = ((nx as f64 - 1.0) / 2.0, (ny as f64 - 1.0) / 2.0);
+    let (mut s0, mut sx, mut sy, mut sxx, mut syy) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for (k, &z) in map.samples().iter().enumerate() {
+        let (x, y) = ((k % nx) as f64 - xc, (k / nx) as f64 - yc);
+        s0 += z;
+        sx += z * x;
+        sy += z * y;
+        sxx += x * x;
+        syy += y * y;
+    }
+    let (c0, c1, c2) = (s0 / (nx * ny) as f64, sx / sxx, sy / syy);
+    for (k, z) in map.samples_mut().iter_mut().enumerate() {
+        let (x, y) = ((k % nx) as f64 - xc, (k / nx) as f64 - yc);
+        *z -= c0 + c1 * x + c2 * y;
+    }
+}
+
+/// A straight line y = a + b x fitted by least squares, with what its intervals need.
+#[derive(Debug, Clone, Copy)]
+struct Line {
+    a: f64,
+    b: f64,
+    /// Residual variance.
+    s2: f64,
+    n: usize,
+    x_mean: f64,
+    sxx: f64,
+    /// Total sum of squares of y about its mean.
+    syy: f64,
+}
+
+impl Line {
+    fn fit(xy: impl Iterator<Item = (f64, f64)> + Clone) -> Option<Self> {
+        let (mut n, mut sx, mut sy) = (0usize, 0.0, 0.0);
+        for (x, y) in xy.clone() {
+            n += 1;
+            sx += x;
+            sy += y;
+        }
+        if n < 3 {
+            return None;
+        }
+        let (xm, ym) = (sx / n as f64, sy / n as f64);
+        let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+        for (x, y) in xy.clone() {
+            sxx += (x - xm) * (x - xm);
+            sxy += (x - xm) * (y - ym);
+            syy += (y - ym) * (y - ym);
+        }
+        if sxx <= 0.0 {
+            return None;
+        }
+        let b = sxy / sxx;
+        let a = ym - b * xm;
+        let sse = (syy - b * sxy).max(0.0);
+        Some(Self {
+            a,
+            b,
+            s2: sse / (n - 2) as f64,
+            n,
+            x_mean: xm,
+            sxx,
+            syy,
+        })
+    }
+}
+
+/// Fits `ln P̄ = ln(e^a f^−β + N)` to binned means (x = ln f, y = ln P̄, n points), weighted by
+/// n / inflation, by damped Gauss–Newton from the floor-free line. Returns ((a, β), N, the drop
+/// in weighted squared error that the floor buys), or `None` if there is nothing to fit.
+fn floor_fit(bins: &[(f64, f64, f64)], inflation: f64) -> Option<((f64, f64), f64, f64)> {
+    if bins.len() < 4 {
+        return None;
+    }
+    let w = |n: f64| n / inflation;
+    let chi2 = |a: f64, beta: f64, floor: f64| -> f64 {
+        bins.iter()
+            .map(|&(x, y, n)| w(n) * (y - (a - beta * x).exp().add(floor).ln()).powi(2))
+            .sum()
+    };
+    // Floor-free weighted line.
+    let (mut sw, mut sx, mut sy, mut sxx, mut sxy) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for &(x, y, n) in bins {
+        let k = w(n);
+        sw += k;
+        sx += k * x;
+        sy += k * y;
+        sxx += k * x * x;
+        sxy += k * x * y;
+    }
+    let slope = (sw * sxy - sx * sy) / (sw * sxx - sx * sx);
+    let (mut a, mut beta) = ((sy - slope * sx) / sw, -slope);
+    let chi0 = chi2(a, beta, 0.0);
+    let last = bins.last()?;
+    let mut eta = (0.1 * last.1.exp()).ln(); // start with a floor at 10% of the top bin
+    let mut best = chi2(a, beta, eta.exp());
+    let mut damping = 1e-3;
+    for _ in 0..200 {
+        // Normal equations J'WJ δ = J'W r for (a, β, η).
+        let mut jtj = [[0.0; 3]; 3];
+        let mut jtr = [0.0; 3];
+        for &(x, y, n) in bins {
+            let s = (a - beta * x).exp();
+            let mu = s + eta.exp();
+            let r = y - mu.ln();
+            let j = [s / mu, -s * x / mu, eta.exp() / mu];
+            for p in 0..3 {
+                jtr[p] += w(n) * j[p] * r;
+                for q in 0..3 {
+                    jtj[p][q] += w(n) * j[p] * j[q];
+                }
+            }
+        }
+        for (p, row) in jtj.iter_mut().enumerate() {
+            row[p] *= 1.0 + damping;
+        }
+        let Some(d) = solve3(jtj, jtr) else { break };
+        let (na, nb, ne) = (a + d[0], beta + d[1], (eta + d[2]).clamp(-800.0, 50.0));
+        let c = chi2(na, nb, ne.exp());
+        if c < best {
+            let done = best - c < 1e-10 * best.max(1e-300);
+            (a, beta, eta, best) = (na, nb, ne, c);
+            damping = (damping * 0.3).max(1e-9);
+            if done {
+                break;
+            }
+        } else {
+            damping *= 10.0;
+            if damping > 1e9 {
+                break;
+            }
+        }
+    }
+    Some(((a, beta), eta.exp(), chi0 - best))
+}
+
+/// Solves a 3 × 3 linear system by Cramer's rule; `None` if singular.
+fn solve3(m: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
+    let det = |m: &[[f64; 3]; 3]| {
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+    };
+    let d = det(&m);
+    if !d.is_normal() {
+        return None;
+    }
+    let mut out = [0.0; 3];
+    for (c, o) in out.iter_mut().enumerate() {
+        let mut mc = m;
+        for r in 0..3 {
+            mc[r][c] = b[r];
+        }
+        *o = det(&mc) / d;
+    }
+    Some(out)
+}
+
+/// Dilogarithm Li₂(x) for 0 ≤ x ≤ 1.
+fn dilog(x: f64) -> f64 {
+    const ZETA2: f64 = std::f64::consts::PI * std::f64::consts::PI / 6.0;
+    if x >= 1.0 {
+        return ZETA2;
+    }
+    if x > 0.5 {
+        // Euler's reflection keeps the series argument ≤ ½.
+        return ZETA2 - x.ln() * (1.0 - x).ln() - dilog(1.0 - x);
+    }
+    let (mut term, mut sum, mut k) = (x, 0.0, 1.0);
+    while term > 1e-17 {
+        sum += term / (k * k);
+        term *= x;
+        k += 1.0;
+    }
+    sum
+}
+
+/// Two-sided 95% quantile of Student's t with `dof` degrees of freedom (Cornish–Fisher
+/// expansion; within 10⁻³ of the exact value for dof ≥ 5).
+fn t975(dof: f64) -> f64 {
+    let z = 1.959_963_984_540_054_f64;
+    let d = dof.max(3.0);
+    z + (z.powi(3) + z) / (4.0 * d)
+        + (5.0 * z.powi(5) + 16.0 * z.powi(3) + 3.0 * z) / (96.0 * d * d)
+}
+
+/// The periodogram prepared for regression: log-coordinates and the taper's properties.
+struct Spectrum<'a> {
+    pg: &'a Periodogram,
+    /// 2-D leakage kernel: (Δu, Δv, weight), weights summing to one.
+    kernel: Vec<(f64, f64, f64)>,
+    /// Variance inflation of the regression from correlated neighbouring bins.
+    inflation: f64,
+}
+
+impl<'a> Spectrum<'a> {
+    fn new(pg: &'a Periodogram) -> Self {
+        let taps = pg.window.taps();
+        let (du, dv) = pg.spacing();
+        let mut kernel = Vec::new();
+        for &(a, ta) in taps {
+            for &(b, tb) in taps {
+                kernel.push((a as f64 * du, b as f64 * dv, (ta * tb).powi(2)));
+            }
+        }
+        Self {
+            pg,
+            kernel,
+            inflation: Self::inflation(taps),
+        }
+    }
+
+    /// Σ over lags of corr(ln Ŝ_k, ln Ŝ_(k+lag)) for the separable taper with these taps.
+    fn inflation(taps: &[(i32, f64)]) -> f64 {
+        // Coherence between bins `lag` apart: |Σ_a t_a t_(a+lag)|², taps already unit-energy.
+        let rho = |lag: i32| -> f64 {
+            taps.iter()
+                .filter_map(|&(a, ta)| taps.iter().find(|t| t.0 == a + lag).map(|t| ta * t.1))
+                .sum()
+        };
+        let span = 2 * taps.len() as i32;
+        let zeta2 = dilog(1.0);
+        let mut total = 0.0;
+        for a in -span..=span {
+            for b in -span..=span {
+                let r = (rho(a) * rho(b)).powi(2);
+                total += dilog(r.min(1.0)) / zeta2;
+            }
+        }
+        total
+    }
+
+    /// Mean of the tapered periodogram over the true one at `p`, for a spectrum ∝ |f|^−β.
+    fn leakage(&self, p: &PsdPoint, beta: f64) -> f64 {
+        let (du, dv) = self.pg.spacing();
+        if self.kernel.len() == 1 || p.f > LEAKAGE_BINS * du.max(dv) {
+            return 1.0;
+        }
+        self.kernel
+            .iter()
+            .map(|&(a, b, w)| {
+                let f = (p.u - a).hypot(p.v - b);
+                // The plane removal leaves DC with no power.
+                if f < 1e-9 * p.f { 0.0 } else { w * (f / p.f).powf(-beta) }
+            })
+            .sum()
+    }
+
+    /// ln Ŝ + γ with the expected log-offset of leakage and floor under `model` removed.
+    fn corrected(&self, p: &PsdPoint, model: &Line, floor: f64) -> f64 {
+        let s = (model.a + model.b * p.f.ln()).exp();
+        p.power.ln() + EULER_GAMMA - (self.leakage(p, -model.b) + floor / s).ln()
+    }
+
+    fn in_band(&self, band: Band) -> impl Iterator<Item = &PsdPoint> + Clone {
+        self.pg
+            .points
+            .iter()
+            .filter(move |p| band.contains(p.f) && p.power > 0.0)
+    }
+
+    /// The regression of ln Ŝ + γ on ln f within `band`, corrected for the taper's leakage and
+    /// for a white floor of `floor` m² per bin: E Ŝ = leakage·S + floor, so each point's
+    /// log-offset ln(leakage + floor/S) is divided out with the current fit, iterated.
+    fn fit_line(&self, band: Band, floor: f64) -> Result<Line, TerrainError> {
+        let points = self.in_band(band).count();
+        if points < MIN_POINTS {
+            return Err(TerrainError::TooFewPoints {
+                points,
+                needed: MIN_POINTS,
+                min: band.min_per_m,
+                max: band.max_per_m,
+            });
+        }
+        let mut model: Option<Line> = None;
+        for _ in 0..30 {
+            let xy = self.in_band(band).map(|p| {
+                let y = match &model {
+                    None => p.power.ln() + EULER_GAMMA,
+                    Some(m) => self.corrected(p, m, floor),
+                };
+                (p.f.ln(), y)
+            });
+            let line = Line::fit(xy).ok_or(TerrainError::Flat)?;
+            let converged = model.is_some_and(|m| (m.b - line.b).abs() < 1e-7 && (m.a - line.a).abs() < 1e-7);
+            let exact = self.kernel.len() == 1 && floor == 0.0;
+            model = Some(line);
+            if converged || exact {
+                break;
+            }
+        }
+        model.ok_or(TerrainError::Flat)
+    }
+
+    /// Chooses the band and the white floor. The band runs from three bins above DC to the
+    /// inscribed Nyquist circle; if the binned spectrum is described significantly better by
+    /// `C f^−β + N` than by `C f^−β` (a likelihood-ratio test at p = 0.001 on the binned means),
+    /// the band stops where the law falls to ten times the floor `N`, and `N` is returned so
+    /// the fit can correct the bins just below the cut.
+    fn auto_band(&self) -> Result<(Band, f64, Option<(f64, f64)>), TerrainError> {
+        let (du, dv) = self.pg.spacing();
+        let nyq = self.pg.nyquist();
+        let fmin = LOW_BINS * du.max(dv);
+        let full = Band::new(fmin, nyq)?;
+        let bins = self.log_bins(full);
+        let Some((line, floor, chi2_gain)) = floor_fit(&bins, self.inflation) else {
+            return Ok((full, 0.0, None));
+        };
+        // χ²₁ at p = 0.001: a floor must be unmistakable before the band is cut for it.
+        if chi2_gain < 10.83 || floor <= 0.0 {
+            return Ok((full, 0.0, None));
+        }
+        let cut = ((line.0 - (10.0 * floor).ln()) / line.1).exp();
+        let band = Band::new(fmin, cut.clamp(2.0 * fmin, nyq))?;
+        let rms = (floor * (self.pg.shape.0 * self.pg.shape.1) as f64).sqrt();
+        Ok((band, floor, Some((rms, band.max_per_m))))
+    }
+
+    /// Mean power in 16 logarithmic bins per decade across `band`: (mean ln f, ln mean power,
+    /// count).
+    fn log_bins(&self, band: Band) -> Vec<(f64, f64, f64)> {
+        let per = 16.0 / std::f64::consts::LN_10;
+        let x0 = band.min_per_m.ln();
+        let mut acc: std::collections::BTreeMap<i64, (f64, f64, f64)> = Default::default();
+        for p in self.in_band(band) {
+            let x = p.f.ln();
+            let e = acc.entry(((x - x0) * per) as i64).or_default();
+            e.0 += x;
+            e.1 += p.power;
+            e.2 += 1.0;
+        }
+        acc.into_values()
+            .map(|(sx, sp, n)| (sx / n, (sp / n).ln(), n))
+            .collect()
+    }
+
+    /// Converts the regression into the user's figures, intervals and warnings.
+    fn report(
+        &self,
+        line: Line,
+        band: Band,
+        floor: f64,
+        found: Option<(f64, f64)>,
+        nodata: usize,
+    ) -> FitReport {
+        let (lx, ly) = self.pg.size;
+        let area = lx * ly;
+        let var = self.inflation * line.s2;
+        let n = line.n as f64;
+        let q = t975(n / self.inflation - 2.0);
+        let se_b = (var / line.sxx).sqrt();
+        let se_a = (var * (1.0 / n + line.x_mean * line.x_mean / line.sxx)).sqrt();
+        let hurst = -line.b / 2.0 - 1.0;
+        let ln_sigma = 0.5 * (line.a + area.ln());
+        let sigma_of = |a: f64| (area * a.exp()).sqrt();
+        let sector = |along_x: bool| {
+            let tan30 = 30f64.to_radians().tan();
+            let pts: Vec<f64> = self
+                .in_band(band)
+                .filter(|p| {
+                    let (a, b) = if along_x { (p.u, p.v) } else { (p.v, p.u) };
+                    b.abs() <= tan30 * a.abs()
+                })
+                .map(|p| self.corrected(p, &line, floor) - line.b * p.f.ln())
+                .collect();
+            let m = pts.iter().sum::<f64>() / pts.len().max(1) as f64;
+            (m, (var / pts.len().max(1) as f64).sqrt())
+        };
+        let ((ax, se_x), (ay, se_y)) = (sector(true), sector(false));
+        let mut warnings = Vec::new();
+        if let Some((rms, cut_per_m)) = found {
+            warnings.push(FitWarning::NoiseFloor { rms, cut_per_m });
+        }
+        if !(hurst > 0.0 && hurst < 1.0) {
+            warnings.push(FitWarning::NotFbm { hurst });
+        }
+        if let Some(w) = self.curvature(&line, band, floor, var) {
+            warnings.push(w);
+        }
+        let d_ln_sigma = 0.5 * (ax - ay);
+        let se_d = 0.5 * (se_x * se_x + se_y * se_y).sqrt();
+        if d_ln_sigma.abs() > 3.0 * se_d && d_ln_sigma.abs() > 1.15f64.ln() {
+            warnings.push(FitWarning::Anisotropic {
+                sigma_x: sigma_of(ax),
+                sigma_y: sigma_of(ay),
+            });
+        }
+        FitReport {
+            hurst,
+            sigma: ln_sigma.exp(),
+            hurst_ci: [hurst - q * se_b / 2.0, hurst + q * se_b / 2.0],
+            sigma_ci: [(ln_sigma - q * se_a / 2.0).exp(), (ln_sigma + q * se_a / 2.0).exp()],
+            band,
+            points: line.n,
+            r2: 1.0 - line.s2 * (n - 2.0) / line.syy,
+            nodata,
+            sigma_x: sigma_of(ax),
+            sigma_y: sigma_of(ay),
+            warnings,
+            periodogram: self.pg.clone(),
+        }
+    }
+
+    /// A curvature warning if a quadratic term in ln f is both significant and material.
+    fn curvature(&self, line: &Line, band: Band, floor: f64, var: f64) -> Option<FitWarning> {
+        let pts: Vec<(f64, f64)> = self
+            .in_band(band)
+            .map(|p| {
+                let x = p.f.ln();
+                (x, self.corrected(p, line, floor) - line.a - line.b * x)
+            })
+            .collect();
+        let q = |x: f64| (x - line.x_mean).powi(2);
+        let q_mean = pts.iter().map(|p| q(p.0)).sum::<f64>() / pts.len() as f64;
+        let (mut sqq, mut sqe) = (0.0, 0.0);
+        for &(x, e) in &pts {
+            let d = q(x) - q_mean;
+            sqq += d * d;
+            sqe += d * e;
+        }
+        let c = sqe / sqq;
+        let t = c / (var / sqq).sqrt();
+        let span = (band.max_per_m / band.min_per_m).ln();
+        let delta_hurst = -c * span;
+        (t.abs() > 4.0 && delta_hurst.abs() > 0.05).then_some(FitWarning::Curvature { delta_hurst, t })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn dilogarithm_matches_known_values() {
+        let pi2 = std::f64::consts::PI.powi(2);
+        assert_relative_eq!(dilog(1.0), pi2 / 6.0, epsilon = 1e-14);
+        assert_relative_eq!(dilog(0.5), pi2 / 12.0 - 0.5 * 2f64.ln().powi(2), epsilon = 1e-14);
+        assert_relative_eq!(dilog(0.0), 0.0);
+    }
+
+    #[test]
+    fn t_quantile_matches_tables() {
+        assert_relative_eq!(t975(10.0), 2.228, epsilon = 2e-3);
+        assert_relative_eq!(t975(30.0), 2.042, epsilon = 1e-3);
+        assert_relative_eq!(t975(1e9), 1.960, epsilon = 1e-3);
+    }
+
+    #[test]
+    fn plane_removal_leaves_nothing_of_a_plane() {
+        let z: Vec<f64> = (0..35).map(|k| 1.0 + 0.2 * (k % 7) as f64 - 0.1 * (k / 7) as f64).collect();
+        let mut m = Heightmap::new(7, 5, (0.1, 0.1), (0.0, 0.0), z).unwrap();
+        remove_plane(&mut m);
+        assert!(m.samples().iter().all(|z| z.abs() < 1e-12));
+    }
+}
