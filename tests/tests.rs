@@ -1,1 +1,8 @@
+//! rover-opt's integration tests: one binary, one module per behaviour.
 
+mod util;
+
+mod terrain_cli;
+mod terrain_fit;
+mod terrain_io;
+mod terrain_synthesis;

@@ -1,3 +1,130 @@
-//! CLI
-/// entry
-pub fn main() -> std::process::ExitCode { std::process::ExitCode::SUCCESS }
+//! The command line: argument parsing, dispatch, error reporting and exit codes.
+//!
+//! Exit codes: 0 success, 1 a problem with the user's input, 2 an internal failure. Data go to
+//! stdout, warnings to stderr; a closed stdout (a pipe into `head`) is not an error.
+
+use std::io::{self, Write};
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+mod terrain;
+
+/// rover-opt: choose rover wheels and bodies by their chance of crossing fractal terrain.
+#[derive(Debug, Parser)]
+#[command(name = "rover-opt", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Generate fBm terrains and fit (H, σ) to measured scans.
+    #[command(subcommand)]
+    Terrain(terrain::TerrainCommand),
+}
+
+/// A failure of one command, with the context the user needs to fix it.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// A command-line value is out of range.
+    #[error("{flag}: {message}")]
+    Flag {
+        /// The flag, e.g. `--hurst`.
+        flag: &'static str,
+        /// What is wrong and what is allowed.
+        message: String,
+    },
+    /// A height-map file could not be read or written.
+    #[error(transparent)]
+    Format(#[from] crate::terrain::io::FormatError),
+    /// A scan could not be fitted.
+    #[error("{path}: {source}")]
+    Fit {
+        /// The scan.
+        path: String,
+        /// The cause.
+        source: crate::terrain::TerrainError,
+    },
+    /// A figure could not be drawn or written.
+    #[error(transparent)]
+    Plot(#[from] crate::plot::PlotError),
+    /// Standard output failed (other than a closed pipe).
+    #[error("writing output: {0}")]
+    Output(#[from] io::Error),
+}
+
+impl CliError {
+    fn exit_code(&self) -> u8 {
+        match self {
+            CliError::Plot(crate::plot::PlotError::Draw { .. }) => 2,
+            _ => 1,
+        }
+    }
+}
+
+/// Parses the process arguments, runs the command and maps the outcome to an exit code.
+pub fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if !e.use_stderr() => {
+            // --help and --version: print and succeed.
+            let _ = e.print();
+            return ExitCode::SUCCESS;
+        }
+        Err(e) => {
+            // One line: clap's first line names the argument, the value and the problem.
+            let text = e.render().to_string();
+            let first = text.lines().next().unwrap_or("error: invalid arguments");
+            eprintln!("{first} (see --help)");
+            return ExitCode::from(1);
+        }
+    };
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(CliError::Output(e)) if e.kind() == io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<(), CliError> {
+    let mut out = io::stdout().lock();
+    match cli.command {
+        Command::Terrain(cmd) => terrain::run(cmd, &mut out)?,
+    }
+    out.flush()?;
+    Ok(())
+}
+
+/// Parses `AxB` (or a single `A`, meaning `AxA`).
+fn parse_pair<T: std::str::FromStr>(s: &str) -> Result<(T, T), String> {
+    let one = |t: &str| {
+        t.trim()
+            .parse::<T>()
+            .map_err(|_| format!("`{t}` is not a valid number"))
+    };
+    match s.split_once(['x', 'X']) {
+        Some((a, b)) => Ok((one(a)?, one(b)?)),
+        None => {
+            let v = one(s)?;
+            Ok((one(s)?, v))
+        }
+    }
+}
+
+/// Parses `FMIN:FMAX` in cycles per metre.
+fn parse_band(s: &str) -> Result<crate::terrain::Band, String> {
+    let (a, b) = s
+        .split_once(':')
+        .ok_or_else(|| format!("`{s}` is not FMIN:FMAX (cycles/m)"))?;
+    let num = |t: &str| {
+        t.trim()
+            .parse::<f64>()
+            .map_err(|_| format!("`{t}` is not a number"))
+    };
+    crate::terrain::Band::new(num(a)?, num(b)?).map_err(|e| e.to_string())
+}

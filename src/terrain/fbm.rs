@@ -47,6 +47,23 @@ impl FbmParams {
     }
 }
 
+impl FbmParams {
+    /// Expected mean-square height of a terrain generated on `grid`, m²: the sum of the
+    /// spectrum over every DFT bin (Parseval).
+    pub fn expected_variance(&self, grid: &GridSpec) -> f64 {
+        let area = grid.lx * grid.ly;
+        let mut total = 0.0;
+        for m in 0..grid.ny {
+            let v = signed_frequency(m, grid.ny, grid.ly);
+            for l in 0..grid.nx {
+                let u = signed_frequency(l, grid.nx, grid.lx);
+                total += self.bin_power(u.hypot(v), area);
+            }
+        }
+        total
+    }
+}
+
 /// The grid a terrain is generated on: `nx × ny` samples over `lx × ly` metres.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GridSpec {

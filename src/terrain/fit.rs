@@ -6,8 +6,9 @@
 //!    periodogram points. Each point is exponentially distributed about its mean, so
 //!    `E ln Ŝ = ln S − γ` (Euler's γ) and the regression is unbiased after adding γ; equal-weight
 //!    log bins would instead let the few points of a flat roll-off steer the slope.
-//! 4. The taper's leakage (exact for a periodic field: a 3 × 3 convolution of the spectrum) is
-//!    divided out with the fitted slope, iterated to convergence; it matters in the lowest bins.
+//! 4. The taper's leakage (exact for a periodic field: a 3 × 3 convolution of the spectrum), the
+//!    smoothing of filled samples and any white floor are divided out of each point's expected
+//!    power with the current fit, iterated to convergence.
 //! 5. Intervals use the residual variance, inflated by the correlation that the taper induces
 //!    between neighbouring bins: for bins of squared coherence r, cov(ln Ŝ₁, ln Ŝ₂) = Li₂(r).
 //!
@@ -143,6 +144,7 @@ impl FitReport {
 
 /// Fits H and σ to `map`; NaN samples are NODATA.
 pub fn fit(map: &Heightmap, options: &FitOptions) -> Result<FitReport, TerrainError> {
+    let fill_floor = fill_floor(map);
     let mut map = map.clone();
     let nodata = fill_nodata(&mut map)?;
     if let Some(k) = map.samples().iter().position(|z| !z.is_finite()) {
@@ -154,13 +156,39 @@ pub fn fit(map: &Heightmap, options: &FitOptions) -> Result<FitReport, TerrainEr
     }
     remove_plane(&mut map);
     let pg = Periodogram::new(&map, options.window);
-    let spectrum = Spectrum::new(&pg);
+    let spectrum = Spectrum::new(&pg, nodata as f64 / map.samples().len() as f64, fill_floor);
     let (band, floor, found) = match options.band {
-        Some(b) => (Band::new(b.min_per_m, b.max_per_m.min(pg.nyquist()))?, 0.0, None),
+        Some(b) => (Band::new(b.min_per_m, b.max_per_m.min(pg.nyquist()))?, fill_floor, None),
         None => spectrum.auto_band()?,
     };
     let line = spectrum.fit_line(band, floor)?;
     Ok(spectrum.report(line, band, floor, found, nodata))
+}
+
+/// The white floor that harmonic filling adds, m² per bin: with a fraction q of samples filled,
+/// the error (1_M − q)·Lz of the fill is a white mask times Lz (see `fill_transfer`), whose
+/// power per bin is q(1 − q)·E[(Lz)²]/(nx·ny); E[(Lz)²] is measured where a sample and its four
+/// neighbours are all present.
+fn fill_floor(map: &Heightmap) -> f64 {
+    let (nx, ny) = (map.nx(), map.ny());
+    let z = map.samples();
+    let missing = z.iter().filter(|v| v.is_nan()).count();
+    if missing == 0 {
+        return 0.0;
+    }
+    let (mut sum, mut n) = (0.0, 0usize);
+    for j in 1..ny.saturating_sub(1) {
+        for i in 1..nx - 1 {
+            let k = j * nx + i;
+            let lz = z[k] - 0.25 * (z[k - 1] + z[k + 1] + z[k - nx] + z[k + nx]);
+            if lz.is_finite() {
+                sum += lz * lz;
+                n += 1;
+            }
+        }
+    }
+    let q = missing as f64 / z.len() as f64;
+    if n == 0 { 0.0 } else { q * (1.0 - q) * sum / n as f64 / z.len() as f64 }
 }
 
 /// Subtracts the least-squares plane z = c₀ + c₁x + c₂y.
@@ -234,17 +262,17 @@ impl Line {
     }
 }
 
-/// Fits `ln P̄ = ln(e^a f^−β + N)` to binned means (x = ln f, y = ln P̄, n points), weighted by
+/// Fits `ln P̄ = ln(e^a f^−β + base + N)` to binned means (x = ln f, y = ln P̄, n points), weighted by
 /// n / inflation, by damped Gauss–Newton from the floor-free line. Returns ((a, β), N, the drop
 /// in weighted squared error that the floor buys), or `None` if there is nothing to fit.
-fn floor_fit(bins: &[(f64, f64, f64)], inflation: f64) -> Option<((f64, f64), f64, f64)> {
+fn floor_fit(bins: &[(f64, f64, f64)], inflation: f64, base: f64) -> Option<((f64, f64), f64, f64)> {
     if bins.len() < 4 {
         return None;
     }
     let w = |n: f64| n / inflation;
     let chi2 = |a: f64, beta: f64, floor: f64| -> f64 {
         bins.iter()
-            .map(|&(x, y, n)| w(n) * (y - (a - beta * x).exp().add(floor).ln()).powi(2))
+            .map(|&(x, y, n)| w(n) * (y - (a - beta * x).exp().add(base + floor).ln()).powi(2))
             .sum()
     };
     // Floor-free weighted line.
@@ -270,7 +298,7 @@ fn floor_fit(bins: &[(f64, f64, f64)], inflation: f64) -> Option<((f64, f64), f6
         let mut jtr = [0.0; 3];
         for &(x, y, n) in bins {
             let s = (a - beta * x).exp();
-            let mu = s + eta.exp();
+            let mu = s + base + eta.exp();
             let r = y - mu.ln();
             let j = [s / mu, -s * x / mu, eta.exp() / mu];
             for p in 0..3 {
@@ -344,12 +372,13 @@ fn dilog(x: f64) -> f64 {
 }
 
 /// Two-sided 95% quantile of Student's t with `dof` degrees of freedom (Cornish–Fisher
-/// expansion; within 10⁻³ of the exact value for dof ≥ 5).
+/// expansion to third order; within 10⁻³ of the exact value for dof ≥ 5).
 fn t975(dof: f64) -> f64 {
     let z = 1.959_963_984_540_054_f64;
     let d = dof.max(3.0);
     z + (z.powi(3) + z) / (4.0 * d)
         + (5.0 * z.powi(5) + 16.0 * z.powi(3) + 3.0 * z) / (96.0 * d * d)
+        + (3.0 * z.powi(7) + 19.0 * z.powi(5) + 17.0 * z.powi(3) - 15.0 * z) / (384.0 * d.powi(3))
 }
 
 /// The periodogram prepared for regression: log-coordinates and the taper's properties.
@@ -359,10 +388,14 @@ struct Spectrum<'a> {
     kernel: Vec<(f64, f64, f64)>,
     /// Variance inflation of the regression from correlated neighbouring bins.
     inflation: f64,
+    /// Fraction of samples filled by harmonic interpolation.
+    filled: f64,
+    /// The white floor the filling adds, m² per bin.
+    fill_floor: f64,
 }
 
 impl<'a> Spectrum<'a> {
-    fn new(pg: &'a Periodogram) -> Self {
+    fn new(pg: &'a Periodogram, filled: f64, fill_floor: f64) -> Self {
         let taps = pg.window.taps();
         let (du, dv) = pg.spacing();
         let mut kernel = Vec::new();
@@ -375,7 +408,25 @@ impl<'a> Spectrum<'a> {
             pg,
             kernel,
             inflation: Self::inflation(taps),
+            filled,
+            fill_floor,
         }
+    }
+
+    /// Expected power transfer of the harmonic fill at `p`. A filled sample is the mean of its
+    /// four neighbours, i.e. z − (Lz) with L(f) = 1 − (cos 2πu·dx + cos 2πv·dy)/2, so with a
+    /// fraction q of isolated holes the field becomes (1 − qL) z plus a white term (which the
+    /// floor absorbs): the spectrum is multiplied by (1 − qL)². Clustered holes smooth more;
+    /// at the fractions accepted the isolated-hole term dominates.
+    fn fill_transfer(&self, p: &PsdPoint) -> f64 {
+        if self.filled == 0.0 {
+            return 1.0;
+        }
+        let (lx, ly) = self.pg.size;
+        let (nx, ny) = self.pg.shape;
+        let tau = 2.0 * std::f64::consts::PI;
+        let l = 1.0 - 0.5 * ((tau * p.u * lx / nx as f64).cos() + (tau * p.v * ly / ny as f64).cos());
+        (1.0 - self.filled * l).powi(2)
     }
 
     /// Σ over lags of corr(ln Ŝ_k, ln Ŝ_(k+lag)) for the separable taper with these taps.
@@ -414,10 +465,11 @@ impl<'a> Spectrum<'a> {
             .sum()
     }
 
-    /// ln Ŝ + γ with the expected log-offset of leakage and floor under `model` removed.
+    /// ln Ŝ + γ with the expected log-offset of fill, leakage and floor under `model` removed.
     fn corrected(&self, p: &PsdPoint, model: &Line, floor: f64) -> f64 {
         let s = (model.a + model.b * p.f.ln()).exp();
-        p.power.ln() + EULER_GAMMA - (self.leakage(p, -model.b) + floor / s).ln()
+        let mean = self.fill_transfer(p) * self.leakage(p, -model.b) + floor / s;
+        p.power.ln() + EULER_GAMMA - mean.ln()
     }
 
     fn in_band(&self, band: Band) -> impl Iterator<Item = &PsdPoint> + Clone {
@@ -471,17 +523,23 @@ impl<'a> Spectrum<'a> {
         let fmin = LOW_BINS * du.max(dv);
         let full = Band::new(fmin, nyq)?;
         let bins = self.log_bins(full);
-        let Some((line, floor, chi2_gain)) = floor_fit(&bins, self.inflation) else {
-            return Ok((full, 0.0, None));
+        let base = self.fill_floor;
+        let Some((line, noise, chi2_gain)) = floor_fit(&bins, self.inflation, base) else {
+            return Ok((full, base, None));
         };
-        // χ²₁ at p = 0.001: a floor must be unmistakable before the band is cut for it.
-        if chi2_gain < 10.83 || floor <= 0.0 {
-            return Ok((full, 0.0, None));
+        if noise <= 0.0 || chi2_gain < 3.84 {
+            return Ok((full, base, None));
         }
-        let cut = ((line.0 - (10.0 * floor).ln()) / line.1).exp();
+        // A floor significant at p = 0.05 (χ²₁ > 3.84) corrects the top bins; a more lenient
+        // gate corrects spurious floors in clean scans and widens the spread of H beyond its
+        // interval. Cutting the band and warning the user needs p = 0.001 (χ²₁ > 10.83).
+        if chi2_gain < 10.83 {
+            return Ok((full, base + noise, None));
+        }
+        let cut = ((line.0 - (10.0 * (base + noise)).ln()) / line.1).exp();
         let band = Band::new(fmin, cut.clamp(2.0 * fmin, nyq))?;
-        let rms = (floor * (self.pg.shape.0 * self.pg.shape.1) as f64).sqrt();
-        Ok((band, floor, Some((rms, band.max_per_m))))
+        let rms = (noise * (self.pg.shape.0 * self.pg.shape.1) as f64).sqrt();
+        Ok((band, base + noise, Some((rms, band.max_per_m))))
     }
 
     /// Mean power in 16 logarithmic bins per decade across `band`: (mean ln f, ln mean power,
@@ -494,7 +552,7 @@ impl<'a> Spectrum<'a> {
             let x = p.f.ln();
             let e = acc.entry(((x - x0) * per) as i64).or_default();
             e.0 += x;
-            e.1 += p.power;
+            e.1 += p.power / self.fill_transfer(p);
             e.2 += 1.0;
         }
         acc.into_values()
