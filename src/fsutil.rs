@@ -5,7 +5,8 @@ use std::io::{self, BufWriter, Write};
 use std::path::Path;
 
 /// Writes a file through `write` to a temporary sibling, then renames it into place, so a
-/// reader (or a crash) sees either the old file or the complete new one.
+/// reader (or a crash) sees either the old file or the complete new one. Missing parent
+/// folders are created.
 pub(crate) fn write_atomic(
     path: &Path,
     write: impl FnOnce(&mut dyn Write) -> io::Result<()>,
@@ -17,6 +18,9 @@ pub(crate) fn write_atomic(
     tmp_name.push(name);
     tmp_name.push(format!(".tmp{}", std::process::id()));
     let tmp = path.with_file_name(tmp_name);
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        fs::create_dir_all(dir)?;
+    }
     let result = (|| {
         let mut out = BufWriter::new(fs::File::create(&tmp)?);
         write(&mut out)?;

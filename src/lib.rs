@@ -6,6 +6,7 @@
 //! lives in [`cli`].
 
 #![warn(missing_docs)]
+#![deny(clippy::float_cmp)]
 
 pub mod cli;
 mod fsutil;

@@ -45,13 +45,18 @@ fn plain_grids_take_whitespace_commas_and_comments() {
 }
 
 fn grids() -> impl Strategy<Value = Heightmap> {
-    (2usize..9, 2usize..9, 1e-4f64..10.0, 1e-4f64..10.0, -1e3f64..1e3).prop_flat_map(
-        |(nx, ny, dx, dy, x0)| {
+    (
+        2usize..9,
+        2usize..9,
+        1e-4f64..10.0,
+        1e-4f64..10.0,
+        -1e3f64..1e3,
+    )
+        .prop_flat_map(|(nx, ny, dx, dy, x0)| {
             prop::collection::vec(prop_oneof![9 => -1e3f64..1e3, 1 => Just(f64::NAN)], nx * ny)
                 .prop_filter("not all NODATA", |z| z.iter().any(|v| !v.is_nan()))
                 .prop_map(move |z| Heightmap::new(nx, ny, (dx, dy), (x0, -x0), z).unwrap())
-        },
-    )
+        })
 }
 
 proptest! {
@@ -95,30 +100,62 @@ fn an_empty_file_is_an_error() {
 
 #[test]
 fn a_ragged_row_is_an_error_naming_its_line() {
-    fit_fails("r.asc", &format!("{HEAD}1 2 3\n4 5\n"), &[":8:", "2 values, expected 3"]);
+    fit_fails(
+        "r.asc",
+        &format!("{HEAD}1 2 3\n4 5\n"),
+        &[":8:", "2 values, expected 3"],
+    );
 }
 
 #[test]
 fn a_non_number_is_an_error_naming_line_and_column() {
-    fit_fails("n.asc", &format!("{HEAD}1 2 3\n4 x5 6\n"), &[":8:", "column 2", "`x5`"]);
+    fit_fails(
+        "n.asc",
+        &format!("{HEAD}1 2 3\n4 x5 6\n"),
+        &[":8:", "column 2", "`x5`"],
+    );
 }
 
 #[test]
 fn a_header_that_disagrees_with_the_data_is_an_error() {
-    fit_fails("h.asc", &format!("{HEAD}1 2 3\n"), &["nrows 2", "1 data rows"]);
-    fit_fails("w.asc", &format!("{HEAD}1 2 3 4\n1 2 3 4\n"), &[":7:", "4 values, expected 3"]);
+    fit_fails(
+        "h.asc",
+        &format!("{HEAD}1 2 3\n"),
+        &["nrows 2", "1 data rows"],
+    );
+    fit_fails(
+        "w.asc",
+        &format!("{HEAD}1 2 3 4\n1 2 3 4\n"),
+        &[":7:", "4 values, expected 3"],
+    );
 }
 
 #[test]
 fn an_all_nodata_grid_is_an_error() {
-    fit_fails("a.asc", &format!("{HEAD}-9999 -9999 -9999\n-9999 -9999 -9999\n"), &["NODATA"]);
+    fit_fails(
+        "a.asc",
+        &format!("{HEAD}-9999 -9999 -9999\n-9999 -9999 -9999\n"),
+        &["NODATA"],
+    );
 }
 
 #[test]
 fn unknown_or_bad_header_keys_are_errors_naming_the_line() {
-    fit_fails("k.asc", "ncols 3\nnrows 2\nfoo 1\n", &[":3:", "`foo`", "allowed"]);
-    fit_fails("c.asc", "ncols 3\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize -1\n1 2 3\n", &[":5:", "`cellsize`", "> 0"]);
-    fit_fails("m.asc", "ncols 3\nnrows 2\ncellsize 1\n1 2 3\n4 5 6\n", &["xllcorner"]);
+    fit_fails(
+        "k.asc",
+        "ncols 3\nnrows 2\nfoo 1\n",
+        &[":3:", "`foo`", "allowed"],
+    );
+    fit_fails(
+        "c.asc",
+        "ncols 3\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize -1\n1 2 3\n",
+        &[":5:", "`cellsize`", "> 0"],
+    );
+    fit_fails(
+        "m.asc",
+        "ncols 3\nnrows 2\ncellsize 1\n1 2 3\n4 5 6\n",
+        &["xllcorner"],
+    );
 }
 
 #[test]
@@ -133,5 +170,8 @@ fn a_plain_grid_needs_its_spacing() {
     let d = Dir::new();
     d.write("g.txt", "1 2\n3 4\n");
     assert_one_line_error(&d.run(&["terrain", "fit", "g.txt"]), &["g.txt", "--dx"]);
-    assert_one_line_error(&d.run(&["terrain", "fit", "g.txt", "--dx", "0", "--dy", "1"]), &["--dx", "> 0"]);
+    assert_one_line_error(
+        &d.run(&["terrain", "fit", "g.txt", "--dx", "0", "--dy", "1"]),
+        &["--dx", "> 0"],
+    );
 }

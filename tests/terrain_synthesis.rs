@@ -1,6 +1,8 @@
 //! fBm synthesis: power where the spectrum puts it, σ independent of patch and grid.
 
-use rover_opt::terrain::{Band, FbmParams, FitOptions, GridSpec, Periodogram, Window, fit, generate};
+use rover_opt::terrain::{
+    Band, FbmParams, FitOptions, GridSpec, Periodogram, Window, fit, generate,
+};
 
 use crate::util::fbm;
 
@@ -19,19 +21,42 @@ fn rms_height_matches_the_spectrum_sum_within_sampling_error() {
         }
     }
     let se = (2.0 * sum_sq / 40.0).sqrt();
-    let mean_ms = (0..40).map(|k| generate(&p, &g, k).rms().powi(2)).sum::<f64>() / 40.0;
-    assert!((mean_ms - expected).abs() < 3.0 * se, "{mean_ms} vs {expected} ± {se}");
+    let mean_ms = (0..40)
+        .map(|k| generate(&p, &g, k).rms().powi(2))
+        .sum::<f64>()
+        / 40.0;
+    assert!(
+        (mean_ms - expected).abs() < 3.0 * se,
+        "{mean_ms} vs {expected} ± {se}"
+    );
 }
 
 #[test]
 fn paper_gravel_and_brick_have_the_rms_heights_of_the_design_notes() {
     // DESIGN.md: σ 0.0035, H 0.33 → about 12 mm; σ 0.0080, H 0.36 → about 27 mm (1 m, N 256).
     let g = GridSpec::new(256, 256, 1.0, 1.0).unwrap();
-    let rms = |h, s| FbmParams::new(h, s, Band::ALL).unwrap().expected_variance(&g).sqrt();
-    assert!((rms(0.33, 0.0035) - 0.012).abs() < 0.0005, "gravel {}", rms(0.33, 0.0035));
-    assert!((rms(0.36, 0.0080) - 0.027).abs() < 0.001, "brick {}", rms(0.36, 0.008));
+    let rms = |h, s| {
+        FbmParams::new(h, s, Band::ALL)
+            .unwrap()
+            .expected_variance(&g)
+            .sqrt()
+    };
+    assert!(
+        (rms(0.33, 0.0035) - 0.012).abs() < 0.0005,
+        "gravel {}",
+        rms(0.33, 0.0035)
+    );
+    assert!(
+        (rms(0.36, 0.0080) - 0.027).abs() < 0.001,
+        "brick {}",
+        rms(0.36, 0.008)
+    );
     let gravel = generate(&FbmParams::new(0.33, 0.0035, Band::ALL).unwrap(), &g, 1);
-    assert!((gravel.rms() - 0.012).abs() < 0.003, "one gravel terrain {}", gravel.rms());
+    assert!(
+        (gravel.rms() - 0.012).abs() < 0.003,
+        "one gravel terrain {}",
+        gravel.rms()
+    );
 }
 
 /// Mean windowless periodogram power in log bins over `seeds` terrains, each point divided by
@@ -46,7 +71,9 @@ fn mean_spectrum(n: usize, l: f64, seeds: u64) -> Vec<(f64, f64, usize)> {
         let pg = Periodogram::new(&fbm(0.4, 0.004, n, l, 500 + k), Window::None);
         for p in &pg.points {
             // 8 bins a decade, keyed on the frequency itself so every grid shares them.
-            let e = acc.entry((p.f.log10() * 8.0).floor() as i64).or_insert((0.0, 0));
+            let e = acc
+                .entry((p.f.log10() * 8.0).floor() as i64)
+                .or_insert((0.0, 0));
             e.0 += p.power * l * l / reference.bin_power(p.f, 1.0);
             e.1 += 1;
         }
@@ -59,14 +86,22 @@ fn mean_spectrum(n: usize, l: f64, seeds: u64) -> Vec<(f64, f64, usize)> {
 fn assert_spectra_agree(a: &[(f64, f64, usize)], b: &[(f64, f64, usize)], fmin: f64, fmax: f64) {
     let mut compared = 0;
     for &(f, pa, na) in a {
-        let Some(&(_, pb, nb)) = b.iter().find(|q| (q.0 - f).abs() < 1e-9 * f) else { continue };
+        let Some(&(_, pb, nb)) = b.iter().find(|q| (q.0 - f).abs() < 1e-9 * f) else {
+            continue;
+        };
         if f < fmin || f > fmax {
             continue;
         }
         // Each ratio is a unit exponential: a mean of n has relative error 1/√n.
         let se = (1.0 / na as f64 + 1.0 / nb as f64).sqrt();
-        assert!((pa / pb - 1.0).abs() < 4.0 * se, "f {f}: {pa} vs {pb} (se {se})");
-        assert!((pa - 1.0).abs() < 4.0 / (na as f64).sqrt(), "f {f}: {pa} off the law");
+        assert!(
+            (pa / pb - 1.0).abs() < 4.0 * se,
+            "f {f}: {pa} vs {pb} (se {se})"
+        );
+        assert!(
+            (pa - 1.0).abs() < 4.0 / (na as f64).sqrt(),
+            "f {f}: {pa} off the law"
+        );
         compared += 1;
     }
     assert!(compared >= 5, "only {compared} shared bins");
@@ -109,6 +144,14 @@ fn band_limits_remove_all_power_outside_the_band() {
     let m = generate(&p, &GridSpec::new(128, 128, 1.0, 1.0).unwrap(), 3);
     let pg = Periodogram::new(&m, Window::None);
     let total: f64 = pg.points.iter().map(|q| q.power).sum();
-    let outside: f64 = pg.points.iter().filter(|q| !band.contains(q.f)).map(|q| q.power).sum();
-    assert!(outside < 1e-20 * total, "{outside} of {total} outside the band");
+    let outside: f64 = pg
+        .points
+        .iter()
+        .filter(|q| !band.contains(q.f))
+        .map(|q| q.power)
+        .sum();
+    assert!(
+        outside < 1e-20 * total,
+        "{outside} of {total} outside the band"
+    );
 }

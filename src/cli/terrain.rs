@@ -38,6 +38,22 @@ pub(super) struct GenerateArgs {
     /// Keep only frequencies in FMIN:FMAX cycles/m.
     #[arg(long, value_name = "FMIN:FMAX", value_parser = parse_band)]
     band: Option<Band>,
+    /// Add white noise of this RMS height (m), as a range scanner would.
+    #[arg(
+        long,
+        value_name = "RMS_M",
+        default_value_t = 0.0,
+        allow_negative_numbers = true
+    )]
+    noise: f64,
+    /// Mark this fraction of samples NODATA (0 to 1), as a scanner's dropouts would.
+    #[arg(
+        long,
+        value_name = "FRACTION",
+        default_value_t = 0.0,
+        allow_negative_numbers = true
+    )]
+    nodata: f64,
     /// Output ESRI ASCII grid.
     #[arg(short, long, value_name = "FILE.asc")]
     output: PathBuf,
@@ -119,10 +135,18 @@ fn generate(a: GenerateArgs, out: &mut dyn Write) -> Result<(), CliError> {
         terrain::TerrainError::GridTooSmall { .. } => flag("--n")(e),
         _ => flag("--size")(e),
     })?;
-    let map = terrain::generate(&params, &grid, a.seed);
+    let mut map = terrain::generate(&params, &grid, a.seed);
+    let clean_rms = map.rms();
+    terrain::add_scan_defects(&mut map, a.noise, a.nodata, a.seed).map_err(|e| match e {
+        terrain::TerrainError::NodataFraction { .. } => flag("--nodata")(e),
+        _ => flag("--noise")(e),
+    })?;
     io::write_asc(&a.output, &map)?;
     if let Some(svg) = &a.svg {
-        let title = format!("fBm terrain H = {}, σ = {}, seed {}", a.hurst, a.sigma, a.seed);
+        let title = format!(
+            "fBm terrain H = {}, σ = {}, seed {}",
+            a.hurst, a.sigma, a.seed
+        );
         plot::heightmap_svg(svg, &map, &title)?;
     }
     let summary = GenerateSummary {
@@ -134,11 +158,15 @@ fn generate(a: GenerateArgs, out: &mut dyn Write) -> Result<(), CliError> {
         sigma: params.sigma,
         band_per_m: a.band.map(|b| [b.min_per_m, b.max_per_m]),
         seed: a.seed,
-        rms_m: map.rms(),
+        rms_m: clean_rms,
         expected_rms_m: params.expected_variance(&grid).sqrt(),
     };
     if a.json {
-        writeln!(out, "{}", serde_json::to_string_pretty(&summary).expect("plain data serialises"))?;
+        writeln!(
+            out,
+            "{}",
+            serde_json::to_string_pretty(&summary).expect("plain data serialises")
+        )?;
     } else {
         writeln!(
             out,
@@ -220,18 +248,34 @@ fn fit(a: FitArgs, out: &mut dyn Write) -> Result<(), CliError> {
     }
     let s = FitSummary::from(&report);
     if a.json {
-        writeln!(out, "{}", serde_json::to_string_pretty(&s).expect("plain data serialises"))?;
+        writeln!(
+            out,
+            "{}",
+            serde_json::to_string_pretty(&s).expect("plain data serialises")
+        )?;
         return Ok(());
     }
     writeln!(out, "{}", a.file.display())?;
-    writeln!(out, "  H      {:.3}   95% [{:.3}, {:.3}]", s.hurst, s.hurst_ci[0], s.hurst_ci[1])?;
-    writeln!(out, "  sigma  {:.4e}   95% [{:.4e}, {:.4e}]", s.sigma, s.sigma_ci[0], s.sigma_ci[1])?;
+    writeln!(
+        out,
+        "  H      {:.3}   95% [{:.3}, {:.3}]",
+        s.hurst, s.hurst_ci[0], s.hurst_ci[1]
+    )?;
+    writeln!(
+        out,
+        "  sigma  {:.4e}   95% [{:.4e}, {:.4e}]",
+        s.sigma, s.sigma_ci[0], s.sigma_ci[1]
+    )?;
     writeln!(
         out,
         "  band   {:.2} .. {:.2} cycles/m, {} points, R² {:.3}",
         s.band_per_m[0], s.band_per_m[1], s.points, s.r2
     )?;
-    writeln!(out, "  sigma along x {:.4e}, along y {:.4e}", s.sigma_x, s.sigma_y)?;
+    writeln!(
+        out,
+        "  sigma along x {:.4e}, along y {:.4e}",
+        s.sigma_x, s.sigma_y
+    )?;
     writeln!(out, "  NODATA filled: {}", s.nodata)?;
     for w in &s.warnings {
         eprintln!("warning: {w}");

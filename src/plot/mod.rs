@@ -44,7 +44,9 @@ fn render(
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| e.to_string()).and_then(|_| draw(root.clone()))
+        root.fill(&WHITE)
+            .map_err(|e| e.to_string())
+            .and_then(|_| draw(root.clone()))
             .and_then(|_| root.present().map_err(|e| e.to_string()))
             .map_err(|message| PlotError::Draw {
                 path: path.to_owned(),

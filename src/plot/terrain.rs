@@ -63,7 +63,12 @@ fn draw(
         .fold((f64::MAX, f64::MIN), |(a, b), c| (a.min(c.4), b.max(c.4)));
     let span = (hi - lo).max(1e-12);
     let ((x0, x1), (y0, y1)) = map.bounds();
-    let (x0, x1, y0, y1) = (x0 - map.dx() / 2.0, x1 + map.dx() / 2.0, y0 - map.dy() / 2.0, y1 + map.dy() / 2.0);
+    let (x0, x1, y0, y1) = (
+        x0 - map.dx() / 2.0,
+        x1 + map.dx() / 2.0,
+        y0 - map.dy() / 2.0,
+        y1 + map.dy() / 2.0,
+    );
     let root = root.titled(title, ("sans-serif", 22)).map_err(msg)?;
     let (left, right) = root.split_horizontally(760);
     let mut chart = ChartBuilder::on(&left)
@@ -83,7 +88,11 @@ fn draw(
         .map_err(msg)?;
     chart
         .draw_series(cells.iter().map(|&(a, b, c, d, z)| {
-            let fill = if z.is_finite() { colour((z - lo) / span) } else { RGBColor(255, 0, 255) };
+            let fill = if z.is_finite() {
+                colour((z - lo) / span)
+            } else {
+                RGBColor(255, 0, 255)
+            };
             Rectangle::new([(a, b), (c, d)], fill.filled())
         }))
         .map_err(msg)?;
@@ -107,7 +116,10 @@ fn draw(
     bar.draw_series((0..steps).map(|k| {
         let (a, b) = (k as f64 / steps as f64, (k + 1) as f64 / steps as f64);
         Rectangle::new(
-            [(0.0, lo_mm + a * (hi_mm - lo_mm)), (1.0, lo_mm + b * (hi_mm - lo_mm))],
+            [
+                (0.0, lo_mm + a * (hi_mm - lo_mm)),
+                (1.0, lo_mm + b * (hi_mm - lo_mm)),
+            ],
             colour(a).filled(),
         )
     }))

@@ -1,17 +1,16 @@
 //! Spectral synthesis of fBm height fields (paper §3.2, eqs 4–6, σ per `DESIGN.md`).
 //!
-//! A white Gaussian field is transformed, shaped by the amplitude `√S(f)` and transformed back.
-//! The white field's DFT is Hermitian with complex-Gaussian coefficients of uniformly random
-//! phase, and its self-conjugate bins (DC and the Nyquist rows/columns) are real with the right
-//! variance, so the result is real without any explicit mirroring and every bin, Nyquist
-//! included, has the expected power of the model.
+//! Each bin of one half plane gets a complex Gaussian coefficient of uniformly random phase and
+//! mean power `(nx·ny)² S(f)`; its conjugate partner gets the conjugate, so the field is real.
+//! The self-conjugate bins (the Nyquist rows and columns of even sizes) get a real Gaussian of
+//! the same mean power, so every bin, Nyquist included, has the power of the model; DC is zero.
 
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use rustfft::num_complex::Complex64;
 
-use super::spectrum::{Fft2, signed_frequency};
+use super::spectrum::{Fft2, Kernels, signed_frequency};
 use super::{Band, Heightmap, TerrainError};
 
 /// The two fBm parameters and the band the terrain is generated in.
@@ -57,7 +56,7 @@ impl FbmParams {
             let v = signed_frequency(m, grid.ny, grid.ly);
             for l in 0..grid.nx {
                 let u = signed_frequency(l, grid.nx, grid.lx);
-                total += self.bin_power(u.hypot(v), area);
+                total += self.bin_power((u * u + v * v).sqrt(), area);
             }
         }
         total
@@ -99,27 +98,64 @@ impl GridSpec {
 pub fn generate(params: &FbmParams, grid: &GridSpec, seed: u64) -> Heightmap {
     let GridSpec { nx, ny, lx, ly } = *grid;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut buf: Vec<Complex64> = (0..nx * ny)
-        .map(|_| Complex64::new(StandardNormal.sample(&mut rng), 0.0))
-        .collect();
-    let fft = Fft2::new(nx, ny);
-    fft.forward(&mut buf);
-    // E|W|² = nx·ny for unit white noise; scale each bin to E|Z|² = (nx·ny)² S(f).
+    let mut gauss = || -> f64 { StandardNormal.sample(&mut rng) };
     let area = lx * ly;
     let n = (nx * ny) as f64;
+    let mut buf = vec![Complex64::new(0.0, 0.0); nx * ny];
     for m in 0..ny {
         let v = signed_frequency(m, ny, ly);
         for l in 0..nx {
+            let (k, conj) = (m * nx + l, ((ny - m) % ny) * nx + (nx - l) % nx);
+            if k > conj {
+                continue; // set with its conjugate partner
+            }
+            // E|Z|² = (nx·ny)² S(f): a complex Gaussian of random phase, or a real one for the
+            // self-conjugate (DC and Nyquist) bins. Draws happen whatever the band, so a
+            // band-limited terrain is the same ground filtered.
             let u = signed_frequency(l, nx, lx);
-            let gain = (n * params.bin_power(u.hypot(v), area)).sqrt();
-            buf[m * nx + l] *= gain;
+            let amp = n * params.bin_power((u * u + v * v).sqrt(), area).sqrt();
+            if k == conj {
+                buf[k] = Complex64::new(amp * gauss(), 0.0);
+            } else {
+                let z = Complex64::new(gauss(), gauss()) * (amp * std::f64::consts::FRAC_1_SQRT_2);
+                buf[k] = z;
+                buf[conj] = z.conj();
+            }
         }
     }
-    fft.inverse(&mut buf);
+    Fft2::new(nx, ny, Kernels::Portable).inverse(&mut buf);
     let z = buf.iter().map(|c| c.re / n).collect();
     let (dx, dy) = (lx / nx as f64, ly / ny as f64);
     Heightmap::new(nx, ny, (dx, dy), (dx / 2.0, dy / 2.0), z)
         .expect("a validated GridSpec makes a valid height map")
+}
+
+/// Degrades a terrain the way a range scanner would: white noise of `noise_rms` m and a fraction
+/// `nodata` of samples lost (set to NaN, i.e. NODATA), deterministically from `seed`. For testing
+/// a fit against the defects of real scans.
+pub fn add_scan_defects(
+    map: &mut Heightmap,
+    noise_rms: f64,
+    nodata: f64,
+    seed: u64,
+) -> Result<(), TerrainError> {
+    if !(noise_rms.is_finite() && noise_rms >= 0.0) {
+        return Err(TerrainError::Noise { value: noise_rms });
+    }
+    if !(0.0..1.0).contains(&nodata) {
+        return Err(TerrainError::NodataFraction { value: nodata });
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    // A stream of its own, so defects never reuse the terrain's random numbers.
+    rng.set_stream(1);
+    for z in map.samples_mut() {
+        let e: f64 = StandardNormal.sample(&mut rng);
+        *z += noise_rms * e;
+        if rng.random::<f64>() < nodata {
+            *z = f64::NAN;
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -72,8 +72,18 @@ impl LaplaceSystem {
                 nbrs.push(k + nx);
             }
             degree.push(nbrs.len() as f64);
-            rhs.push(nbrs.iter().filter(|&&q| !z[q].is_nan()).map(|&q| z[q]).sum());
-            links.push(nbrs.iter().filter(|&&q| z[q].is_nan()).map(|&q| slot[q]).collect());
+            rhs.push(
+                nbrs.iter()
+                    .filter(|&&q| !z[q].is_nan())
+                    .map(|&q| z[q])
+                    .sum(),
+            );
+            links.push(
+                nbrs.iter()
+                    .filter(|&&q| z[q].is_nan())
+                    .map(|&q| slot[q])
+                    .collect(),
+            );
         }
         Self { degree, links, rhs }
     }
@@ -89,7 +99,12 @@ impl LaplaceSystem {
     fn solve(&self) -> Vec<f64> {
         let n = self.rhs.len();
         let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-        let mut x: Vec<f64> = self.rhs.iter().zip(&self.degree).map(|(b, d)| b / d).collect();
+        let mut x: Vec<f64> = self
+            .rhs
+            .iter()
+            .zip(&self.degree)
+            .map(|(b, d)| b / d)
+            .collect();
         let mut ax = vec![0.0; n];
         self.apply(&x, &mut ax);
         let mut r: Vec<f64> = self.rhs.iter().zip(&ax).map(|(b, a)| b - a).collect();
@@ -141,7 +156,10 @@ mod tests {
     fn harmonic_functions_are_filled_exactly() {
         // x² − y² and xy are discrete-harmonic: the fill must reproduce them, edges included.
         let holes: Vec<_> = (3..9).flat_map(|i| (4..10).map(move |j| (i, j))).collect();
-        for f in [|x: f64, y: f64| x * x - y * y, |x: f64, y: f64| 0.5 * x * y + 2.0] {
+        for f in [
+            |x: f64, y: f64| x * x - y * y,
+            |x: f64, y: f64| 0.5 * x * y + 2.0,
+        ] {
             let mut m = map_from(f, &holes);
             assert_eq!(fill_nodata(&mut m).unwrap(), holes.len());
             for &(i, j) in &holes {
@@ -153,11 +171,17 @@ mod tests {
     #[test]
     fn refuses_all_or_too_much_nodata() {
         let all: Vec<_> = (0..20).flat_map(|i| (0..15).map(move |j| (i, j))).collect();
-        assert_eq!(fill_nodata(&mut map_from(|_, _| 1.0, &all)), Err(TerrainError::AllNodata));
+        assert_eq!(
+            fill_nodata(&mut map_from(|_, _| 1.0, &all)),
+            Err(TerrainError::AllNodata)
+        );
         let many: Vec<_> = all.iter().copied().take(100).collect();
         assert!(matches!(
             fill_nodata(&mut map_from(|_, _| 1.0, &many)),
-            Err(TerrainError::TooMuchNodata { missing: 100, total: 300 })
+            Err(TerrainError::TooMuchNodata {
+                missing: 100,
+                total: 300
+            })
         ));
     }
 }

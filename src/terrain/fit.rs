@@ -156,13 +156,17 @@ pub fn fit(map: &Heightmap, options: &FitOptions) -> Result<FitReport, TerrainEr
     }
     remove_plane(&mut map);
     let pg = Periodogram::new(&map, options.window);
-    let spectrum = Spectrum::new(&pg, nodata as f64 / map.samples().len() as f64, fill_floor);
-    let (band, floor, found) = match options.band {
-        Some(b) => (Band::new(b.min_per_m, b.max_per_m.min(pg.nyquist()))?, fill_floor, None),
+    let nyquist = pg.nyquist();
+    let spectrum = Spectrum::new(pg, nodata as f64 / map.samples().len() as f64, fill_floor);
+    let BandChoice { band, floor, found } = match options.band {
+        Some(b) => BandChoice::whole(
+            Band::new(b.min_per_m, b.max_per_m.min(nyquist))?,
+            fill_floor,
+        ),
         None => spectrum.auto_band()?,
     };
     let line = spectrum.fit_line(band, floor)?;
-    Ok(spectrum.report(line, band, floor, found, nodata))
+    Ok(spectrum.into_report(line, band, floor, found, nodata))
 }
 
 /// The white floor that harmonic filling adds, m² per bin: with a fraction q of samples filled,
@@ -188,7 +192,11 @@ fn fill_floor(map: &Heightmap) -> f64 {
         }
     }
     let q = missing as f64 / z.len() as f64;
-    if n == 0 { 0.0 } else { q * (1.0 - q) * sum / n as f64 / z.len() as f64 }
+    if n == 0 {
+        0.0
+    } else {
+        q * (1.0 - q) * sum / n as f64 / z.len() as f64
+    }
 }
 
 /// Subtracts the least-squares plane z = c₀ + c₁x + c₂y.
@@ -226,35 +234,54 @@ struct Line {
     syy: f64,
 }
 
+/// Running sums for a least-squares line.
+#[derive(Debug, Clone, Copy, Default)]
+struct Sums {
+    n: usize,
+    sx: f64,
+    sy: f64,
+    sxx: f64,
+    sxy: f64,
+    syy: f64,
+}
+
+impl Sums {
+    fn add(&mut self, x: f64, y: f64) {
+        self.n += 1;
+        self.sx += x;
+        self.sy += y;
+        self.sxx += x * x;
+        self.sxy += x * y;
+        self.syy += y * y;
+    }
+}
+
 impl Line {
-    fn fit(xy: impl Iterator<Item = (f64, f64)> + Clone) -> Option<Self> {
-        let (mut n, mut sx, mut sy) = (0usize, 0.0, 0.0);
-        for (x, y) in xy.clone() {
-            n += 1;
-            sx += x;
-            sy += y;
-        }
-        if n < 3 {
+    fn fit(xy: impl Iterator<Item = (f64, f64)>) -> Option<Self> {
+        let mut s = Sums::default();
+        xy.for_each(|(x, y)| s.add(x, y));
+        Self::from_sums(&s)
+    }
+
+    fn from_sums(s: &Sums) -> Option<Self> {
+        if s.n < 3 {
             return None;
         }
-        let (xm, ym) = (sx / n as f64, sy / n as f64);
-        let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
-        for (x, y) in xy.clone() {
-            sxx += (x - xm) * (x - xm);
-            sxy += (x - xm) * (y - ym);
-            syy += (y - ym) * (y - ym);
-        }
+        let n = s.n as f64;
+        let (xm, ym) = (s.sx / n, s.sy / n);
+        let sxx = s.sxx - n * xm * xm;
+        let sxy = s.sxy - n * xm * ym;
+        let syy = s.syy - n * ym * ym;
         if sxx <= 0.0 {
             return None;
         }
         let b = sxy / sxx;
-        let a = ym - b * xm;
         let sse = (syy - b * sxy).max(0.0);
         Some(Self {
-            a,
+            a: ym - b * xm,
             b,
-            s2: sse / (n - 2) as f64,
-            n,
+            s2: sse / (n - 2.0),
+            n: s.n,
             x_mean: xm,
             sxx,
             syy,
@@ -265,7 +292,11 @@ impl Line {
 /// Fits `ln P̄ = ln(e^a f^−β + base + N)` to binned means (x = ln f, y = ln P̄, n points), weighted by
 /// n / inflation, by damped Gauss–Newton from the floor-free line. Returns ((a, β), N, the drop
 /// in weighted squared error that the floor buys), or `None` if there is nothing to fit.
-fn floor_fit(bins: &[(f64, f64, f64)], inflation: f64, base: f64) -> Option<((f64, f64), f64, f64)> {
+fn floor_fit(
+    bins: &[(f64, f64, f64)],
+    inflation: f64,
+    base: f64,
+) -> Option<((f64, f64), f64, f64)> {
     if bins.len() < 4 {
         return None;
     }
@@ -334,7 +365,8 @@ fn floor_fit(bins: &[(f64, f64, f64)], inflation: f64, base: f64) -> Option<((f6
 /// Solves a 3 × 3 linear system by Cramer's rule; `None` if singular.
 fn solve3(m: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
     let det = |m: &[[f64; 3]; 3]| {
-        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
             + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
     };
     let d = det(&m);
@@ -382,8 +414,8 @@ fn t975(dof: f64) -> f64 {
 }
 
 /// The periodogram prepared for regression: log-coordinates and the taper's properties.
-struct Spectrum<'a> {
-    pg: &'a Periodogram,
+struct Spectrum {
+    pg: Periodogram,
     /// 2-D leakage kernel: (Δu, Δv, weight), weights summing to one.
     kernel: Vec<(f64, f64, f64)>,
     /// Variance inflation of the regression from correlated neighbouring bins.
@@ -392,10 +424,145 @@ struct Spectrum<'a> {
     filled: f64,
     /// The white floor the filling adds, m² per bin.
     fill_floor: f64,
+    /// The points with power, prepared for regression.
+    pts: Vec<Pt>,
 }
 
-impl<'a> Spectrum<'a> {
-    fn new(pg: &'a Periodogram, filled: f64, fill_floor: f64) -> Self {
+/// The band to fit and the white floor to correct for.
+struct BandChoice {
+    band: Band,
+    /// White floor, m² per bin (fill and noise).
+    floor: f64,
+    /// A noise floor found in the data: (RMS height m, where the band was cut cycles/m).
+    found: Option<(f64, f64)>,
+}
+
+impl BandChoice {
+    fn whole(band: Band, floor: f64) -> Self {
+        Self {
+            band,
+            floor,
+            found: None,
+        }
+    }
+}
+
+/// Residual sums for the anisotropy and curvature checks.
+#[derive(Debug, Default)]
+struct Moments {
+    /// (Σ e, count) over bins within 30° of the x axis.
+    along_x: (f64, f64),
+    /// (Σ e, count) over bins within 30° of the y axis.
+    along_y: (f64, f64),
+    n: f64,
+    sd: f64,
+    sdd: f64,
+    se: f64,
+    sde: f64,
+}
+
+impl Moments {
+    /// A curvature warning if a quadratic term in ln f is both significant (|t| > 4) and
+    /// material (the local H changes by more than 0.05 across the band).
+    fn curvature(&self, band: Band, var: f64) -> Option<FitWarning> {
+        let sqq = self.sdd - self.sd * self.sd / self.n;
+        let c = (self.sde - self.sd * self.se / self.n) / sqq;
+        let t = c / (var / sqq).sqrt();
+        let delta_hurst = -c * (band.max_per_m / band.min_per_m).ln();
+        (t.abs() > 4.0 && delta_hurst.abs() > 0.05)
+            .then_some(FitWarning::Curvature { delta_hurst, t })
+    }
+}
+
+/// The fitted law tabulated on the bins near DC, for the coherence of neighbouring bins.
+struct LocalLaw {
+    taps: &'static [(i32, f64)],
+    /// Half-widths of the table in bins along u and v.
+    reach: (i64, i64),
+    /// S + floor on bins (l, m), |l| ≤ reach.0, |m| ≤ reach.1; row-major in m.
+    power: Vec<f64>,
+}
+
+impl LocalLaw {
+    fn new(spectrum: &Spectrum, line: &Line, floor: f64) -> Self {
+        let (du, dv) = spectrum.pg.spacing();
+        let radius = (LEAKAGE_BINS + 6.0) * du.max(dv);
+        let reach = ((radius / du).ceil() as i64, (radius / dv).ceil() as i64);
+        let mut power = Vec::with_capacity(((2 * reach.0 + 1) * (2 * reach.1 + 1)) as usize);
+        for m in -reach.1..=reach.1 {
+            for l in -reach.0..=reach.0 {
+                let f = ((l as f64 * du).powi(2) + (m as f64 * dv).powi(2)).sqrt();
+                // DC carries no power after the plane removal.
+                power.push(if f == 0.0 {
+                    0.0
+                } else {
+                    (line.a + line.b * f.ln()).exp() + floor
+                });
+            }
+        }
+        Self {
+            taps: spectrum.pg.window.taps(),
+            reach,
+            power,
+        }
+    }
+
+    fn s(&self, l: i64, m: i64) -> f64 {
+        let (rl, rm) = self.reach;
+        if l.abs() > rl || m.abs() > rm {
+            return 0.0;
+        }
+        self.power[((m + rm) * (2 * rl + 1) + l + rl) as usize]
+    }
+
+    /// Squared coherence of tapered bins `k` and `k + d`.
+    fn coherence(&self, k: (i64, i64), d: (i64, i64)) -> f64 {
+        let tap = |a: i64| {
+            self.taps
+                .iter()
+                .find(|t| t.0 as i64 == a)
+                .map_or(0.0, |t| t.1)
+        };
+        let (mut c, mut vi, mut vj) = (0.0, 0.0, 0.0);
+        for &(ax, tx) in self.taps {
+            for &(ay, ty) in self.taps {
+                let (ax, ay) = (ax as i64, ay as i64);
+                let t = tx * ty;
+                let si = self.s(k.0 - ax, k.1 - ay);
+                c += t * tap(ax + d.0) * tap(ay + d.1) * si;
+                vi += t * t * si;
+                vj += t * t * self.s(k.0 + d.0 - ax, k.1 + d.1 - ay);
+            }
+        }
+        if vi <= 0.0 || vj <= 0.0 {
+            0.0
+        } else {
+            (c * c / (vi * vj)).min(1.0)
+        }
+    }
+}
+
+/// A periodogram point prepared for regression.
+#[derive(Debug, Clone, Copy)]
+struct Pt {
+    /// |f|, cycles/m.
+    f: f64,
+    /// ln |f|.
+    x: f64,
+    /// ln Ŝ + γ − ln(fill transfer): the part of the corrected ordinate no model changes.
+    y: f64,
+    /// Fill transfer (1 − qL)².
+    fill: f64,
+    /// Index into the periodogram's points.
+    index: usize,
+    /// Whether the taper's leakage is corrected at this point.
+    leaky: bool,
+    /// Signed bin indices (l, m).
+    bin: (i64, i64),
+}
+
+impl Spectrum {
+    fn new(pg: Periodogram, filled: f64, fill_floor: f64) -> Self {
         let taps = pg.window.taps();
         let (du, dv) = pg.spacing();
         let mut kernel = Vec::new();
@@ -404,13 +571,50 @@ impl<'a> Spectrum<'a> {
                 kernel.push((a as f64 * du, b as f64 * dv, (ta * tb).powi(2)));
             }
         }
-        Self {
+        let mut spectrum = Self {
             pg,
             kernel,
             inflation: Self::inflation(taps),
             filled,
             fill_floor,
-        }
+            pts: Vec::new(),
+        };
+        let leaky_below = if spectrum.kernel.len() == 1 {
+            0.0
+        } else {
+            LEAKAGE_BINS * du.max(dv)
+        };
+        // No band reaches past the inscribed Nyquist circle: the corners need no preparing.
+        let nyquist = spectrum.pg.nyquist();
+        let pts: Vec<Pt> = spectrum
+            .pg
+            .points
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| p.power > 0.0 && p.f <= nyquist)
+            .map(|(index, p)| {
+                let fill = spectrum.fill_transfer(p);
+                let y = p.power.ln() + EULER_GAMMA;
+                Pt {
+                    f: p.f,
+                    x: p.f.ln(),
+                    y: if spectrum.filled > 0.0 {
+                        y - fill.ln()
+                    } else {
+                        y
+                    },
+                    fill,
+                    index,
+                    leaky: p.f <= leaky_below,
+                    bin: (
+                        (p.u * spectrum.pg.size.0).round() as i64,
+                        (p.v * spectrum.pg.size.1).round() as i64,
+                    ),
+                }
+            })
+            .collect();
+        spectrum.pts = pts;
+        spectrum
     }
 
     /// Expected power transfer of the harmonic fill at `p`. A filled sample is the mean of its
@@ -425,7 +629,8 @@ impl<'a> Spectrum<'a> {
         let (lx, ly) = self.pg.size;
         let (nx, ny) = self.pg.shape;
         let tau = 2.0 * std::f64::consts::PI;
-        let l = 1.0 - 0.5 * ((tau * p.u * lx / nx as f64).cos() + (tau * p.v * ly / ny as f64).cos());
+        let l =
+            1.0 - 0.5 * ((tau * p.u * lx / nx as f64).cos() + (tau * p.v * ly / ny as f64).cos());
         (1.0 - self.filled * l).powi(2)
     }
 
@@ -450,66 +655,128 @@ impl<'a> Spectrum<'a> {
     }
 
     /// Mean of the tapered periodogram over the true one at `p`, for a spectrum ∝ |f|^−β.
-    fn leakage(&self, p: &PsdPoint, beta: f64) -> f64 {
-        let (du, dv) = self.pg.spacing();
-        if self.kernel.len() == 1 || p.f > LEAKAGE_BINS * du.max(dv) {
+    fn leakage(&self, p: &Pt, beta: f64) -> f64 {
+        if !p.leaky {
             return 1.0;
         }
+        let q = &self.pg.points[p.index];
         self.kernel
             .iter()
             .map(|&(a, b, w)| {
-                let f = (p.u - a).hypot(p.v - b);
+                let f = ((q.u - a).powi(2) + (q.v - b).powi(2)).sqrt();
                 // The plane removal leaves DC with no power.
-                if f < 1e-9 * p.f { 0.0 } else { w * (f / p.f).powf(-beta) }
+                if f < 1e-9 * q.f {
+                    0.0
+                } else {
+                    w * (f / q.f).powf(-beta)
+                }
             })
             .sum()
     }
 
     /// ln Ŝ + γ with the expected log-offset of fill, leakage and floor under `model` removed.
-    fn corrected(&self, p: &PsdPoint, model: &Line, floor: f64) -> f64 {
-        let s = (model.a + model.b * p.f.ln()).exp();
-        let mean = self.fill_transfer(p) * self.leakage(p, -model.b) + floor / s;
-        p.power.ln() + EULER_GAMMA - mean.ln()
+    fn corrected(&self, p: &Pt, model: &Line, floor: f64) -> f64 {
+        if floor == 0.0 {
+            return if p.leaky {
+                p.y - self.leakage(p, -model.b).ln()
+            } else {
+                p.y
+            };
+        }
+        let leak = self.leakage(p, -model.b);
+        let s = (model.a + model.b * p.x).exp();
+        p.y + p.fill.ln() - (p.fill * leak + floor / s).ln()
     }
 
-    fn in_band(&self, band: Band) -> impl Iterator<Item = &PsdPoint> + Clone {
-        self.pg
-            .points
-            .iter()
-            .filter(move |p| band.contains(p.f) && p.power > 0.0)
+    fn in_band(&self, band: Band) -> impl Iterator<Item = &Pt> + Clone {
+        self.pts.iter().filter(move |p| band.contains(p.f))
     }
 
-    /// The regression of ln Ŝ + γ on ln f within `band`, corrected for the taper's leakage and
-    /// for a white floor of `floor` m² per bin: E Ŝ = leakage·S + floor, so each point's
-    /// log-offset ln(leakage + floor/S) is divided out with the current fit, iterated.
+    /// The regression of ln Ŝ + γ on ln f within `band`, corrected for the fill, the taper's
+    /// leakage and a white floor of `floor` m² per bin: E Ŝ = fill·leakage·S + floor, so each
+    /// point's log-offset is divided out with the current fit, iterated to convergence. Points
+    /// that need no model-dependent correction enter once, as fixed sums.
     fn fit_line(&self, band: Band, floor: f64) -> Result<Line, TerrainError> {
-        let points = self.in_band(band).count();
-        if points < MIN_POINTS {
+        let pts: Vec<&Pt> = self.in_band(band).collect();
+        if pts.len() < MIN_POINTS {
             return Err(TerrainError::TooFewPoints {
-                points,
+                points: pts.len(),
                 needed: MIN_POINTS,
                 min: band.min_per_m,
                 max: band.max_per_m,
             });
         }
-        let mut model: Option<Line> = None;
-        for _ in 0..30 {
-            let xy = self.in_band(band).map(|p| {
-                let y = match &model {
-                    None => p.power.ln() + EULER_GAMMA,
-                    Some(m) => self.corrected(p, m, floor),
-                };
-                (p.f.ln(), y)
-            });
-            let line = Line::fit(xy).ok_or(TerrainError::Flat)?;
-            let converged = model.is_some_and(|m| (m.b - line.b).abs() < 1e-7 && (m.a - line.a).abs() < 1e-7);
-            let exact = self.kernel.len() == 1 && floor == 0.0;
-            model = Some(line);
-            if converged || exact {
+        let fixed = |p: &&Pt| floor == 0.0 && !p.leaky;
+        let mut base = Sums::default();
+        pts.iter()
+            .filter(|p| fixed(p))
+            .for_each(|p| base.add(p.x, p.y));
+        let varying: Vec<&Pt> = pts.iter().copied().filter(|p| !fixed(p)).collect();
+        let mut model = Line::fit(pts.iter().map(|p| (p.x, p.y))).ok_or(TerrainError::Flat)?;
+        for _ in 0..50 {
+            if varying.is_empty() {
+                break;
+            }
+            let mut sums = base;
+            varying
+                .iter()
+                .for_each(|p| sums.add(p.x, self.corrected(p, &model, floor)));
+            let line = Line::from_sums(&sums).ok_or(TerrainError::Flat)?;
+            let converged = (model.b - line.b).abs() < 1e-9 && (model.a - line.a).abs() < 1e-9;
+            model = line;
+            if converged {
                 break;
             }
         }
-        model.ok_or(TerrainError::Flat)
+        Ok(model)
+    }
+
+    /// Variances of the fitted slope and intercept, Σᵢⱼ wᵢwⱼ cov(yᵢ, yⱼ) for their weights.
+    ///
+    /// Tapered bins `δ` apart have complex covariance Σₐ tₐ t₍ₐ₊δ₎ S(k − a), hence squared
+    /// coherence r and cov(ln Ŝ) = Li₂(r). Where the spectrum changes across the taper's kernel
+    /// — the lowest bins, which also carry the most leverage on the slope — r is far larger
+    /// than for a flat spectrum, so it is computed there from the fitted law; elsewhere the
+    /// flat-spectrum sum over lags (`inflation`) is used. Scaled by the residual variance over
+    /// its theoretical π²/6, so misfit widens the intervals too.
+    fn sandwich(&self, band: Band, line: &Line, floor: f64) -> (f64, f64) {
+        let pts: Vec<&Pt> = self.in_band(band).collect();
+        let n = pts.len() as f64;
+        let wb = |p: &Pt| (p.x - line.x_mean) / line.sxx;
+        let wa = |p: &Pt| 1.0 / n - line.x_mean * wb(p);
+        let near: std::collections::HashMap<(i64, i64), &Pt> = pts
+            .iter()
+            .filter(|p| p.leaky || p.f <= (LEAKAGE_BINS + 3.0) * self.max_spacing())
+            .map(|p| (p.bin, *p))
+            .collect();
+        let law = LocalLaw::new(self, line, floor);
+        let scale = line.s2 / dilog(1.0);
+        let (mut vb, mut va) = (0.0, 0.0);
+        for p in &pts {
+            if !p.leaky {
+                vb += wb(p).powi(2) * line.s2 * self.inflation;
+                va += wa(p).powi(2) * line.s2 * self.inflation;
+                continue;
+            }
+            for dl in -2..=2 {
+                for dm in -2..=2 {
+                    let (l, m) = (p.bin.0 + dl, p.bin.1 + dm);
+                    // The neighbour is stored once per conjugate pair; both have its power.
+                    let Some(q) = near.get(&(l, m)).or_else(|| near.get(&(-l, -m))) else {
+                        continue;
+                    };
+                    let c = scale * dilog(law.coherence(p.bin, (dl, dm)));
+                    vb += wb(p) * wb(q) * c;
+                    va += wa(p) * wa(q) * c;
+                }
+            }
+        }
+        (vb, va)
+    }
+
+    fn max_spacing(&self) -> f64 {
+        let (du, dv) = self.pg.spacing();
+        du.max(dv)
     }
 
     /// Chooses the band and the white floor. The band runs from three bins above DC to the
@@ -517,7 +784,7 @@ impl<'a> Spectrum<'a> {
     /// `C f^−β + N` than by `C f^−β` (a likelihood-ratio test at p = 0.001 on the binned means),
     /// the band stops where the law falls to ten times the floor `N`, and `N` is returned so
     /// the fit can correct the bins just below the cut.
-    fn auto_band(&self) -> Result<(Band, f64, Option<(f64, f64)>), TerrainError> {
+    fn auto_band(&self) -> Result<BandChoice, TerrainError> {
         let (du, dv) = self.pg.spacing();
         let nyq = self.pg.nyquist();
         let fmin = LOW_BINS * du.max(dv);
@@ -525,21 +792,22 @@ impl<'a> Spectrum<'a> {
         let bins = self.log_bins(full);
         let base = self.fill_floor;
         let Some((line, noise, chi2_gain)) = floor_fit(&bins, self.inflation, base) else {
-            return Ok((full, base, None));
+            return Ok(BandChoice::whole(full, base));
         };
-        if noise <= 0.0 || chi2_gain < 3.84 {
-            return Ok((full, base, None));
-        }
-        // A floor significant at p = 0.05 (χ²₁ > 3.84) corrects the top bins; a more lenient
-        // gate corrects spurious floors in clean scans and widens the spread of H beyond its
-        // interval. Cutting the band and warning the user needs p = 0.001 (χ²₁ > 10.83).
-        if chi2_gain < 10.83 {
-            return Ok((full, base + noise, None));
+        // χ²₁ > 10.83 (p = 0.001): a laxer gate "corrects" spurious floors in one clean scan in
+        // twenty, and those corrections of the top octave, where most points are, widen the
+        // spread of H well beyond its interval.
+        if noise <= 0.0 || chi2_gain < 10.83 {
+            return Ok(BandChoice::whole(full, base));
         }
         let cut = ((line.0 - (10.0 * (base + noise)).ln()) / line.1).exp();
         let band = Band::new(fmin, cut.clamp(2.0 * fmin, nyq))?;
         let rms = (noise * (self.pg.shape.0 * self.pg.shape.1) as f64).sqrt();
-        Ok((band, base + noise, Some((rms, band.max_per_m))))
+        Ok(BandChoice {
+            band,
+            floor: base + noise,
+            found: Some((rms, band.max_per_m)),
+        })
     }
 
     /// Mean power in 16 logarithmic bins per decade across `band`: (mean ln f, ln mean power,
@@ -547,22 +815,23 @@ impl<'a> Spectrum<'a> {
     fn log_bins(&self, band: Band) -> Vec<(f64, f64, f64)> {
         let per = 16.0 / std::f64::consts::LN_10;
         let x0 = band.min_per_m.ln();
-        let mut acc: std::collections::BTreeMap<i64, (f64, f64, f64)> = Default::default();
+        let count = ((band.max_per_m.ln() - x0) * per) as usize + 1;
+        let mut acc = vec![(0.0, 0.0, 0.0); count];
         for p in self.in_band(band) {
-            let x = p.f.ln();
-            let e = acc.entry(((x - x0) * per) as i64).or_default();
-            e.0 += x;
-            e.1 += p.power / self.fill_transfer(p);
+            let e = &mut acc[(((p.x - x0) * per) as usize).min(count - 1)];
+            e.0 += p.x;
+            e.1 += self.pg.points[p.index].power / p.fill;
             e.2 += 1.0;
         }
-        acc.into_values()
+        acc.into_iter()
+            .filter(|e| e.2 > 0.0)
             .map(|(sx, sp, n)| (sx / n, (sp / n).ln(), n))
             .collect()
     }
 
     /// Converts the regression into the user's figures, intervals and warnings.
-    fn report(
-        &self,
+    fn into_report(
+        self,
         line: Line,
         band: Band,
         floor: f64,
@@ -574,25 +843,18 @@ impl<'a> Spectrum<'a> {
         let var = self.inflation * line.s2;
         let n = line.n as f64;
         let q = t975(n / self.inflation - 2.0);
-        let se_b = (var / line.sxx).sqrt();
-        let se_a = (var * (1.0 / n + line.x_mean * line.x_mean / line.sxx)).sqrt();
+        let (var_b, var_a) = self.sandwich(band, &line, floor);
+        let (se_b, se_a) = (var_b.sqrt(), var_a.sqrt());
         let hurst = -line.b / 2.0 - 1.0;
         let ln_sigma = 0.5 * (line.a + area.ln());
         let sigma_of = |a: f64| (area * a.exp()).sqrt();
-        let sector = |along_x: bool| {
-            let tan30 = 30f64.to_radians().tan();
-            let pts: Vec<f64> = self
-                .in_band(band)
-                .filter(|p| {
-                    let (a, b) = if along_x { (p.u, p.v) } else { (p.v, p.u) };
-                    b.abs() <= tan30 * a.abs()
-                })
-                .map(|p| self.corrected(p, &line, floor) - line.b * p.f.ln())
-                .collect();
-            let m = pts.iter().sum::<f64>() / pts.len().max(1) as f64;
-            (m, (var / pts.len().max(1) as f64).sqrt())
+        let m = self.residual_moments(&line, band, floor);
+        // Intercepts of bins near each axis with the global slope, and their standard errors.
+        let sector = |(sum, count): (f64, f64)| {
+            let count = count.max(1.0);
+            (line.a + sum / count, (var / count).sqrt())
         };
-        let ((ax, se_x), (ay, se_y)) = (sector(true), sector(false));
+        let ((ax, se_x), (ay, se_y)) = (sector(m.along_x), sector(m.along_y));
         let mut warnings = Vec::new();
         if let Some((rms, cut_per_m)) = found {
             warnings.push(FitWarning::NoiseFloor { rms, cut_per_m });
@@ -600,7 +862,7 @@ impl<'a> Spectrum<'a> {
         if !(hurst > 0.0 && hurst < 1.0) {
             warnings.push(FitWarning::NotFbm { hurst });
         }
-        if let Some(w) = self.curvature(&line, band, floor, var) {
+        if let Some(w) = m.curvature(band, var) {
             warnings.push(w);
         }
         let d_ln_sigma = 0.5 * (ax - ay);
@@ -615,7 +877,10 @@ impl<'a> Spectrum<'a> {
             hurst,
             sigma: ln_sigma.exp(),
             hurst_ci: [hurst - q * se_b / 2.0, hurst + q * se_b / 2.0],
-            sigma_ci: [(ln_sigma - q * se_a / 2.0).exp(), (ln_sigma + q * se_a / 2.0).exp()],
+            sigma_ci: [
+                (ln_sigma - q * se_a / 2.0).exp(),
+                (ln_sigma + q * se_a / 2.0).exp(),
+            ],
             band,
             points: line.n,
             r2: 1.0 - line.s2 * (n - 2.0) / line.syy,
@@ -623,32 +888,34 @@ impl<'a> Spectrum<'a> {
             sigma_x: sigma_of(ax),
             sigma_y: sigma_of(ay),
             warnings,
-            periodogram: self.pg.clone(),
+            periodogram: self.pg,
         }
     }
 
-    /// A curvature warning if a quadratic term in ln f is both significant and material.
-    fn curvature(&self, line: &Line, band: Band, floor: f64, var: f64) -> Option<FitWarning> {
-        let pts: Vec<(f64, f64)> = self
-            .in_band(band)
-            .map(|p| {
-                let x = p.f.ln();
-                (x, self.corrected(p, line, floor) - line.a - line.b * x)
-            })
-            .collect();
-        let q = |x: f64| (x - line.x_mean).powi(2);
-        let q_mean = pts.iter().map(|p| q(p.0)).sum::<f64>() / pts.len() as f64;
-        let (mut sqq, mut sqe) = (0.0, 0.0);
-        for &(x, e) in &pts {
-            let d = q(x) - q_mean;
-            sqq += d * d;
-            sqe += d * e;
+    /// One pass over the residuals e = ŷ − a − b·x: their sums in the sectors within 30° of
+    /// each axis, and the moments of the regression of e on (x − x̄)².
+    fn residual_moments(&self, line: &Line, band: Band, floor: f64) -> Moments {
+        let tan30 = 30f64.to_radians().tan();
+        let mut m = Moments::default();
+        for p in self.in_band(band) {
+            let e = self.corrected(p, line, floor) - line.a - line.b * p.x;
+            let q = &self.pg.points[p.index];
+            if q.v.abs() <= tan30 * q.u.abs() {
+                m.along_x.0 += e;
+                m.along_x.1 += 1.0;
+            }
+            if q.u.abs() <= tan30 * q.v.abs() {
+                m.along_y.0 += e;
+                m.along_y.1 += 1.0;
+            }
+            let d = (p.x - line.x_mean).powi(2);
+            m.n += 1.0;
+            m.sd += d;
+            m.sdd += d * d;
+            m.se += e;
+            m.sde += d * e;
         }
-        let c = sqe / sqq;
-        let t = c / (var / sqq).sqrt();
-        let span = (band.max_per_m / band.min_per_m).ln();
-        let delta_hurst = -c * span;
-        (t.abs() > 4.0 && delta_hurst.abs() > 0.05).then_some(FitWarning::Curvature { delta_hurst, t })
+        m
     }
 }
 
@@ -661,7 +928,11 @@ mod tests {
     fn dilogarithm_matches_known_values() {
         let pi2 = std::f64::consts::PI.powi(2);
         assert_relative_eq!(dilog(1.0), pi2 / 6.0, epsilon = 1e-14);
-        assert_relative_eq!(dilog(0.5), pi2 / 12.0 - 0.5 * 2f64.ln().powi(2), epsilon = 1e-14);
+        assert_relative_eq!(
+            dilog(0.5),
+            pi2 / 12.0 - 0.5 * 2f64.ln().powi(2),
+            epsilon = 1e-14
+        );
         assert_relative_eq!(dilog(0.0), 0.0);
     }
 
@@ -674,7 +945,9 @@ mod tests {
 
     #[test]
     fn plane_removal_leaves_nothing_of_a_plane() {
-        let z: Vec<f64> = (0..35).map(|k| 1.0 + 0.2 * (k % 7) as f64 - 0.1 * (k / 7) as f64).collect();
+        let z: Vec<f64> = (0..35)
+            .map(|k| 1.0 + 0.2 * (k % 7) as f64 - 0.1 * (k / 7) as f64)
+            .collect();
         let mut m = Heightmap::new(7, 5, (0.1, 0.1), (0.0, 0.0), z).unwrap();
         remove_plane(&mut m);
         assert!(m.samples().iter().all(|z| z.abs() < 1e-12));

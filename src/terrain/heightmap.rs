@@ -168,7 +168,12 @@ impl Heightmap {
 
     fn corners(&self, i: usize, j: usize) -> [f64; 4] {
         let k = j * self.nx + i;
-        [self.z[k], self.z[k + 1], self.z[k + self.nx], self.z[k + self.nx + 1]]
+        [
+            self.z[k],
+            self.z[k + 1],
+            self.z[k + self.nx],
+            self.z[k + self.nx + 1],
+        ]
     }
 }
 

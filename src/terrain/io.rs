@@ -152,7 +152,12 @@ struct AscHeader {
 }
 
 impl AscHeader {
-    fn set(&mut self, key: &str, value: &str, err: impl Fn(String) -> FormatError) -> Result<(), FormatError> {
+    fn set(
+        &mut self,
+        key: &str,
+        value: &str,
+        err: impl Fn(String) -> FormatError,
+    ) -> Result<(), FormatError> {
         let num = || -> Result<f64, FormatError> {
             value
                 .parse::<f64>()
@@ -186,9 +191,11 @@ impl AscHeader {
             "dy" | "ydim" => self.dy = Some(length()?),
             "nodata_value" => {
                 // NaN is a common NODATA marker: accept it as written.
-                self.nodata = Some(value.parse::<f64>().map_err(|_| {
-                    err(format!("has value `{value}`, expected a number"))
-                })?)
+                self.nodata = Some(
+                    value
+                        .parse::<f64>()
+                        .map_err(|_| err(format!("has value `{value}`, expected a number")))?,
+                )
             }
             _ => {
                 return Err(err(
@@ -236,7 +243,8 @@ pub fn read_asc(path: &Path) -> Result<Heightmap, FormatError> {
     if header.ncols.is_none() && lines.peek().is_none() {
         return Err(FormatError::Empty { path: p() });
     }
-    let required = "ncols, nrows, xllcorner|xllcenter, yllcorner|yllcenter and cellsize (or dx and dy)";
+    let required =
+        "ncols, nrows, xllcorner|xllcenter, yllcorner|yllcenter and cellsize (or dx and dy)";
     let missing = |key| FormatError::MissingKey {
         path: p(),
         key,
@@ -315,14 +323,21 @@ fn parse_rows<'a>(
     Ok(rows)
 }
 
-fn parse_height(path: &Path, line: usize, column: usize, token: &str, nodata: Option<f64>) -> Result<f64, FormatError> {
+fn parse_height(
+    path: &Path,
+    line: usize,
+    column: usize,
+    token: &str,
+    nodata: Option<f64>,
+) -> Result<f64, FormatError> {
     let v: f64 = token.parse().map_err(|_| FormatError::NotANumber {
         path: path.to_owned(),
         line,
         column,
         token: token.to_owned(),
     })?;
-    let is_nodata = v.is_nan() || nodata.is_some_and(|nd| nd == v);
+    // The marker is matched bit for bit: it is a sentinel, not a measurement.
+    let is_nodata = v.is_nan() || nodata.is_some_and(|nd| nd.to_bits() == v.to_bits());
     if is_nodata {
         return Ok(f64::NAN);
     }
@@ -338,7 +353,12 @@ fn parse_height(path: &Path, line: usize, column: usize, token: &str, nodata: Op
 }
 
 /// Builds the map from rows given north to south; refuses an all-NODATA grid.
-fn assemble(path: &Path, rows: Vec<Vec<f64>>, spacing: (f64, f64), origin: (f64, f64)) -> Result<Heightmap, FormatError> {
+fn assemble(
+    path: &Path,
+    rows: Vec<Vec<f64>>,
+    spacing: (f64, f64),
+    origin: (f64, f64),
+) -> Result<Heightmap, FormatError> {
     let grid = |source| FormatError::Grid {
         path: path.to_owned(),
         source,
@@ -370,7 +390,7 @@ fn write_asc_to(out: &mut dyn Write, map: &Heightmap) -> io::Result<()> {
     writeln!(out, "nrows {}", map.ny())?;
     writeln!(out, "xllcorner {}", x0 - dx / 2.0)?;
     writeln!(out, "yllcorner {}", y0 - dy / 2.0)?;
-    if dx == dy {
+    if dx.to_bits() == dy.to_bits() {
         writeln!(out, "cellsize {dx}")?;
     } else {
         writeln!(out, "dx {dx}")?;

@@ -19,7 +19,7 @@ mod heightmap;
 pub mod io;
 mod spectrum;
 
-pub use fbm::{FbmParams, GridSpec, generate};
+pub use fbm::{FbmParams, GridSpec, add_scan_defects, generate};
 pub use fill::{MAX_NODATA_FRACTION, fill_nodata};
 pub use fit::{FitOptions, FitReport, FitWarning, fit};
 pub use heightmap::Heightmap;
@@ -106,6 +106,18 @@ pub enum TerrainError {
         /// Which length.
         name: &'static str,
         /// The value given, m.
+        value: f64,
+    },
+    /// A noise level that is negative or not finite.
+    #[error("noise must be a finite RMS height >= 0 m, got {value}")]
+    Noise {
+        /// The value given, m.
+        value: f64,
+    },
+    /// A NODATA fraction outside [0, 1).
+    #[error("NODATA fraction must be in [0, 1), got {value}")]
+    NodataFraction {
+        /// The value given.
         value: f64,
     },
     /// Every sample is NODATA.

@@ -1,13 +1,13 @@
 //! Two-dimensional DFTs, taper windows and the periodogram of a height map (paper eq 8, per bin).
 //!
-//! The periodogram keeps one bin of each Hermitian pair (the half plane), drops DC and the
+//! The periodogram keeps one bin of each Hermitian pair (the half plane u ≥ 0), drops DC and the
 //! self-conjugate Nyquist bins (their power is χ²₁, not χ²₂, distributed), and reports the power
 //! per bin `|Z_lm|² / (nx·ny)²` of the windowed heights, so that it estimates σ²/(A |f|^(2H+2)).
 
 use std::sync::Arc;
 
 use rustfft::num_complex::Complex64;
-use rustfft::{Fft, FftPlannerScalar};
+use rustfft::{Fft, FftPlanner, FftPlannerScalar};
 
 use super::Heightmap;
 
@@ -22,10 +22,18 @@ pub(crate) fn signed_frequency(l: usize, n: usize, length: f64) -> f64 {
     k / length
 }
 
+/// How a transform may trade bit-reproducibility across CPUs for speed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Kernels {
+    /// rustfft's scalar kernels: the same bits on every machine. Synthesis uses these, since
+    /// terrains, and so every simulated outcome downstream, must not depend on the CPU.
+    Portable,
+    /// The SIMD kernels rustfft picks for this CPU (2–4× faster): the same bits on one machine
+    /// whatever the thread count, last-bit differences between CPUs. Analysis uses these.
+    Fastest,
+}
+
 /// Planned forward and inverse 2-D transforms for one grid shape.
-///
-/// Uses rustfft's scalar planner: SIMD kernels are chosen per CPU and would make terrains, and
-/// hence every result downstream, differ in the last bits between machines.
 pub(crate) struct Fft2 {
     nx: usize,
     ny: usize,
@@ -34,17 +42,29 @@ pub(crate) struct Fft2 {
 }
 
 impl Fft2 {
-    pub(crate) fn new(nx: usize, ny: usize) -> Self {
-        let mut planner = FftPlannerScalar::new();
+    pub(crate) fn new(nx: usize, ny: usize, kernels: Kernels) -> Self {
+        let plans = |n: usize| -> [Arc<dyn Fft<f64>>; 2] {
+            match kernels {
+                Kernels::Portable => {
+                    let mut p = FftPlannerScalar::new();
+                    [p.plan_fft_forward(n), p.plan_fft_inverse(n)]
+                }
+                Kernels::Fastest => {
+                    let mut p = FftPlanner::new();
+                    [p.plan_fft_forward(n), p.plan_fft_inverse(n)]
+                }
+            }
+        };
         Self {
             nx,
             ny,
-            row: [planner.plan_fft_forward(nx), planner.plan_fft_inverse(nx)],
-            col: [planner.plan_fft_forward(ny), planner.plan_fft_inverse(ny)],
+            row: plans(nx),
+            col: plans(ny),
         }
     }
 
     /// In-place unnormalised forward transform of row-major `nx × ny` data.
+    #[cfg(test)]
     pub(crate) fn forward(&self, data: &mut [Complex64]) {
         self.run(data, 0);
     }
@@ -52,6 +72,37 @@ impl Fft2 {
     /// In-place unnormalised inverse transform (divide by nx·ny to invert `forward`).
     pub(crate) fn inverse(&self, data: &mut [Complex64]) {
         self.run(data, 1);
+    }
+
+    /// Forward transform of real row-major data, returned for columns `l = 0 ..= nx/2` only
+    /// (the others are their conjugates), column-major: `out[l * ny + m]`.
+    ///
+    /// Two real rows ride in one complex transform (`a + ib`; their spectra separate by
+    /// conjugate symmetry) and only the half of the columns that is needed is transformed:
+    /// about half the work of a complex 2-D transform.
+    pub(crate) fn forward_real_half(&self, data: &[f64]) -> Vec<Complex64> {
+        let (nx, ny) = (self.nx, self.ny);
+        assert_eq!(data.len(), nx * ny);
+        let cols = nx / 2 + 1;
+        let mut out = vec![Complex64::new(0.0, 0.0); cols * ny];
+        let mut pair = vec![Complex64::new(0.0, 0.0); nx];
+        for j in (0..ny).step_by(2) {
+            let second = j + 1 < ny;
+            for (i, c) in pair.iter_mut().enumerate() {
+                let b = if second { data[(j + 1) * nx + i] } else { 0.0 };
+                *c = Complex64::new(data[j * nx + i], b);
+            }
+            self.row[0].process(&mut pair);
+            for l in 0..cols {
+                let (p, q) = (pair[l], pair[(nx - l) % nx].conj());
+                out[l * ny + j] = (p + q) * 0.5;
+                if second {
+                    out[l * ny + j + 1] = (p - q) * Complex64::new(0.0, -0.5);
+                }
+            }
+        }
+        self.col[0].process(&mut out);
+        out
     }
 
     fn run(&self, data: &mut [Complex64], dir: usize) {
@@ -152,28 +203,29 @@ impl Periodogram {
         let (nx, ny) = (map.nx(), map.ny());
         let (lx, ly) = map.size();
         let (wx, wy) = (window.taper(nx), window.taper(ny));
-        let mut buf: Vec<Complex64> = map
+        let tapered: Vec<f64> = map
             .samples()
             .iter()
             .enumerate()
-            .map(|(k, &z)| Complex64::new(z * wx[k % nx] * wy[k / nx], 0.0))
+            .map(|(k, &z)| z * wx[k % nx] * wy[k / nx])
             .collect();
-        Fft2::new(nx, ny).forward(&mut buf);
+        let half = Fft2::new(nx, ny, Kernels::Fastest).forward_real_half(&tapered);
         let norm = 1.0 / ((nx * ny) as f64).powi(2);
         let mut points = Vec::with_capacity(nx * ny / 2);
-        for m in 0..ny {
-            for l in 0..nx {
-                let (lc, mc) = ((nx - l) % nx, (ny - m) % ny);
+        for l in 0..=nx / 2 {
+            let u = signed_frequency(l, nx, lx);
+            for m in 0..ny {
                 // Keep one bin of each conjugate pair; drop DC and self-conjugate bins.
-                if (m, l) >= (mc, lc) {
+                let (lc, mc) = ((nx - l) % nx, (ny - m) % ny);
+                if (l, m) >= (lc, mc) {
                     continue;
                 }
-                let (u, v) = (signed_frequency(l, nx, lx), signed_frequency(m, ny, ly));
+                let v = signed_frequency(m, ny, ly);
                 points.push(PsdPoint {
                     u,
                     v,
-                    f: u.hypot(v),
-                    power: buf[m * nx + l].norm_sqr() * norm,
+                    f: (u * u + v * v).sqrt(), // not hypot: no overflow here, and 5× faster
+                    power: half[l * ny + m].norm_sqr() * norm,
                 });
             }
         }
@@ -211,7 +263,13 @@ impl Periodogram {
             e.1 += 1;
         }
         bins.into_iter()
-            .map(|(k, (sum, n))| (fmin * 10f64.powf((k as f64 + 0.5) * width), sum / n as f64, n))
+            .map(|(k, (sum, n))| {
+                (
+                    fmin * 10f64.powf((k as f64 + 0.5) * width),
+                    sum / n as f64,
+                    n,
+                )
+            })
             .collect()
     }
 }
@@ -222,13 +280,33 @@ mod tests {
     use approx::assert_relative_eq;
 
     #[test]
+    fn real_half_transform_matches_the_complex_one() {
+        for (nx, ny) in [(8, 6), (7, 5), (6, 9)] {
+            let data: Vec<f64> = (0..nx * ny)
+                .map(|k| (k as f64 * 0.61).cos() + 0.1 * k as f64)
+                .collect();
+            let f = Fft2::new(nx, ny, Kernels::Portable);
+            let mut full: Vec<Complex64> = data.iter().map(|&v| Complex64::new(v, 0.0)).collect();
+            f.forward(&mut full);
+            let half = f.forward_real_half(&data);
+            for l in 0..=nx / 2 {
+                for m in 0..ny {
+                    let (a, b) = (full[m * nx + l], half[l * ny + m]);
+                    assert_relative_eq!(a.re, b.re, epsilon = 1e-10);
+                    assert_relative_eq!(a.im, b.im, epsilon = 1e-10);
+                }
+            }
+        }
+    }
+
+    #[test]
     fn forward_then_inverse_is_identity_for_odd_and_even_sizes() {
         for (nx, ny) in [(8, 6), (7, 5), (12, 9)] {
             let data: Vec<Complex64> = (0..nx * ny)
                 .map(|k| Complex64::new((k as f64 * 0.37).sin(), 0.0))
                 .collect();
             let mut buf = data.clone();
-            let f = Fft2::new(nx, ny);
+            let f = Fft2::new(nx, ny, Kernels::Portable);
             f.forward(&mut buf);
             f.inverse(&mut buf);
             for (a, b) in data.iter().zip(&buf) {
@@ -242,7 +320,9 @@ mod tests {
         // Σ over all bins of |Z|²/N² equals the mean square; the half plane holds half of the
         // non-self-conjugate power, so twice its sum plus the dropped bins must give it back.
         let (nx, ny) = (9, 7); // odd: no Nyquist bins, only DC is self-conjugate
-        let z: Vec<f64> = (0..nx * ny).map(|k| ((k * 7919) % 13) as f64 - 6.0).collect();
+        let z: Vec<f64> = (0..nx * ny)
+            .map(|k| ((k * 7919) % 13) as f64 - 6.0)
+            .collect();
         let mean = z.iter().sum::<f64>() / z.len() as f64;
         let z: Vec<f64> = z.iter().map(|v| v - mean).collect();
         let ms = z.iter().map(|v| v * v).sum::<f64>() / z.len() as f64;
@@ -257,9 +337,17 @@ mod tests {
     fn hann_taper_is_power_normalised_and_its_taps_match_its_transform() {
         let n = 64;
         let w = Window::Hann.taper(n);
-        assert_relative_eq!(w.iter().map(|v| v * v).sum::<f64>() / n as f64, 1.0, epsilon = 1e-12);
+        assert_relative_eq!(
+            w.iter().map(|v| v * v).sum::<f64>() / n as f64,
+            1.0,
+            epsilon = 1e-12
+        );
         let taps = Window::Hann.taps();
-        assert_relative_eq!(taps.iter().map(|t| t.1 * t.1).sum::<f64>(), 1.0, epsilon = 1e-12);
+        assert_relative_eq!(
+            taps.iter().map(|t| t.1 * t.1).sum::<f64>(),
+            1.0,
+            epsilon = 1e-12
+        );
         // DFT of the taper / n at lags 0 and 1, rescaled as the taps are.
         let dft = |k: f64| {
             w.iter()
