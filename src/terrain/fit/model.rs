@@ -1,420 +1,13 @@
-//! Identification of (H, σ) from a height map: paper §3.3, eq 7, done as a metrologist would.
-//!
-//! 1. NODATA is filled harmonically ([`fill_nodata`]) and a least-squares plane removed.
-//! 2. The periodogram of the tapered heights is taken per bin (one bin of each conjugate pair).
-//! 3. Within a band — automatic, or given — `ln Ŝ + γ` is regressed on `ln |f|` over the raw
-//!    periodogram points. Each point is exponentially distributed about its mean, so
-//!    `E ln Ŝ = ln S − γ` (Euler's γ) and the regression is unbiased after adding γ; equal-weight
-//!    log bins would instead let the few points of a flat roll-off steer the slope.
-//! 4. The taper's leakage (exact for a periodic field: a 3 × 3 convolution of the spectrum), the
-//!    smoothing of filled samples and any white floor are divided out of each point's expected
-//!    power with the current fit, iterated to convergence.
-//! 5. Intervals use the residual variance, inflated by the correlation that the taper induces
-//!    between neighbouring bins: for bins of squared coherence r, cov(ln Ŝ₁, ln Ŝ₂) = Li₂(r).
-//!
-//! The automatic band starts three bins above DC (the plane removal and taper disturb the
-//! lowest ones) and ends at the inscribed Nyquist circle, or, when the spectrum flattens into a
-//! white noise or quantisation floor, where the fitted law falls to ten times that floor.
+//! The periodogram prepared for regression, and the regression itself: the corrected
+//! ordinates, the iterated fit, the automatic band, the interval covariance and the report.
 
-use std::fmt;
-use std::ops::Add;
-
-use super::spectrum::{Periodogram, PsdPoint, Window};
-use super::{Band, Heightmap, TerrainError, fill_nodata};
-
-/// Euler–Mascheroni constant: the mean of −ln of a unit exponential variable.
-const EULER_GAMMA: f64 = 0.577_215_664_901_532_9;
-/// Fewest periodogram points a fit accepts.
-const MIN_POINTS: usize = 20;
-/// The automatic band starts this many bins above DC.
-const LOW_BINS: f64 = 3.0;
-/// Leakage is corrected below this many bins from DC; above it, it is under 10⁻⁴ of the power.
-const LEAKAGE_BINS: f64 = 60.0;
-
-/// How to fit.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FitOptions {
-    /// Frequency band, cycles/m; `None` selects it automatically (default).
-    pub band: Option<Band>,
-    /// Taper (default [`Window::Hann`]).
-    pub window: Window,
-}
-
-impl Default for FitOptions {
-    fn default() -> Self {
-        Self {
-            band: None,
-            window: Window::Hann,
-        }
-    }
-}
-
-/// Something the user should know about a fit.
-#[derive(Debug, Clone, PartialEq)]
-pub enum FitWarning {
-    /// The fitted H is outside (0, 1): the scan is not fBm in this band.
-    NotFbm {
-        /// The fitted H.
-        hurst: f64,
-    },
-    /// The log-log spectrum curves: one power law does not describe it.
-    Curvature {
-        /// Change of the local H from the low to the high end of the band.
-        delta_hurst: f64,
-        /// The curvature's t statistic.
-        t: f64,
-    },
-    /// σ differs between x and y by more than sampling error.
-    Anisotropic {
-        /// σ from bins within 30° of the x axis.
-        sigma_x: f64,
-        /// σ from bins within 30° of the y axis.
-        sigma_y: f64,
-    },
-    /// A white floor (sensor noise, quantisation) was found and the band ends below it.
-    NoiseFloor {
-        /// RMS height of the white floor, m.
-        rms: f64,
-        /// Where the band was cut, cycles/m.
-        cut_per_m: f64,
-    },
-}
-
-impl fmt::Display for FitWarning {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match *self {
-            FitWarning::NotFbm { hurst } => write!(
-                f,
-                "fitted H = {hurst:.3} is outside (0, 1): this scan is not fBm in the fitted band"
-            ),
-            FitWarning::Curvature { delta_hurst, t } => write!(
-                f,
-                "the spectrum curves (local H changes by {delta_hurst:+.2} across the band, t = {t:.1}): \
-                 one power law does not describe it; consider --band"
-            ),
-            FitWarning::Anisotropic { sigma_x, sigma_y } => write!(
-                f,
-                "the scan is anisotropic: sigma along x = {sigma_x:.3e}, along y = {sigma_y:.3e}"
-            ),
-            FitWarning::NoiseFloor { rms, cut_per_m } => write!(
-                f,
-                "a white noise floor of {:.2} mm RMS was found; the band stops at {cut_per_m:.1} cycles/m",
-                rms * 1e3
-            ),
-        }
-    }
-}
-
-/// The result of a fit.
-#[derive(Debug, Clone)]
-pub struct FitReport {
-    /// Hurst exponent H (reported even when outside (0, 1); see `warnings`).
-    pub hurst: f64,
-    /// σ in the convention of `DESIGN.md`.
-    pub sigma: f64,
-    /// 95% confidence interval of H.
-    pub hurst_ci: [f64; 2],
-    /// 95% confidence interval of σ.
-    pub sigma_ci: [f64; 2],
-    /// The band fitted, cycles/m.
-    pub band: Band,
-    /// Periodogram points in the band.
-    pub points: usize,
-    /// Coefficient of determination of the log-log regression.
-    pub r2: f64,
-    /// NODATA samples filled before the fit.
-    pub nodata: usize,
-    /// σ from bins near the x axis (with the global H).
-    pub sigma_x: f64,
-    /// σ from bins near the y axis (with the global H).
-    pub sigma_y: f64,
-    /// Warnings, empty when the scan looks like isotropic fBm.
-    pub warnings: Vec<FitWarning>,
-    /// The periodogram the fit used (for figures).
-    pub periodogram: Periodogram,
-}
-
-impl FitReport {
-    /// The fitted power law: expected power per bin at `f` cycles/m, m².
-    pub fn model_power(&self, f: f64) -> f64 {
-        let (lx, ly) = self.periodogram.size;
-        self.sigma * self.sigma / (lx * ly * f.powf(2.0 * self.hurst + 2.0))
-    }
-}
-
-/// Fits H and σ to `map`; NaN samples are NODATA.
-pub fn fit(map: &Heightmap, options: &FitOptions) -> Result<FitReport, TerrainError> {
-    let fill_floor = fill_floor(map);
-    let mut map = map.clone();
-    let nodata = fill_nodata(&mut map)?;
-    if let Some(k) = map.samples().iter().position(|z| !z.is_finite()) {
-        return Err(TerrainError::NonFinite {
-            i: k % map.nx(),
-            j: k / map.nx(),
-            value: map.samples()[k],
-        });
-    }
-    remove_plane(&mut map);
-    let pg = Periodogram::new(&map, options.window);
-    let nyquist = pg.nyquist();
-    let spectrum = Spectrum::new(pg, nodata as f64 / map.samples().len() as f64, fill_floor);
-    let BandChoice { band, floor, found } = match options.band {
-        Some(b) => BandChoice::whole(
-            Band::new(b.min_per_m, b.max_per_m.min(nyquist))?,
-            fill_floor,
-        ),
-        None => spectrum.auto_band()?,
-    };
-    let line = spectrum.fit_line(band, floor)?;
-    Ok(spectrum.into_report(line, band, floor, found, nodata))
-}
-
-/// The white floor that harmonic filling adds, m² per bin: with a fraction q of samples filled,
-/// the error (1_M − q)·Lz of the fill is a white mask times Lz (see `fill_transfer`), whose
-/// power per bin is q(1 − q)·E[(Lz)²]/(nx·ny); E[(Lz)²] is measured where a sample and its four
-/// neighbours are all present.
-fn fill_floor(map: &Heightmap) -> f64 {
-    let (nx, ny) = (map.nx(), map.ny());
-    let z = map.samples();
-    let missing = z.iter().filter(|v| v.is_nan()).count();
-    if missing == 0 {
-        return 0.0;
-    }
-    let (mut sum, mut n) = (0.0, 0usize);
-    for j in 1..ny.saturating_sub(1) {
-        for i in 1..nx - 1 {
-            let k = j * nx + i;
-            let lz = z[k] - 0.25 * (z[k - 1] + z[k + 1] + z[k - nx] + z[k + nx]);
-            if lz.is_finite() {
-                sum += lz * lz;
-                n += 1;
-            }
-        }
-    }
-    let q = missing as f64 / z.len() as f64;
-    if n == 0 {
-        0.0
-    } else {
-        q * (1.0 - q) * sum / n as f64 / z.len() as f64
-    }
-}
-
-/// Subtracts the least-squares plane z = c₀ + c₁x + c₂y.
-fn remove_plane(map: &mut Heightmap) {
-    let (nx, ny) = (map.nx(), map.ny());
-    // On a regular grid the centred coordinates are orthogonal, so the normal equations decouple.
-    let (xc, yc) = ((nx as f64 - 1.0) / 2.0, (ny as f64 - 1.0) / 2.0);
-    let (mut s0, mut sx, mut sy, mut sxx, mut syy) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    for (k, &z) in map.samples().iter().enumerate() {
-        let (x, y) = ((k % nx) as f64 - xc, (k / nx) as f64 - yc);
-        s0 += z;
-        sx += z * x;
-        sy += z * y;
-        sxx += x * x;
-        syy += y * y;
-    }
-    let (c0, c1, c2) = (s0 / (nx * ny) as f64, sx / sxx, sy / syy);
-    for (k, z) in map.samples_mut().iter_mut().enumerate() {
-        let (x, y) = ((k % nx) as f64 - xc, (k / nx) as f64 - yc);
-        *z -= c0 + c1 * x + c2 * y;
-    }
-}
-
-/// A straight line y = a + b x fitted by least squares, with what its intervals need.
-#[derive(Debug, Clone, Copy)]
-struct Line {
-    a: f64,
-    b: f64,
-    /// Residual variance.
-    s2: f64,
-    n: usize,
-    x_mean: f64,
-    sxx: f64,
-    /// Total sum of squares of y about its mean.
-    syy: f64,
-}
-
-/// Running sums for a least-squares line.
-#[derive(Debug, Clone, Copy, Default)]
-struct Sums {
-    n: usize,
-    sx: f64,
-    sy: f64,
-    sxx: f64,
-    sxy: f64,
-    syy: f64,
-}
-
-impl Sums {
-    fn add(&mut self, x: f64, y: f64) {
-        self.n += 1;
-        self.sx += x;
-        self.sy += y;
-        self.sxx += x * x;
-        self.sxy += x * y;
-        self.syy += y * y;
-    }
-}
-
-impl Line {
-    fn fit(xy: impl Iterator<Item = (f64, f64)>) -> Option<Self> {
-        let mut s = Sums::default();
-        xy.for_each(|(x, y)| s.add(x, y));
-        Self::from_sums(&s)
-    }
-
-    fn from_sums(s: &Sums) -> Option<Self> {
-        if s.n < 3 {
-            return None;
-        }
-        let n = s.n as f64;
-        let (xm, ym) = (s.sx / n, s.sy / n);
-        let sxx = s.sxx - n * xm * xm;
-        let sxy = s.sxy - n * xm * ym;
-        let syy = s.syy - n * ym * ym;
-        if sxx <= 0.0 {
-            return None;
-        }
-        let b = sxy / sxx;
-        let sse = (syy - b * sxy).max(0.0);
-        Some(Self {
-            a: ym - b * xm,
-            b,
-            s2: sse / (n - 2.0),
-            n: s.n,
-            x_mean: xm,
-            sxx,
-            syy,
-        })
-    }
-}
-
-/// Fits `ln P̄ = ln(e^a f^−β + base + N)` to binned means (x = ln f, y = ln P̄, n points), weighted by
-/// n / inflation, by damped Gauss–Newton from the floor-free line. Returns ((a, β), N, the drop
-/// in weighted squared error that the floor buys), or `None` if there is nothing to fit.
-fn floor_fit(
-    bins: &[(f64, f64, f64)],
-    inflation: f64,
-    base: f64,
-) -> Option<((f64, f64), f64, f64)> {
-    if bins.len() < 4 {
-        return None;
-    }
-    let w = |n: f64| n / inflation;
-    let chi2 = |a: f64, beta: f64, floor: f64| -> f64 {
-        bins.iter()
-            .map(|&(x, y, n)| w(n) * (y - (a - beta * x).exp().add(base + floor).ln()).powi(2))
-            .sum()
-    };
-    // Floor-free weighted line.
-    let (mut sw, mut sx, mut sy, mut sxx, mut sxy) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    for &(x, y, n) in bins {
-        let k = w(n);
-        sw += k;
-        sx += k * x;
-        sy += k * y;
-        sxx += k * x * x;
-        sxy += k * x * y;
-    }
-    let slope = (sw * sxy - sx * sy) / (sw * sxx - sx * sx);
-    let (mut a, mut beta) = ((sy - slope * sx) / sw, -slope);
-    let chi0 = chi2(a, beta, 0.0);
-    let last = bins.last()?;
-    let mut eta = (0.1 * last.1.exp()).ln(); // start with a floor at 10% of the top bin
-    let mut best = chi2(a, beta, eta.exp());
-    let mut damping = 1e-3;
-    for _ in 0..200 {
-        // Normal equations J'WJ δ = J'W r for (a, β, η).
-        let mut jtj = [[0.0; 3]; 3];
-        let mut jtr = [0.0; 3];
-        for &(x, y, n) in bins {
-            let s = (a - beta * x).exp();
-            let mu = s + base + eta.exp();
-            let r = y - mu.ln();
-            let j = [s / mu, -s * x / mu, eta.exp() / mu];
-            for p in 0..3 {
-                jtr[p] += w(n) * j[p] * r;
-                for q in 0..3 {
-                    jtj[p][q] += w(n) * j[p] * j[q];
-                }
-            }
-        }
-        for (p, row) in jtj.iter_mut().enumerate() {
-            row[p] *= 1.0 + damping;
-        }
-        let Some(d) = solve3(jtj, jtr) else { break };
-        let (na, nb, ne) = (a + d[0], beta + d[1], (eta + d[2]).clamp(-800.0, 50.0));
-        let c = chi2(na, nb, ne.exp());
-        if c < best {
-            let done = best - c < 1e-10 * best.max(1e-300);
-            (a, beta, eta, best) = (na, nb, ne, c);
-            damping = (damping * 0.3).max(1e-9);
-            if done {
-                break;
-            }
-        } else {
-            damping *= 10.0;
-            if damping > 1e9 {
-                break;
-            }
-        }
-    }
-    Some(((a, beta), eta.exp(), chi0 - best))
-}
-
-/// Solves a 3 × 3 linear system by Cramer's rule; `None` if singular.
-fn solve3(m: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
-    let det = |m: &[[f64; 3]; 3]| {
-        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
-            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
-    };
-    let d = det(&m);
-    if !d.is_normal() {
-        return None;
-    }
-    let mut out = [0.0; 3];
-    for (c, o) in out.iter_mut().enumerate() {
-        let mut mc = m;
-        for r in 0..3 {
-            mc[r][c] = b[r];
-        }
-        *o = det(&mc) / d;
-    }
-    Some(out)
-}
-
-/// Dilogarithm Li₂(x) for 0 ≤ x ≤ 1.
-fn dilog(x: f64) -> f64 {
-    const ZETA2: f64 = std::f64::consts::PI * std::f64::consts::PI / 6.0;
-    if x >= 1.0 {
-        return ZETA2;
-    }
-    if x > 0.5 {
-        // Euler's reflection keeps the series argument ≤ ½.
-        return ZETA2 - x.ln() * (1.0 - x).ln() - dilog(1.0 - x);
-    }
-    let (mut term, mut sum, mut k) = (x, 0.0, 1.0);
-    while term > 1e-17 {
-        sum += term / (k * k);
-        term *= x;
-        k += 1.0;
-    }
-    sum
-}
-
-/// Two-sided 95% quantile of Student's t with `dof` degrees of freedom (Cornish–Fisher
-/// expansion to third order; within 10⁻³ of the exact value for dof ≥ 5).
-fn t975(dof: f64) -> f64 {
-    let z = 1.959_963_984_540_054_f64;
-    let d = dof.max(3.0);
-    z + (z.powi(3) + z) / (4.0 * d)
-        + (5.0 * z.powi(5) + 16.0 * z.powi(3) + 3.0 * z) / (96.0 * d * d)
-        + (3.0 * z.powi(7) + 19.0 * z.powi(5) + 17.0 * z.powi(3) - 15.0 * z) / (384.0 * d.powi(3))
-}
+use super::stats::{Line, Sums, dilog, floor_fit, t975};
+use super::{EULER_GAMMA, FitReport, FitWarning, LEAKAGE_BINS, LOW_BINS, MIN_POINTS};
+use crate::terrain::spectrum::{Periodogram, PsdPoint};
+use crate::terrain::{Band, TerrainError};
 
 /// The periodogram prepared for regression: log-coordinates and the taper's properties.
-struct Spectrum {
+pub(super) struct Spectrum {
     pg: Periodogram,
     /// 2-D leakage kernel: (Δu, Δv, weight), weights summing to one.
     kernel: Vec<(f64, f64, f64)>,
@@ -429,16 +22,16 @@ struct Spectrum {
 }
 
 /// The band to fit and the white floor to correct for.
-struct BandChoice {
-    band: Band,
+pub(super) struct BandChoice {
+    pub(super) band: Band,
     /// White floor, m² per bin (fill and noise).
-    floor: f64,
+    pub(super) floor: f64,
     /// A noise floor found in the data: (RMS height m, where the band was cut cycles/m).
-    found: Option<(f64, f64)>,
+    pub(super) found: Option<(f64, f64)>,
 }
 
 impl BandChoice {
-    fn whole(band: Band, floor: f64) -> Self {
+    pub(super) fn whole(band: Band, floor: f64) -> Self {
         Self {
             band,
             floor,
@@ -562,7 +155,7 @@ struct Pt {
 }
 
 impl Spectrum {
-    fn new(pg: Periodogram, filled: f64, fill_floor: f64) -> Self {
+    pub(super) fn new(pg: Periodogram, filled: f64, fill_floor: f64) -> Self {
         let taps = pg.window.taps();
         let (du, dv) = pg.spacing();
         let mut kernel = Vec::new();
@@ -696,7 +289,7 @@ impl Spectrum {
     /// leakage and a white floor of `floor` m² per bin: E Ŝ = fill·leakage·S + floor, so each
     /// point's log-offset is divided out with the current fit, iterated to convergence. Points
     /// that need no model-dependent correction enter once, as fixed sums.
-    fn fit_line(&self, band: Band, floor: f64) -> Result<Line, TerrainError> {
+    pub(super) fn fit_line(&self, band: Band, floor: f64) -> Result<Line, TerrainError> {
         let pts: Vec<&Pt> = self.in_band(band).collect();
         if pts.len() < MIN_POINTS {
             return Err(TerrainError::TooFewPoints {
@@ -784,7 +377,7 @@ impl Spectrum {
     /// `C f^−β + N` than by `C f^−β` (a likelihood-ratio test at p = 0.001 on the binned means),
     /// the band stops where the law falls to ten times the floor `N`, and `N` is returned so
     /// the fit can correct the bins just below the cut.
-    fn auto_band(&self) -> Result<BandChoice, TerrainError> {
+    pub(super) fn auto_band(&self) -> Result<BandChoice, TerrainError> {
         let (du, dv) = self.pg.spacing();
         let nyq = self.pg.nyquist();
         let fmin = LOW_BINS * du.max(dv);
@@ -830,7 +423,7 @@ impl Spectrum {
     }
 
     /// Converts the regression into the user's figures, intervals and warnings.
-    fn into_report(
+    pub(super) fn into_report(
         self,
         line: Line,
         band: Band,
@@ -916,40 +509,5 @@ impl Spectrum {
             m.sde += d * e;
         }
         m
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use approx::assert_relative_eq;
-
-    #[test]
-    fn dilogarithm_matches_known_values() {
-        let pi2 = std::f64::consts::PI.powi(2);
-        assert_relative_eq!(dilog(1.0), pi2 / 6.0, epsilon = 1e-14);
-        assert_relative_eq!(
-            dilog(0.5),
-            pi2 / 12.0 - 0.5 * 2f64.ln().powi(2),
-            epsilon = 1e-14
-        );
-        assert_relative_eq!(dilog(0.0), 0.0);
-    }
-
-    #[test]
-    fn t_quantile_matches_tables() {
-        assert_relative_eq!(t975(10.0), 2.228, epsilon = 2e-3);
-        assert_relative_eq!(t975(30.0), 2.042, epsilon = 1e-3);
-        assert_relative_eq!(t975(1e9), 1.960, epsilon = 1e-3);
-    }
-
-    #[test]
-    fn plane_removal_leaves_nothing_of_a_plane() {
-        let z: Vec<f64> = (0..35)
-            .map(|k| 1.0 + 0.2 * (k % 7) as f64 - 0.1 * (k / 7) as f64)
-            .collect();
-        let mut m = Heightmap::new(7, 5, (0.1, 0.1), (0.0, 0.0), z).unwrap();
-        remove_plane(&mut m);
-        assert!(m.samples().iter().all(|z| z.abs() < 1e-12));
     }
 }
