@@ -11,4 +11,5 @@
 pub mod cli;
 mod fsutil;
 pub mod plot;
+pub mod rover;
 pub mod terrain;

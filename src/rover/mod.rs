@@ -1,0 +1,14 @@
+//! The rover: design variables, parameters and presets (paper §5.2, Table 2), and the
+//! tyre–terrain force law (§4.1, eqs 12–19).
+//!
+//! The multibody dynamics (eq 23), the wheel and body contact geometry (eqs 9–11, 20–22) and the
+//! trial protocol are not built yet.
+
+mod params;
+mod tyre;
+
+pub use params::{
+    Design, Joint, KEYS, MassLaw, Preset, RoverError, RoverParams, TABLE2_D60, TABLE2_D90, TyreLaw,
+    WheelModel, set,
+};
+pub use tyre::{Slip, TyreParams, section_forces};

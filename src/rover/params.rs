@@ -1,0 +1,543 @@
+//! The design variables and the rest of the rover's parameters (paper §5.2, Table 2).
+//!
+//! [`Design`] holds what the optimiser varies; [`RoverParams`] everything else. How the wheel's
+//! mass and tyre parameters follow from the design is explicit ([`WheelModel`]): the paper
+//! measured two wheels, and between them the model interpolates.
+
+use super::tyre::TyreParams;
+
+/// The body joint between the front and rear halves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Joint {
+    /// The halves roll freely about the longitudinal axis through the centre link.
+    Free,
+    /// The halves are one rigid body.
+    Fixed,
+}
+
+/// The design variables.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Design {
+    /// Wheel diameter D, m (0.02 ..= 0.5). Paper: 0.09 or 0.06.
+    pub wheel_diameter: f64,
+    /// Wheel width, m (0.005 ..= 0.3). Paper: 0.055 or 0.025.
+    pub wheel_width: f64,
+    /// Height of the gear units' bottom above the wheel axis, m (0 ..= 0.2), so that the road
+    /// clearance is D/2 + this. Paper: 0.015.
+    pub gear_offset: f64,
+    /// Radial wheel stiffness K_v: the whole wheel's stiffness on flat ground, N/m
+    /// (100 ..= 1e6). Paper: 3000 (D 90 mm), 5000 (D 60 mm).
+    pub radial_stiffness: f64,
+    /// Body joint.
+    pub joint: Joint,
+}
+
+impl Design {
+    /// Road clearance: ground to the gear units' bottom on flat ground, m.
+    pub fn clearance(&self) -> f64 {
+        self.wheel_diameter / 2.0 + self.gear_offset
+    }
+}
+
+/// How a wheel's mass follows from its size.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum MassLaw {
+    /// m = ρ_A · D · w. Table 2's two wheels fit ρ_A ≈ 20 kg/m² (0.03 kg at 60 × 25 mm, 0.10 kg
+    /// at 90 × 55 mm).
+    Areal {
+        /// ρ_A, kg/m² (> 0).
+        kg_per_m2: f64,
+    },
+    /// A fixed mass, kg (> 0): the presets use Table 2's values exactly.
+    Fixed {
+        /// The mass, kg.
+        kg: f64,
+    },
+}
+
+/// How the tyre parameters follow from the wheel diameter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TyreLaw {
+    /// The same parameters whatever the size.
+    Fixed(TyreParams),
+    /// Table 2's two measured wheels (D 60 and 90 mm), interpolated linearly in D between them
+    /// and held at the nearer wheel's values outside. The paper gives no scaling law, and its
+    /// two wheels differ in rubber and tread as much as in size (μ 0.6 vs 0.9), so nothing
+    /// beyond the measured range is claimed.
+    Table2,
+}
+
+/// The wheel model: mass, tyre and inertia as functions of the design.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WheelModel {
+    /// Mass law.
+    pub mass: MassLaw,
+    /// Tyre law.
+    pub tyre: TyreLaw,
+}
+
+/// The tyre of the paper's D = 60 mm wheel (Table 2 (b)).
+pub const TABLE2_D60: TyreParams = TyreParams {
+    longitudinal_stiffness: 150.0,
+    lateral_stiffness: 500.0,
+    mu_x: 0.6,
+    mu_y: 0.8,
+};
+
+/// The tyre of the paper's D = 90 mm wheel (Table 2 (b)).
+pub const TABLE2_D90: TyreParams = TyreParams {
+    longitudinal_stiffness: 50.0,
+    lateral_stiffness: 500.0,
+    mu_x: 0.9,
+    mu_y: 1.2,
+};
+
+impl WheelModel {
+    /// Wheel mass, kg.
+    pub fn mass(&self, d: &Design) -> f64 {
+        match self.mass {
+            MassLaw::Areal { kg_per_m2 } => kg_per_m2 * d.wheel_diameter * d.wheel_width,
+            MassLaw::Fixed { kg } => kg,
+        }
+    }
+
+    /// Spin inertia of the wheel about its axle, kg·m²: a solid cylinder, m R²/2.
+    pub fn spin_inertia(&self, d: &Design) -> f64 {
+        0.5 * self.mass(d) * (d.wheel_diameter / 2.0).powi(2)
+    }
+
+    /// Tyre parameters for the design's wheel.
+    pub fn tyre(&self, d: &Design) -> TyreParams {
+        match self.tyre {
+            TyreLaw::Fixed(t) => t,
+            TyreLaw::Table2 => {
+                let t = ((d.wheel_diameter - 0.06) / 0.03).clamp(0.0, 1.0);
+                let mix = |a: f64, b: f64| a + (b - a) * t;
+                TyreParams {
+                    longitudinal_stiffness: mix(
+                        TABLE2_D60.longitudinal_stiffness,
+                        TABLE2_D90.longitudinal_stiffness,
+                    ),
+                    lateral_stiffness: mix(
+                        TABLE2_D60.lateral_stiffness,
+                        TABLE2_D90.lateral_stiffness,
+                    ),
+                    mu_x: mix(TABLE2_D60.mu_x, TABLE2_D90.mu_x),
+                    mu_y: mix(TABLE2_D60.mu_y, TABLE2_D90.mu_y),
+                }
+            }
+        }
+    }
+}
+
+/// Everything about the rover that is not a design variable.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RoverParams {
+    /// Mass of each body half, kg (> 0). Table 2: 1.8.
+    pub half_mass: f64,
+    /// Mass of the centre joint and link, kg (> 0). Table 2: 0.23.
+    pub link_mass: f64,
+    /// Body length along the course (both halves), m (> 0). Paper: about 0.25.
+    pub body_length: f64,
+    /// Body width, m (> 0). Paper: about 0.25.
+    pub body_width: f64,
+    /// Body height, m (> 0); sets the halves' inertia. Default 0.06 (Figures 10–12).
+    pub body_height: f64,
+    /// Distance between front and rear axles, m (> 0). Default 0.20 (Figures 10–12).
+    pub wheelbase: f64,
+    /// Distance between left and right wheel mid-planes, m (> 0). Default 0.25.
+    pub track: f64,
+    /// Length along the course of each gear unit, the part that hits the ground, m (> 0).
+    /// Default 0.04.
+    pub gear_unit_length: f64,
+    /// Wheel model.
+    pub wheel: WheelModel,
+    /// Radial wheel damping D_v, N·s/m (≥ 0). Table 2: 200.
+    pub radial_damping: f64,
+    /// Motor gain K_p on the motor side, N·m·s/rad (> 0). Table 2: 0.002.
+    pub motor_gain: f64,
+    /// Gear ratio G (≥ 1): the wheel-side gain is K_p G². Default 16 (`DESIGN.md`: a general
+    /// engine needed about 0.5 N·m·s/rad at the wheel to hold ω_d on rough ground).
+    pub gear_ratio: f64,
+    /// Stall torque at the wheel, N·m (> 0). Default 0.5.
+    pub stall_torque: f64,
+    /// Rotor inertia on the motor side, kg·m² (≥ 0): reflected to the wheel as J G². Default
+    /// 1e-6.
+    pub rotor_inertia: f64,
+    /// Desired wheel speed ω_d, rad/s (> 0). Table 2: 3.0.
+    pub omega_desired: f64,
+    /// Motor control period, s (> 0). Paper: 0.003.
+    pub control_period: f64,
+    /// Vertical body stiffness K_bv, N/m (> 0). Table 2: 1200.
+    pub body_vertical_stiffness: f64,
+    /// Vertical body viscosity D_bv, N·s/m (≥ 0). Table 2: 200.
+    pub body_vertical_damping: f64,
+    /// Longitudinal body stiffness K_bl, N/m (> 0). Table 2: 500.
+    pub body_longitudinal_stiffness: f64,
+    /// Longitudinal body viscosity D_bl, N·s/m (≥ 0). Table 2: 50.
+    pub body_longitudinal_damping: f64,
+    /// Dynamic friction coefficient body–terrain μ_bt (≥ 0). Table 2: 0.4.
+    pub body_friction: f64,
+    /// Disks per wheel N (1 ..= 64). Default 5.
+    pub disks: usize,
+    /// Sectors per disk M (8 ..= 720). Default 36.
+    pub sectors: usize,
+    /// Integration step, s (> 0). Paper: 0.0005.
+    pub dt: f64,
+}
+
+/// A parameter outside its allowed range, or an unknown parameter.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RoverError {
+    /// A value outside its range.
+    #[error("{key} must be {allowed}, got {value}")]
+    Range {
+        /// The parameter.
+        key: &'static str,
+        /// The value given.
+        value: f64,
+        /// What is allowed.
+        allowed: &'static str,
+    },
+    /// A key that names no parameter.
+    #[error("unknown rover parameter `{key}` (known: {known})")]
+    UnknownKey {
+        /// The key given.
+        key: String,
+        /// The known keys.
+        known: String,
+    },
+}
+
+/// A named preset: the paper's rover with one of its two wheels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Preset {
+    /// D = 90 mm wheels (Table 2, right column).
+    PaperD90,
+    /// D = 60 mm wheels (Table 2, left column).
+    PaperD60,
+}
+
+impl Preset {
+    /// The preset's design and parameters, reproducing Table 2.
+    pub fn build(self, joint: Joint) -> (Design, RoverParams) {
+        let (diameter, width, stiffness, mass, tyre) = match self {
+            Preset::PaperD90 => (0.09, 0.055, 3000.0, 0.10, TABLE2_D90),
+            Preset::PaperD60 => (0.06, 0.025, 5000.0, 0.03, TABLE2_D60),
+        };
+        let design = Design {
+            wheel_diameter: diameter,
+            wheel_width: width,
+            gear_offset: 0.015,
+            radial_stiffness: stiffness,
+            joint,
+        };
+        let params = RoverParams {
+            half_mass: 1.8,
+            link_mass: 0.23,
+            body_length: 0.25,
+            body_width: 0.25,
+            body_height: 0.06,
+            wheelbase: 0.20,
+            track: 0.25,
+            gear_unit_length: 0.04,
+            wheel: WheelModel {
+                mass: MassLaw::Fixed { kg: mass },
+                tyre: TyreLaw::Fixed(tyre),
+            },
+            radial_damping: 200.0,
+            motor_gain: 0.002,
+            gear_ratio: 16.0,
+            stall_torque: 0.5,
+            rotor_inertia: 1e-6,
+            omega_desired: 3.0,
+            control_period: 0.003,
+            body_vertical_stiffness: 1200.0,
+            body_vertical_damping: 200.0,
+            body_longitudinal_stiffness: 500.0,
+            body_longitudinal_damping: 50.0,
+            body_friction: 0.4,
+            disks: 5,
+            sectors: 36,
+            dt: 0.0005,
+        };
+        (design, params)
+    }
+}
+
+fn check(key: &'static str, value: f64, ok: bool, allowed: &'static str) -> Result<(), RoverError> {
+    if ok && value.is_finite() {
+        Ok(())
+    } else {
+        Err(RoverError::Range {
+            key,
+            value,
+            allowed,
+        })
+    }
+}
+
+impl Design {
+    /// Checks every variable against its range.
+    pub fn validate(&self) -> Result<(), RoverError> {
+        let d = self;
+        check(
+            "wheel_diameter",
+            d.wheel_diameter,
+            (0.02..=0.5).contains(&d.wheel_diameter),
+            "in [0.02, 0.5] m",
+        )?;
+        check(
+            "wheel_width",
+            d.wheel_width,
+            (0.005..=0.3).contains(&d.wheel_width),
+            "in [0.005, 0.3] m",
+        )?;
+        check(
+            "gear_offset",
+            d.gear_offset,
+            (0.0..=0.2).contains(&d.gear_offset),
+            "in [0, 0.2] m above the wheel axis (below it the gear unit would hang under the hub)",
+        )?;
+        check(
+            "radial_stiffness",
+            d.radial_stiffness,
+            (100.0..=1e6).contains(&d.radial_stiffness),
+            "in [100, 1e6] N/m",
+        )
+    }
+}
+
+impl RoverParams {
+    /// Total mass of the rover with `design`'s wheels, kg.
+    pub fn total_mass(&self, design: &Design) -> f64 {
+        2.0 * self.half_mass + self.link_mass + 4.0 * self.wheel.mass(design)
+    }
+
+    /// Checks every parameter against its range.
+    pub fn validate(&self) -> Result<(), RoverError> {
+        let pos = |key, v: f64| check(key, v, v > 0.0, "> 0");
+        let nonneg = |key, v: f64| check(key, v, v >= 0.0, ">= 0");
+        pos("half_mass", self.half_mass)?;
+        pos("link_mass", self.link_mass)?;
+        pos("body_length", self.body_length)?;
+        pos("body_width", self.body_width)?;
+        pos("body_height", self.body_height)?;
+        pos("wheelbase", self.wheelbase)?;
+        pos("track", self.track)?;
+        pos("gear_unit_length", self.gear_unit_length)?;
+        match self.wheel.mass {
+            MassLaw::Areal { kg_per_m2 } => pos("wheel_areal_density", kg_per_m2)?,
+            MassLaw::Fixed { kg } => pos("wheel_mass", kg)?,
+        }
+        if let TyreLaw::Fixed(t) = self.wheel.tyre {
+            pos("longitudinal_stiffness", t.longitudinal_stiffness)?;
+            pos("lateral_stiffness", t.lateral_stiffness)?;
+            pos("mu_x", t.mu_x)?;
+            pos("mu_y", t.mu_y)?;
+        }
+        nonneg("radial_damping", self.radial_damping)?;
+        pos("motor_gain", self.motor_gain)?;
+        check(
+            "gear_ratio",
+            self.gear_ratio,
+            self.gear_ratio >= 1.0,
+            ">= 1",
+        )?;
+        pos("stall_torque", self.stall_torque)?;
+        nonneg("rotor_inertia", self.rotor_inertia)?;
+        pos("omega_desired", self.omega_desired)?;
+        pos("control_period", self.control_period)?;
+        pos("body_vertical_stiffness", self.body_vertical_stiffness)?;
+        nonneg("body_vertical_damping", self.body_vertical_damping)?;
+        pos(
+            "body_longitudinal_stiffness",
+            self.body_longitudinal_stiffness,
+        )?;
+        nonneg("body_longitudinal_damping", self.body_longitudinal_damping)?;
+        nonneg("body_friction", self.body_friction)?;
+        let disks = self.disks as f64;
+        check(
+            "disks",
+            disks,
+            (1..=64).contains(&self.disks),
+            "a whole number in [1, 64]",
+        )?;
+        let sectors = self.sectors as f64;
+        check(
+            "sectors",
+            sectors,
+            (8..=720).contains(&self.sectors),
+            "a whole number in [8, 720]",
+        )?;
+        check(
+            "dt",
+            self.dt,
+            self.dt > 0.0 && self.dt <= self.control_period,
+            "> 0 s and <= control_period",
+        )
+    }
+}
+
+/// The keys [`set`] accepts.
+pub const KEYS: &[&str] = &[
+    "wheel_diameter",
+    "wheel_width",
+    "gear_offset",
+    "radial_stiffness",
+    "wheel_mass",
+    "half_mass",
+    "link_mass",
+    "body_length",
+    "body_width",
+    "body_height",
+    "wheelbase",
+    "track",
+    "gear_unit_length",
+    "radial_damping",
+    "motor_gain",
+    "gear_ratio",
+    "stall_torque",
+    "rotor_inertia",
+    "omega_desired",
+    "control_period",
+    "body_vertical_stiffness",
+    "body_vertical_damping",
+    "body_longitudinal_stiffness",
+    "body_longitudinal_damping",
+    "body_friction",
+    "disks",
+    "sectors",
+    "dt",
+];
+
+/// Sets one parameter by name (SI units), then validates both structs: for `--set key=value`.
+pub fn set(
+    design: &mut Design,
+    params: &mut RoverParams,
+    key: &str,
+    value: f64,
+) -> Result<(), RoverError> {
+    let count = |v: f64| {
+        if v >= 0.0 && v.fract() == 0.0 {
+            v as usize
+        } else {
+            usize::MAX
+        }
+    };
+    match key {
+        "wheel_diameter" => design.wheel_diameter = value,
+        "wheel_width" => design.wheel_width = value,
+        "gear_offset" => design.gear_offset = value,
+        "radial_stiffness" => design.radial_stiffness = value,
+        "wheel_mass" => params.wheel.mass = MassLaw::Fixed { kg: value },
+        "half_mass" => params.half_mass = value,
+        "link_mass" => params.link_mass = value,
+        "body_length" => params.body_length = value,
+        "body_width" => params.body_width = value,
+        "body_height" => params.body_height = value,
+        "wheelbase" => params.wheelbase = value,
+        "track" => params.track = value,
+        "gear_unit_length" => params.gear_unit_length = value,
+        "radial_damping" => params.radial_damping = value,
+        "motor_gain" => params.motor_gain = value,
+        "gear_ratio" => params.gear_ratio = value,
+        "stall_torque" => params.stall_torque = value,
+        "rotor_inertia" => params.rotor_inertia = value,
+        "omega_desired" => params.omega_desired = value,
+        "control_period" => params.control_period = value,
+        "body_vertical_stiffness" => params.body_vertical_stiffness = value,
+        "body_vertical_damping" => params.body_vertical_damping = value,
+        "body_longitudinal_stiffness" => params.body_longitudinal_stiffness = value,
+        "body_longitudinal_damping" => params.body_longitudinal_damping = value,
+        "body_friction" => params.body_friction = value,
+        "disks" => params.disks = count(value),
+        "sectors" => params.sectors = count(value),
+        "dt" => params.dt = value,
+        _ => {
+            return Err(RoverError::UnknownKey {
+                key: key.to_owned(),
+                known: KEYS.join(", "),
+            });
+        }
+    }
+    design.validate()?;
+    params.validate()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn presets_reproduce_table_2() {
+        let (d, p) = Preset::PaperD90.build(Joint::Free);
+        assert_relative_eq!(d.wheel_diameter, 0.09);
+        assert_relative_eq!(d.wheel_width, 0.055);
+        assert_relative_eq!(d.radial_stiffness, 3000.0);
+        assert_relative_eq!(p.wheel.mass(&d), 0.1);
+        assert_eq!(p.wheel.tyre(&d), TABLE2_D90);
+        assert_relative_eq!(d.clearance(), 0.060, epsilon = 1e-12);
+        let (d, p) = Preset::PaperD60.build(Joint::Fixed);
+        assert_relative_eq!(d.radial_stiffness, 5000.0);
+        assert_relative_eq!(p.wheel.mass(&d), 0.03);
+        assert_eq!(p.wheel.tyre(&d), TABLE2_D60);
+        assert_relative_eq!(d.clearance(), 0.045, epsilon = 1e-12);
+        assert_relative_eq!(p.half_mass, 1.8);
+        assert_relative_eq!(p.link_mass, 0.23);
+        assert_relative_eq!(p.motor_gain, 0.002);
+        assert_relative_eq!(p.omega_desired, 3.0);
+        assert_relative_eq!(p.body_vertical_stiffness, 1200.0);
+        assert_relative_eq!(p.body_vertical_damping, 200.0);
+        assert_relative_eq!(p.body_longitudinal_stiffness, 500.0);
+        assert_relative_eq!(p.body_longitudinal_damping, 50.0);
+        assert_relative_eq!(p.body_friction, 0.4);
+        assert_relative_eq!(p.radial_damping, 200.0);
+        assert_relative_eq!(p.control_period, 0.003);
+        assert_relative_eq!(p.dt, 0.0005);
+        p.validate().unwrap();
+        d.validate().unwrap();
+    }
+
+    #[test]
+    fn the_areal_mass_law_fits_both_table_2_wheels_within_a_tenth() {
+        let law = WheelModel {
+            mass: MassLaw::Areal { kg_per_m2: 20.0 },
+            tyre: TyreLaw::Table2,
+        };
+        for preset in [Preset::PaperD60, Preset::PaperD90] {
+            let (d, p) = preset.build(Joint::Free);
+            let table = p.wheel.mass(&d);
+            assert!((law.mass(&d) / table - 1.0).abs() < 0.1, "{preset:?}");
+            assert_eq!(law.tyre(&d), p.wheel.tyre(&d));
+        }
+    }
+
+    #[test]
+    fn bad_values_and_unknown_keys_are_refused_with_their_names() {
+        let (mut d, mut p) = Preset::PaperD90.build(Joint::Free);
+        let e = set(&mut d, &mut p, "wheel_diameter", -0.09).unwrap_err();
+        assert!(e.to_string().contains("wheel_diameter") && e.to_string().contains("-0.09"));
+        let (mut d, mut p) = Preset::PaperD90.build(Joint::Free);
+        assert!(
+            set(&mut d, &mut p, "half_mass", 0.0)
+                .unwrap_err()
+                .to_string()
+                .contains("half_mass")
+        );
+        let (mut d, mut p) = Preset::PaperD90.build(Joint::Free);
+        assert!(
+            set(&mut d, &mut p, "gear_offset", -0.01)
+                .unwrap_err()
+                .to_string()
+                .contains("below")
+        );
+        let (mut d, mut p) = Preset::PaperD90.build(Joint::Free);
+        let e = set(&mut d, &mut p, "wheel_colour", 1.0).unwrap_err();
+        assert!(matches!(e, RoverError::UnknownKey { .. }));
+        let (mut d, mut p) = Preset::PaperD90.build(Joint::Free);
+        assert!(set(&mut d, &mut p, "sectors", 36.5).is_err());
+        assert!(set(&mut d, &mut p, "dt", f64::NAN).is_err());
+    }
+}

@@ -1,0 +1,181 @@
+//! Tyre forces of one contact section: the Gim–Nikravesh model as the paper uses it (§4.1,
+//! STEPs 1–3, eqs 12–19).
+//!
+//! The slip ratio compares the ground speed of the wheel centre along the contact tangent,
+//! `v`, with the tread speed `v_w = Rω`. The adhesion ratio `l` is the part of the contact patch
+//! that still sticks; the force is the sticking part's elastic term plus the sliding part's
+//! friction. Eqs 18–19 as printed read `μ f_v (1 − 3l²)`; Gim's model, whose limits the paper
+//! states (`C|S|` at small slip, `μ f_v` at full slide), is `μ f_v (1 − 3l² + 2l³)`: the `2l³`
+//! term was lost in print, and without it the force at small slip would be −2μ f_v.
+
+/// Tyre parameters for one wheel (Table 2 (b)).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TyreParams {
+    /// Longitudinal stiffness C_t, N per unit slip (> 0). Table 2: 150 (D 60 mm), 50 (D 90 mm).
+    pub longitudinal_stiffness: f64,
+    /// Lateral stiffness C_α, N per unit lateral slip (> 0). Table 2: 500.
+    pub lateral_stiffness: f64,
+    /// Longitudinal friction coefficient μ_x (> 0). Table 2: 0.6 (D 60), 0.9 (D 90).
+    pub mu_x: f64,
+    /// Lateral friction coefficient μ_y (> 0). Table 2: 0.8 (D 60), 1.2 (D 90).
+    pub mu_y: f64,
+}
+
+/// Slip of one contact section (STEP 1, eqs 12–13).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Slip {
+    /// Longitudinal slip ratio S_t in [−1, 1]: negative when the tread outruns the ground
+    /// (driving), positive when the ground outruns it (braking).
+    pub longitudinal: f64,
+    /// Lateral slip ratio S_α ≥ 0.
+    pub lateral: f64,
+}
+
+/// Speeds below this (m/s) count as zero when forming ratios: a wheel at rest has no slip.
+const SPEED_EPS: f64 = 1e-9;
+/// tan α standing for a wheel that slides sideways without rolling (α = 90°).
+const SIDEWAYS: f64 = 1e3;
+
+impl Slip {
+    /// Slip from the centre's ground speed along the contact tangent `v` (m/s, forward
+    /// positive), across it `v_lat` (m/s) and the tread speed `v_w = Rω` (m/s).
+    pub fn new(v: f64, v_lat: f64, v_w: f64) -> Self {
+        let scale = v.abs().max(v_w.abs());
+        if scale < SPEED_EPS {
+            return Self {
+                longitudinal: 0.0,
+                lateral: 0.0,
+            };
+        }
+        // Eq 12: normalised by the larger of the two speeds, so |S| ≤ 1 in both regimes.
+        let longitudinal = ((v - v_w) / scale).clamp(-1.0, 1.0);
+        // Eq 13: tan α = v_lat / v; when driving the sliding part shrinks it by (1 − |S|).
+        let tan_alpha = if v.abs() >= SPEED_EPS {
+            (v_lat / v).abs()
+        } else if v_lat.abs() >= SPEED_EPS {
+            SIDEWAYS // pure sideways sliding: the lateral force saturates whatever the value
+        } else {
+            0.0
+        };
+        let lateral = if v >= v_w {
+            tan_alpha
+        } else {
+            (1.0 - longitudinal.abs()) * tan_alpha
+        };
+        Self {
+            longitudinal,
+            lateral,
+        }
+    }
+}
+
+/// Force magnitude of one direction (eqs 14–19 for one of t or α): stiffness `c`, friction
+/// coefficient `mu`, normal force `fv` (N) and slip `s`. Returns ≥ 0.
+fn directional_force(c: f64, mu: f64, fv: f64, s: f64) -> f64 {
+    if fv <= 0.0 {
+        return 0.0;
+    }
+    let s = s.abs();
+    // Eqs 14–15: the slip at which the whole patch slides.
+    let critical = 3.0 * mu * fv / c;
+    // Eqs 16–17.
+    let l = 1.0 - s / critical;
+    if l <= 0.0 {
+        return mu * fv; // eqs 18–19, second case: full slide
+    }
+    let l2 = l * l;
+    c * s * l2 + mu * fv * (1.0 - 3.0 * l2 + 2.0 * l2 * l)
+}
+
+/// Longitudinal and lateral force on the wheel from one contact section (STEP 3), N, given
+/// its normal force `fv` (N, ≥ 0) and slip. The longitudinal force opposes the slip velocity
+/// (forward when driving); the lateral force's sign is the caller's (it opposes `v_lat`).
+pub fn section_forces(tyre: &TyreParams, fv: f64, slip: Slip) -> (f64, f64) {
+    let ft = directional_force(
+        tyre.longitudinal_stiffness,
+        tyre.mu_x,
+        fv,
+        slip.longitudinal,
+    );
+    let fa = directional_force(tyre.lateral_stiffness, tyre.mu_y, fv, slip.lateral);
+    let forward = if slip.longitudinal < 0.0 {
+        ft
+    } else if slip.longitudinal > 0.0 {
+        -ft
+    } else {
+        0.0
+    };
+    (forward, fa)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    const D90: TyreParams = TyreParams {
+        longitudinal_stiffness: 50.0,
+        lateral_stiffness: 500.0,
+        mu_x: 0.9,
+        mu_y: 1.2,
+    };
+
+    #[test]
+    fn small_slip_gives_the_linear_stiffness_and_large_slip_full_friction() {
+        let fv = 10.0;
+        // Small slip: F ≈ C_t |S| (l → 1).
+        let s = 1e-4;
+        assert_relative_eq!(
+            directional_force(50.0, 0.9, fv, s),
+            50.0 * s,
+            max_relative = 1e-3
+        );
+        // Beyond the critical slip 3μf_v/C_t = 0.54: full slide.
+        assert_relative_eq!(directional_force(50.0, 0.9, fv, 0.6), 9.0, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn force_is_continuous_and_monotone_up_to_full_slide() {
+        let (c, mu, fv) = (150.0, 0.6, 7.0);
+        let critical = 3.0 * mu * fv / c;
+        let mut last = 0.0;
+        for k in 1..=1000 {
+            let s = critical * k as f64 / 1000.0;
+            let f = directional_force(c, mu, fv, s);
+            assert!(f >= last - 1e-12, "not monotone at s = {s}");
+            assert!(f <= mu * fv + 1e-12);
+            last = f;
+        }
+        assert_relative_eq!(last, mu * fv, epsilon = 1e-9);
+    }
+
+    #[test]
+    fn driving_pushes_forward_and_braking_backward() {
+        // Tread faster than ground: driving, S < 0, force forward.
+        let drive = Slip::new(0.10, 0.0, 0.135);
+        assert!(drive.longitudinal < 0.0);
+        let (ft, _) = section_forces(&D90, 5.0, drive);
+        assert!(ft > 0.0);
+        let brake = Slip::new(0.135, 0.0, 0.10);
+        let (fb, _) = section_forces(&D90, 5.0, brake);
+        assert!(fb < 0.0);
+        // No relative motion, no force.
+        let (f0, fa0) = section_forces(&D90, 5.0, Slip::new(0.1, 0.0, 0.1));
+        assert_relative_eq!(f0, 0.0);
+        assert_relative_eq!(fa0, 0.0);
+    }
+
+    #[test]
+    fn slip_ratios_follow_eqs_12_and_13() {
+        // Driving: S = (v − v_w)/v_w.
+        let s = Slip::new(0.08, 0.008, 0.1);
+        assert_relative_eq!(s.longitudinal, -0.2, epsilon = 1e-12);
+        assert_relative_eq!(s.lateral, 0.8 * 0.1, epsilon = 1e-12);
+        // Braking: S = (v − v_w)/v.
+        let s = Slip::new(0.1, 0.01, 0.08);
+        assert_relative_eq!(s.longitudinal, 0.2, epsilon = 1e-12);
+        assert_relative_eq!(s.lateral, 0.1, epsilon = 1e-12);
+        // A wheel spinning in place is fully slipping.
+        assert_relative_eq!(Slip::new(0.0, 0.0, 0.1).longitudinal, -1.0);
+    }
+}
