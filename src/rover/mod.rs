@@ -1,12 +1,13 @@
 //! The rover: design variables, parameters and presets (paper §5.2, Table 2), and the
-//! tyre–terrain force law (§4.1, eqs 12–19).
-//!
-//! The multibody dynamics (eq 23), the wheel and body contact geometry (eqs 9–11, 20–22) and the
-//! trial protocol are not built yet.
+//! tyre–terrain force law (§4.1, eqs 12–19), and the
+//! wheel–terrain normal contact (eqs 9–11). The multibody dynamics (eq 23), the body contact
+//! (eqs 20–22) and the trial protocol are not built yet.
 
+mod contact;
 mod params;
 mod tyre;
 
+pub use contact::{Section, WheelContactModel, WheelPose};
 pub use params::{
     Design, Joint, KEYS, MassLaw, Preset, RoverError, RoverParams, TABLE2_D60, TABLE2_D90, TyreLaw,
     WheelModel, set,

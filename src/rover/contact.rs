@@ -1,0 +1,363 @@
+//! Wheel–terrain normal contact: the paper's disk-and-sector elements (§4.1, eqs 9–11).
+//!
+//! Each wheel is `N` disks across its width, each of `M` sectors around the rim. An element
+//! penetrates when its rim lies below the terrain; `R_m` is the distance from the axis to the
+//! surface within it (averaged over two rays), its deformation `h = (R² − R_m²)/(2R)` (eqs 9–10)
+//! and its force `(k h + c ḣ)` pushes along the sector's ray towards the axis (eq 11). Runs of
+//! contiguous penetrating sectors of one disk form a *contact section*, to which the tyre model
+//! of STEP 1–3 applies.
+//!
+//! **Normalisation.** Read literally, eq 11 gives every element the whole wheel's K_v, so the
+//! wheel's stiffness would grow with N·M. The element stiffness `k` is instead set so that the
+//! wheel, pressed onto flat ground by its nominal load W/4, deflects by exactly (W/4)/K_v — the
+//! secant stiffness at the operating point is K_v whatever N and M. Because distributed radial
+//! springs on a cylinder engage more rim as they deflect, the load grows as δ^1.5 about that
+//! point (Hertz-like), which is the paper's model, not an artefact.
+
+use nalgebra::Vector3;
+
+use crate::terrain::Heightmap;
+
+/// Geometry and element laws of one wheel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WheelContactModel {
+    radius: f64,
+    width: f64,
+    disks: usize,
+    /// (cos θ, sin θ) of each sector's two rays and of its centre, θ from straight down.
+    rays: Vec<[(f64, f64); 3]>,
+    /// Element stiffness, N/m.
+    stiffness: f64,
+    /// Element damping, N·s/m.
+    damping: f64,
+}
+
+/// One contact section: a run of contiguous penetrating sectors of one disk.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Section {
+    /// Disk index, 0 ..N across the axle.
+    pub disk: usize,
+    /// Sum of the elements' normal forces on the wheel, N (world frame).
+    pub force: Vector3<f64>,
+    /// Force-weighted contact point on the surface, m (world frame).
+    pub point: Vector3<f64>,
+}
+
+/// The state of a wheel's carrier that the contact needs (world frame).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WheelPose {
+    /// Wheel centre, m.
+    pub centre: Vector3<f64>,
+    /// Unit axle direction (to the rover's left).
+    pub axle: Vector3<f64>,
+    /// Velocity of the wheel centre, m/s.
+    pub velocity: Vector3<f64>,
+    /// Angular velocity of the carrier (not including the wheel's spin), rad/s.
+    pub angular_velocity: Vector3<f64>,
+}
+
+impl WheelContactModel {
+    /// A wheel of `diameter` and `width` (m) with `disks × sectors` elements, normalised so
+    /// that `nominal_load` (N) deflects it by `nominal_load / radial_stiffness` on flat ground;
+    /// `radial_damping` (N·s/m) is shared out in the same proportion.
+    pub fn new(
+        diameter: f64,
+        width: f64,
+        disks: usize,
+        sectors: usize,
+        radial_stiffness: f64,
+        radial_damping: f64,
+        nominal_load: f64,
+    ) -> Self {
+        let phi = std::f64::consts::TAU / sectors as f64;
+        let rays = (0..sectors)
+            .map(|j| {
+                let mid = phi * j as f64;
+                let at = |t: f64| (t.cos(), t.sin());
+                [at(mid - phi / 4.0), at(mid + phi / 4.0), at(mid)]
+            })
+            .collect();
+        let mut model = Self {
+            radius: diameter / 2.0,
+            width,
+            disks,
+            rays,
+            stiffness: 1.0,
+            damping: 0.0,
+        };
+        let deflection = nominal_load / radial_stiffness;
+        let unit_load = model.flat_load(deflection);
+        model.stiffness = nominal_load / unit_load;
+        model.damping = radial_damping * model.stiffness / radial_stiffness;
+        model
+    }
+
+    /// Vertical load on flat ground at `deflection` (m) per unit element stiffness.
+    fn flat_load(&self, deflection: f64) -> f64 {
+        let axis = self.radius - deflection;
+        let per_disk: f64 = self
+            .rays
+            .iter()
+            .map(|r| {
+                let h = self.deformation(|c, _| if c > 0.0 { axis / c } else { f64::INFINITY }, r);
+                h * r[2].0
+            })
+            .sum();
+        per_disk * self.disks as f64
+    }
+
+    /// Element deformation (eqs 9–10) from the distance to the surface along a ray of
+    /// direction (cos θ, sin θ), averaged in R_m² over the element's two rays.
+    fn deformation(&self, distance: impl Fn(f64, f64) -> f64, rays: &[(f64, f64); 3]) -> f64 {
+        let r = self.radius;
+        let mean_sq = rays[..2]
+            .iter()
+            .map(|&(c, s)| distance(c, s).min(r).powi(2))
+            .sum::<f64>()
+            / 2.0;
+        (r * r - mean_sq) / (2.0 * r)
+    }
+
+    /// The element stiffness, N/m.
+    pub fn element_stiffness(&self) -> f64 {
+        self.stiffness
+    }
+
+    /// Contact sections of the wheel at `pose` on `terrain`, appended to `out` (cleared first).
+    pub fn sections(&self, terrain: &Heightmap, pose: &WheelPose, out: &mut Vec<Section>) {
+        out.clear();
+        let a = pose.axle;
+        let forward = a.cross(&Vector3::z()).normalize();
+        let up = forward.cross(&a);
+        let slice = self.width / self.disks as f64;
+        let mut elements = Vec::with_capacity(self.rays.len());
+        for disk in 0..self.disks {
+            let offset = (disk as f64 + 0.5) * slice - self.width / 2.0;
+            let centre = pose.centre + a * offset;
+            // Cheap cull: a disk whose lowest rim point is above the ground under it and a
+            // radius around it cannot touch.
+            if centre.z - self.radius > terrain.height(centre.x, centre.y) + self.radius {
+                continue;
+            }
+            elements.clear();
+            elements.extend(
+                self.rays
+                    .iter()
+                    .map(|rays| self.element(terrain, pose, centre, up, forward, rays)),
+            );
+            // Walk the rim once from a sector out of contact, so a run through sector 0 is
+            // one section, not two.
+            let m = elements.len();
+            let start = elements.iter().position(Option::is_none).unwrap_or(0);
+            let mut run: Option<(Vector3<f64>, Vector3<f64>, f64)> = None;
+            for k in 0..m {
+                match (elements[(start + k) % m], run.as_mut()) {
+                    (Some((f, p)), Some(acc)) => {
+                        acc.0 += f;
+                        acc.1 += p * f.norm();
+                        acc.2 += f.norm();
+                    }
+                    (Some((f, p)), None) => run = Some((f, p * f.norm(), f.norm())),
+                    (None, Some(_)) => push(out, disk, run.take().expect("open run")),
+                    (None, None) => {}
+                }
+            }
+            if let Some(r) = run {
+                push(out, disk, r);
+            }
+        }
+    }
+
+    /// Force on the wheel from one element and its contact point, if it penetrates.
+    fn element(
+        &self,
+        terrain: &Heightmap,
+        pose: &WheelPose,
+        centre: Vector3<f64>,
+        up: Vector3<f64>,
+        forward: Vector3<f64>,
+        rays: &[(f64, f64); 3],
+    ) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        let dir = |(c, s): (f64, f64)| -up * c + forward * s;
+        let e = dir(rays[2]);
+        let rim = centre + e * self.radius;
+        if rim.z >= terrain.height(rim.x, rim.y) + self.radius * 0.05 {
+            return None; // well clear: skip the ray searches
+        }
+        let distance = |c: f64, s: f64| surface_distance(terrain, centre, dir((c, s)), self.radius);
+        let h = self.deformation(distance, rays);
+        if h <= 0.0 {
+            return None;
+        }
+        let r_m = (self.radius * self.radius - 2.0 * self.radius * h).sqrt();
+        let point = centre + e * r_m;
+        let v = pose.velocity + pose.angular_velocity.cross(&(point - pose.centre));
+        // ḣ ≈ the element's speed along its ray into the ground.
+        let h_dot = v.dot(&e) * r_m / self.radius;
+        let magnitude = (self.stiffness * h + self.damping * h_dot).max(0.0);
+        Some((-e * magnitude, point))
+    }
+}
+
+fn push(
+    out: &mut Vec<Section>,
+    disk: usize,
+    (force, weighted, total): (Vector3<f64>, Vector3<f64>, f64),
+) {
+    if total > 0.0 {
+        out.push(Section {
+            disk,
+            force,
+            point: weighted / total,
+        });
+    }
+}
+
+/// Distance from `origin` along unit `dir` to the terrain surface, capped at `max`: the root of
+/// the height difference by bisection then secant, which the bilinear surface makes smooth.
+fn surface_distance(terrain: &Heightmap, origin: Vector3<f64>, dir: Vector3<f64>, max: f64) -> f64 {
+    let gap = |r: f64| {
+        let p = origin + dir * r;
+        p.z - terrain.height(p.x, p.y)
+    };
+    let (mut lo, mut hi) = (0.0, max);
+    let (mut g_lo, mut g_hi) = (gap(lo), gap(hi));
+    if g_hi >= 0.0 {
+        return max;
+    }
+    if g_lo <= 0.0 {
+        return 0.0; // the axis itself is under ground: fully compressed
+    }
+    for _ in 0..12 {
+        // Regula falsi with the Illinois modification: converges superlinearly and keeps the
+        // bracket, so no step can leave the element.
+        let r = (lo * g_hi - hi * g_lo) / (g_hi - g_lo);
+        let g = gap(r);
+        if g.abs() < 1e-9 {
+            return r;
+        }
+        if g > 0.0 {
+            lo = r;
+            g_lo = g;
+            g_hi *= 0.5;
+        } else {
+            hi = r;
+            g_hi = g;
+            g_lo *= 0.5;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    fn plane(slope_x: f64) -> Heightmap {
+        let n = 81;
+        let z = (0..n * n)
+            .map(|k| slope_x * ((k % n) as f64 * 0.01 - 0.4))
+            .collect();
+        Heightmap::new(n, n, (0.01, 0.01), (-0.4, -0.4), z).unwrap()
+    }
+
+    fn pose(height: f64) -> WheelPose {
+        WheelPose {
+            centre: Vector3::new(0.0, 0.0, height),
+            axle: Vector3::y(),
+            velocity: Vector3::zeros(),
+            angular_velocity: Vector3::zeros(),
+        }
+    }
+
+    fn load(model: &WheelContactModel, terrain: &Heightmap, p: &WheelPose) -> Vector3<f64> {
+        let mut s = Vec::new();
+        model.sections(terrain, p, &mut s);
+        s.iter().map(|s| s.force).sum()
+    }
+
+    const W4: f64 = 4.13 * 9.81 / 4.0; // a quarter of the paper rover's weight, N
+
+    #[test]
+    fn nominal_load_deflects_the_wheel_by_load_over_k_for_any_discretisation() {
+        let flat = plane(0.0);
+        for (n, m) in [(1, 18), (5, 36), (10, 72)] {
+            let model = WheelContactModel::new(0.09, 0.055, n, m, 3000.0, 200.0, W4);
+            let delta = W4 / 3000.0;
+            let f = load(&model, &flat, &pose(0.045 - delta));
+            assert_relative_eq!(f.z, W4, max_relative = 1e-6);
+            assert!(f.x.abs() < 1e-9 * W4 && f.y.abs() < 1e-9 * W4, "{f:?}");
+        }
+    }
+
+    #[test]
+    fn load_grows_as_deflection_to_the_three_halves_and_agrees_across_discretisations() {
+        let flat = plane(0.0);
+        let delta = W4 / 3000.0;
+        let fine = WheelContactModel::new(0.09, 0.055, 10, 720, 3000.0, 0.0, W4);
+        let mid = WheelContactModel::new(0.09, 0.055, 5, 72, 3000.0, 0.0, W4);
+        for k in [0.5, 2.0] {
+            let f_fine = load(&fine, &flat, &pose(0.045 - k * delta)).z;
+            let f_mid = load(&mid, &flat, &pose(0.045 - k * delta)).z;
+            // Continuum: F ∝ δ^1.5 for small δ/R.
+            assert_relative_eq!(f_fine / W4, k.powf(1.5), max_relative = 0.03);
+            assert_relative_eq!(f_mid / f_fine, 1.0, max_relative = 0.05);
+        }
+    }
+
+    #[test]
+    fn on_a_slope_the_force_is_along_the_slope_normal() {
+        let slope = 10f64.to_radians().tan();
+        let terrain = plane(slope);
+        let model = WheelContactModel::new(0.09, 0.055, 5, 360, 3000.0, 0.0, W4);
+        // Centre at distance R − δ from the plane along its normal.
+        let n = Vector3::new(-slope, 0.0, 1.0).normalize();
+        let p = WheelPose {
+            centre: n * (0.045 - W4 / 3000.0),
+            ..pose(0.0)
+        };
+        let f = load(&model, &terrain, &p);
+        let angle = (f.normalize().dot(&n)).clamp(-1.0, 1.0).acos().to_degrees();
+        assert!(angle < 0.5, "force {angle}° off the normal");
+        assert_relative_eq!(f.norm(), W4, max_relative = 0.02);
+    }
+
+    #[test]
+    fn a_wheel_above_the_ground_feels_nothing_and_damping_resists_approach() {
+        let flat = plane(0.0);
+        let model = WheelContactModel::new(0.06, 0.025, 5, 36, 5000.0, 200.0, W4);
+        assert_eq!(load(&model, &flat, &pose(0.031)), Vector3::zeros());
+        let still = load(&model, &flat, &pose(0.029));
+        let falling = WheelPose {
+            velocity: Vector3::new(0.0, 0.0, -0.05),
+            ..pose(0.029)
+        };
+        assert!(load(&model, &flat, &falling).z > still.z);
+    }
+
+    #[test]
+    fn a_step_edge_makes_two_contact_sections() {
+        // Ground at 0 for x < 0.03, at 0.02 beyond: a wheel pressed against the edge touches
+        // the lower ground below and the step's top edge in front.
+        let n = 201;
+        let z = (0..n * n)
+            .map(|k| {
+                if (k % n) as f64 * 0.001 - 0.1 > 0.03 {
+                    0.02
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let step = Heightmap::new(n, n, (0.001, 0.001), (-0.1, -0.1), z).unwrap();
+        let model = WheelContactModel::new(0.09, 0.055, 1, 180, 3000.0, 0.0, W4);
+        let mut s = Vec::new();
+        model.sections(&step, &pose(0.0445), &mut s);
+        assert_eq!(s.len(), 2, "{s:?}");
+        assert!(
+            s.iter().any(|s| s.force.x < -1e-3),
+            "the edge pushes back: {s:?}"
+        );
+    }
+}
