@@ -12,4 +12,5 @@ pub mod cli;
 mod fsutil;
 pub mod plot;
 pub mod rover;
+pub mod sim;
 pub mod terrain;

@@ -2,6 +2,7 @@
 
 mod util;
 
+mod sim_flat_ground;
 mod terrain_cli;
 mod terrain_fit;
 mod terrain_io;

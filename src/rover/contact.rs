@@ -37,8 +37,11 @@ pub struct WheelContactModel {
 pub struct Section {
     /// Disk index, 0 ..N across the axle.
     pub disk: usize,
-    /// Sum of the elements' normal forces on the wheel, N (world frame).
+    /// Sum of the elements' normal forces on the wheel, N (world frame), damping included.
     pub force: Vector3<f64>,
+    /// Unit contact normal: the direction of the elastic part alone, so that damping (which
+    /// tilts the force against the motion) does not tilt the tyre's tangent plane.
+    pub normal: Vector3<f64>,
     /// Force-weighted contact point on the surface, m (world frame).
     pub point: Vector3<f64>,
 }
@@ -149,21 +152,21 @@ impl WheelContactModel {
             // one section, not two.
             let m = elements.len();
             let start = elements.iter().position(Option::is_none).unwrap_or(0);
-            let mut run: Option<(Vector3<f64>, Vector3<f64>, f64)> = None;
+            let mut run: Option<Run> = None;
             for k in 0..m {
                 match (elements[(start + k) % m], run.as_mut()) {
-                    (Some((f, p)), Some(acc)) => {
-                        acc.0 += f;
-                        acc.1 += p * f.norm();
-                        acc.2 += f.norm();
+                    (Some(e), Some(acc)) => acc.add(&e),
+                    (Some(e), None) => {
+                        let mut r = Run::default();
+                        r.add(&e);
+                        run = Some(r);
                     }
-                    (Some((f, p)), None) => run = Some((f, p * f.norm(), f.norm())),
-                    (None, Some(_)) => push(out, disk, run.take().expect("open run")),
+                    (None, Some(_)) => run.take().expect("open run").push(out, disk),
                     (None, None) => {}
                 }
             }
             if let Some(r) = run {
-                push(out, disk, r);
+                r.push(out, disk);
             }
         }
     }
@@ -177,7 +180,7 @@ impl WheelContactModel {
         up: Vector3<f64>,
         forward: Vector3<f64>,
         rays: &[(f64, f64); 3],
-    ) -> Option<(Vector3<f64>, Vector3<f64>)> {
+    ) -> Option<Element> {
         let dir = |(c, s): (f64, f64)| -up * c + forward * s;
         let e = dir(rays[2]);
         let rim = centre + e * self.radius;
@@ -191,25 +194,59 @@ impl WheelContactModel {
         }
         let r_m = (self.radius * self.radius - 2.0 * self.radius * h).sqrt();
         let point = centre + e * r_m;
+        // The sector is fixed to the carrier, so h changes only as the axis-to-surface
+        // distance along its ray does: ṙ = −(n·v)/(n·e) for the surface's normal n, and
+        // ḣ = −(r/R) ṙ. Rolling on flat ground leaves h, hence the damping, unchanged.
         let v = pose.velocity + pose.angular_velocity.cross(&(point - pose.centre));
-        // ḣ ≈ the element's speed along its ray into the ground.
-        let h_dot = v.dot(&e) * r_m / self.radius;
-        let magnitude = (self.stiffness * h + self.damping * h_dot).max(0.0);
-        Some((-e * magnitude, point))
+        let [nx, ny, nz] = terrain.normal(point.x, point.y);
+        let n = Vector3::new(nx, ny, nz);
+        let along = n.dot(&e).min(-0.05); // grazing rays: bound the rate
+        let h_dot = (r_m / self.radius) * n.dot(&v) / along;
+        let elastic = self.stiffness * h;
+        let magnitude = (elastic + self.damping * h_dot).max(0.0);
+        Some(Element {
+            force: -e * magnitude,
+            elastic: -e * elastic,
+            point,
+        })
     }
 }
 
-fn push(
-    out: &mut Vec<Section>,
-    disk: usize,
-    (force, weighted, total): (Vector3<f64>, Vector3<f64>, f64),
-) {
-    if total > 0.0 {
-        out.push(Section {
-            disk,
-            force,
-            point: weighted / total,
-        });
+/// One penetrating element.
+#[derive(Debug, Clone, Copy)]
+struct Element {
+    force: Vector3<f64>,
+    elastic: Vector3<f64>,
+    point: Vector3<f64>,
+}
+
+/// A run of contiguous elements being gathered into a section.
+#[derive(Debug, Default)]
+struct Run {
+    force: Vector3<f64>,
+    elastic: Vector3<f64>,
+    weighted: Vector3<f64>,
+    weight: f64,
+}
+
+impl Run {
+    fn add(&mut self, e: &Element) {
+        let w = e.elastic.norm();
+        self.force += e.force;
+        self.elastic += e.elastic;
+        self.weighted += e.point * w;
+        self.weight += w;
+    }
+
+    fn push(self, out: &mut Vec<Section>, disk: usize) {
+        if let (true, Some(normal)) = (self.weight > 0.0, self.elastic.try_normalize(1e-300)) {
+            out.push(Section {
+                disk,
+                force: self.force,
+                normal,
+                point: self.weighted / self.weight,
+            });
+        }
     }
 }
 

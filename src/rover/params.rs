@@ -161,8 +161,9 @@ pub struct RoverParams {
     pub gear_ratio: f64,
     /// Stall torque at the wheel, N·m (> 0). Default 0.5.
     pub stall_torque: f64,
-    /// Rotor inertia on the motor side, kg·m² (≥ 0): reflected to the wheel as J G². Default
-    /// 1e-6.
+    /// Rotor and gear-train inertia on the motor side, kg·m² (≥ 0): reflected to the wheel as
+    /// J G². Default 5e-6, a small DC gearmotor; it must keep the sampled motor loop stable,
+    /// K_p G² T / (J_wheel + J G²) < 2 (checked).
     pub rotor_inertia: f64,
     /// Desired wheel speed ω_d, rad/s (> 0). Table 2: 3.0.
     pub omega_desired: f64,
@@ -249,7 +250,7 @@ impl Preset {
             motor_gain: 0.002,
             gear_ratio: 16.0,
             stall_torque: 0.5,
-            rotor_inertia: 1e-6,
+            rotor_inertia: 5e-6,
             omega_desired: 3.0,
             control_period: 0.003,
             body_vertical_stiffness: 1200.0,
@@ -312,6 +313,19 @@ impl RoverParams {
     /// Total mass of the rover with `design`'s wheels, kg.
     pub fn total_mass(&self, design: &Design) -> f64 {
         2.0 * self.half_mass + self.link_mass + 4.0 * self.wheel.mass(design)
+    }
+
+    /// Checks that the motor's sampled proportional loop is stable for `design`'s wheel: a
+    /// zero-order-held gain K on inertia J with period T diverges when K T / J ≥ 2.
+    pub fn check_motor_loop(&self, design: &Design) -> Result<(), RoverError> {
+        let j = self.wheel.spin_inertia(design) + self.gear_ratio.powi(2) * self.rotor_inertia;
+        let loop_gain = self.motor_gain * self.gear_ratio.powi(2) * self.control_period / j;
+        check(
+            "motor_gain",
+            self.motor_gain,
+            loop_gain < 2.0,
+            "small enough that K_p G² T / (J_wheel + J_rotor G²) < 2 (raise rotor_inertia or lower gear_ratio)",
+        )
     }
 
     /// Checks every parameter against its range.
@@ -462,7 +476,8 @@ pub fn set(
         }
     }
     design.validate()?;
-    params.validate()
+    params.validate()?;
+    params.check_motor_loop(design)
 }
 
 #[cfg(test)]
@@ -498,6 +513,7 @@ mod tests {
         assert_relative_eq!(p.dt, 0.0005);
         p.validate().unwrap();
         d.validate().unwrap();
+        p.check_motor_loop(&d).unwrap();
     }
 
     #[test]

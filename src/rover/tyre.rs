@@ -33,6 +33,10 @@ pub struct Slip {
 
 /// Speeds below this (m/s) count as zero when forming ratios: a wheel at rest has no slip.
 const SPEED_EPS: f64 = 1e-9;
+/// Slip ratios are formed against at least this speed, m/s: without it the tyre's effective
+/// damping, C/|v|, is unbounded as a wheel starts from rest (the usual low-speed
+/// regularisation; at 1 mm/s it changes no force above a crawl).
+const SPEED_FLOOR: f64 = 1e-3;
 /// tan α standing for a wheel that slides sideways without rolling (α = 90°).
 const SIDEWAYS: f64 = 1e3;
 
@@ -48,10 +52,10 @@ impl Slip {
             };
         }
         // Eq 12: normalised by the larger of the two speeds, so |S| ≤ 1 in both regimes.
-        let longitudinal = ((v - v_w) / scale).clamp(-1.0, 1.0);
+        let longitudinal = ((v - v_w) / scale.max(SPEED_FLOOR)).clamp(-1.0, 1.0);
         // Eq 13: tan α = v_lat / v; when driving the sliding part shrinks it by (1 − |S|).
         let tan_alpha = if v.abs() >= SPEED_EPS {
-            (v_lat / v).abs()
+            (v_lat / v.abs().max(SPEED_FLOOR)).abs()
         } else if v_lat.abs() >= SPEED_EPS {
             SIDEWAYS // pure sideways sliding: the lateral force saturates whatever the value
         } else {

@@ -1,0 +1,413 @@
+//! Equations of motion of the two-half rover (paper eq 23) and one integration step.
+//!
+//! Generalised velocities u = (v_J, ω, φ̇): the joint point's velocity, the base's angular
+//! velocity (world frame) and, when the joint is FREE, the roll rate of the front half. Each half
+//! k moves with v_k = J_k u; the mass matrix is Σ J_kᵀ diag(m_k, I_k) J_k and the generalised
+//! force Σ J_kᵀ (external wrench − inertial bias), which eliminates the joint's reaction. Wheel
+//! spins are separate coordinates: the tyre force responds to spin far faster than a light wheel
+//! can follow at 0.5 ms, so each spin is advanced by a backward-Euler step on the tyre torque's
+//! linearisation (semi-implicit), with the motor's reflected inertia added to the wheel's. The
+//! base is advanced by semi-implicit (symplectic) Euler. Wheel-spin gyroscopic coupling with the
+//! body's rotation is neglected (spin inertia ~1e-3 of the body's).
+
+use nalgebra::{SMatrix, SVector, UnitQuaternion, Vector3};
+
+use super::model::{GRAVITY, Half, RoverModel};
+use crate::rover::{Joint, Section, Slip, WheelPose, section_forces};
+use crate::terrain::Heightmap;
+
+/// The rover's state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct State {
+    /// Time, s.
+    pub time: f64,
+    /// Position of the joint point J, m (world).
+    pub position: Vector3<f64>,
+    /// Orientation of the base (rear half).
+    pub orientation: UnitQuaternion<f64>,
+    /// Velocity of J, m/s (world).
+    pub velocity: Vector3<f64>,
+    /// Angular velocity of the base, rad/s (world).
+    pub angular_velocity: Vector3<f64>,
+    /// Joint roll angle of the front half relative to the base, rad.
+    pub joint_angle: f64,
+    /// Joint roll rate, rad/s.
+    pub joint_rate: f64,
+    /// Wheel spins relative to their carriers, rad/s (RL, RR, FL, FR; forward positive).
+    pub spin: [f64; 4],
+    /// Motor torques held since the last control update, N·m at the wheel.
+    pub motor_torque: [f64; 4],
+}
+
+/// What one step measured, for the trial protocol and traces.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepReport {
+    /// Normal load on each wheel, N.
+    pub wheel_load: [f64; 4],
+    /// Total normal force from the body columns, N.
+    pub body_load: f64,
+    /// Mechanical power of the motors, W (≥ 0 counts as drawn).
+    pub motor_power: f64,
+}
+
+/// A non-finite state: an error, never an outcome.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("the simulation diverged (non-finite state) at t = {time} s")]
+pub struct Diverged {
+    /// When, s.
+    pub time: f64,
+}
+
+type Mat7 = SMatrix<f64, 7, 7>;
+type Vec7 = SVector<f64, 7>;
+
+/// Per-half kinematics at the current state.
+struct HalfFrame {
+    rot: UnitQuaternion<f64>,
+    omega: Vector3<f64>,
+    com: Vector3<f64>,
+}
+
+/// Forces accumulated on the two halves: total force and torque about each half's CoM.
+#[derive(Default)]
+struct Wrenches {
+    force: [Vector3<f64>; 2],
+    torque: [Vector3<f64>; 2],
+}
+
+impl State {
+    /// The rover at rest with J at `position` and heading `yaw` (rad), motors idle.
+    pub fn at_rest(position: Vector3<f64>, yaw: f64) -> Self {
+        Self {
+            time: 0.0,
+            position,
+            orientation: UnitQuaternion::from_euler_angles(0.0, 0.0, yaw),
+            velocity: Vector3::zeros(),
+            angular_velocity: Vector3::zeros(),
+            joint_angle: 0.0,
+            joint_rate: 0.0,
+            spin: [0.0; 4],
+            motor_torque: [0.0; 4],
+        }
+    }
+
+    fn half(&self, model: &RoverModel, h: Half) -> HalfFrame {
+        let axis = self.orientation * Vector3::x_axis();
+        let (rot, omega) = match h {
+            Half::Rear => (self.orientation, self.angular_velocity),
+            Half::Front => (
+                self.orientation * UnitQuaternion::from_euler_angles(self.joint_angle, 0.0, 0.0),
+                self.angular_velocity + axis.into_inner() * self.joint_rate,
+            ),
+        };
+        let com = self.position + rot * model.halves[h as usize].com;
+        HalfFrame { rot, omega, com }
+    }
+
+    /// Velocity of a world point `x` riding on a half with angular velocity `omega`: J lies on
+    /// the roll axis, so both halves' points move with v_J + ω_k × (x − J).
+    fn point_velocity(&self, omega: &Vector3<f64>, x: &Vector3<f64>) -> Vector3<f64> {
+        self.velocity + omega.cross(&(x - self.position))
+    }
+
+    /// Roll and pitch of the base, rad.
+    pub fn roll_pitch(&self) -> (f64, f64) {
+        let (r, p, _) = self.orientation.euler_angles();
+        (r, p)
+    }
+}
+
+/// A linearised tyre damper: the force at a point of half `half` falls by `c` N per m/s of
+/// velocity along `dir`. Treated implicitly (M + dt·C), since C/|v| tyre stiffness makes these
+/// dampers far too stiff for an explicit step.
+#[derive(Debug, Clone, Copy)]
+struct Damper {
+    half: usize,
+    point: Vector3<f64>,
+    dir: Vector3<f64>,
+    c: f64,
+}
+
+/// Scratch buffers reused between steps.
+#[derive(Debug, Default)]
+pub struct Scratch {
+    sections: Vec<Section>,
+    dampers: Vec<Damper>,
+}
+
+/// Advances `state` by `dt` on `terrain`, updating the motors when a control period starts.
+pub fn step(
+    model: &RoverModel,
+    terrain: &Heightmap,
+    state: &mut State,
+    omega_desired: f64,
+    scratch: &mut Scratch,
+) -> Result<StepReport, Diverged> {
+    let p = &model.params;
+    let dt = p.dt;
+    let periods = |t: f64| (t / p.control_period + 1e-9).floor();
+    if state.time == 0.0 || periods(state.time + dt) > periods(state.time) {
+        control(model, state, omega_desired);
+    }
+    let frames = [
+        state.half(model, Half::Rear),
+        state.half(model, Half::Front),
+    ];
+    scratch.dampers.clear();
+    let mut wrench = Wrenches::default();
+    let mut report = StepReport::default();
+    for (i, mount) in model.wheels.iter().enumerate() {
+        let f = &frames[mount.half as usize];
+        let centre = state.position + f.rot * mount.centre;
+        let axle = f.rot * Vector3::y();
+        let pose = WheelPose {
+            centre,
+            axle,
+            velocity: state.point_velocity(&f.omega, &centre),
+            angular_velocity: f.omega,
+        };
+        model.wheel.sections(terrain, &pose, &mut scratch.sections);
+        let carrier_spin = f.omega.dot(&axle);
+        let k = mount.half as usize;
+        let sections = &scratch.sections;
+        let torque_at = |spin: f64,
+                         apply: &mut dyn FnMut(Vector3<f64>, Vector3<f64>, [Damper; 2])|
+         -> f64 {
+            let mut torque = 0.0;
+            for s in sections {
+                let n = s.normal;
+                let fv = s.force.dot(&n).max(0.0);
+                let Some(t_long) = axle.cross(&n).try_normalize(1e-12) else {
+                    continue;
+                };
+                let t_lat = n.cross(&t_long);
+                let arm = s.point - centre;
+                let v = pose.velocity.dot(&t_long);
+                let v_lat = pose.velocity.dot(&t_lat);
+                // v_w = Rω (eq 12): the tread band moves at the unloaded radius; the rubber
+                // compresses radially, not along the tread.
+                let v_w = (spin + carrier_spin) * model.radius;
+                let forces =
+                    |v: f64, v_lat: f64| section_forces(&model.tyre, fv, Slip::new(v, v_lat, v_w));
+                let (ft, fa) = forces(v, v_lat);
+                let side = if v_lat > 0.0 {
+                    1.0
+                } else if v_lat < 0.0 {
+                    -1.0
+                } else {
+                    0.0
+                };
+                let tangential = t_long * ft - t_lat * (fa * side);
+                torque += arm.cross(&tangential).dot(&axle);
+                // The forces' slopes in the centre's velocity, for the implicit dampers.
+                let eps = 1e-6 + 1e-4 * v.abs().max(v_lat.abs());
+                let c_long = ((ft - forces(v + eps, v_lat).0) / eps).max(0.0);
+                let c_lat = ((forces(v, v_lat.abs() + eps).1 - fa) / eps).max(0.0);
+                let damper = |dir, c| Damper {
+                    half: k,
+                    point: centre,
+                    dir,
+                    c,
+                };
+                apply(
+                    s.force + tangential,
+                    s.point,
+                    [damper(t_long, c_long), damper(t_lat, c_lat)],
+                );
+            }
+            torque
+        };
+        let spin = state.spin[i];
+        let tau = torque_at(spin, &mut |_, _, _| {});
+        // Linearised tyre torque in spin → backward-Euler spin update.
+        let eps = 1e-4 * (1.0 + spin.abs());
+        let slope = (torque_at(spin + eps, &mut |_, _, _| {}) - tau) / eps;
+        let motor = state.motor_torque[i];
+        let j = model.spin_inertia;
+        let new_spin = spin + dt * (motor + tau) / (j - dt * slope.min(0.0));
+        let mut load = 0.0;
+        let com = f.com;
+        let dampers = &mut scratch.dampers;
+        // The carrier takes the contact force but not its moment about the axle, which turns
+        // the wheel; the motor's reaction (below) closes the balance.
+        torque_at(new_spin, &mut |force, at, pair| {
+            wrench.force[k] += force;
+            wrench.torque[k] +=
+                (at - com).cross(&force) - axle * (at - centre).cross(&force).dot(&axle);
+            dampers.extend(pair);
+        });
+        for s in sections {
+            load += s.force.norm();
+        }
+        // The motor's reaction turns the carrier the other way.
+        wrench.torque[k] -= axle * motor;
+        report.wheel_load[i] = load;
+        report.motor_power += motor * new_spin;
+        state.spin[i] = new_spin;
+    }
+    report.body_load = body_contact(model, terrain, state, &frames, &mut wrench);
+    for (k, half) in model.halves.iter().enumerate() {
+        wrench.force[k] += Vector3::new(0.0, 0.0, -half.mass * GRAVITY);
+    }
+    integrate(model, state, &frames, &wrench, &scratch.dampers, dt);
+    state.time += dt;
+    let finite = state
+        .position
+        .iter()
+        .chain(state.velocity.iter())
+        .all(|v| v.is_finite())
+        && state.spin.iter().all(|v| v.is_finite())
+        && state.joint_rate.is_finite();
+    if finite {
+        Ok(report)
+    } else {
+        Err(Diverged { time: state.time })
+    }
+}
+
+/// Motor control (eq 24) through the gearbox: τ = K_p G² (ω_d − ω), limited to the stall torque.
+fn control(model: &RoverModel, state: &mut State, omega_desired: f64) {
+    let p = &model.params;
+    let gain = p.motor_gain * p.gear_ratio * p.gear_ratio;
+    for (tau, &w) in state.motor_torque.iter_mut().zip(&state.spin) {
+        *tau = (gain * (omega_desired - w)).clamp(-p.stall_torque, p.stall_torque);
+    }
+}
+
+/// Body–terrain contact (eqs 20–22): spring–damper columns and Coulomb friction. Returns the
+/// total normal force.
+fn body_contact(
+    model: &RoverModel,
+    terrain: &Heightmap,
+    state: &State,
+    frames: &[HalfFrame; 2],
+    wrench: &mut Wrenches,
+) -> f64 {
+    let p = &model.params;
+    let mut total = 0.0;
+    for c in &model.columns {
+        let k = c.half as usize;
+        let f = &frames[k];
+        let x = state.position + f.rot * c.at;
+        let ground = terrain.height(x.x, x.y);
+        let depth = ground - x.z;
+        if depth <= 0.0 {
+            continue;
+        }
+        let v = state.point_velocity(&f.omega, &x);
+        let force = match c.face {
+            None => {
+                let (kc, dc) = model.column_vertical;
+                let normal = (kc * depth - dc * v.z).max(0.0);
+                // Coulomb friction along the sliding direction, regularised below 1 mm/s.
+                let slide = Vector3::new(v.x, v.y, 0.0);
+                let speed = slide.norm();
+                let friction = if speed > 0.0 {
+                    -slide / speed * (p.body_friction * normal * (speed / 1e-3).min(1.0))
+                } else {
+                    Vector3::zeros()
+                };
+                total += normal;
+                Vector3::new(0.0, 0.0, normal) + friction
+            }
+            Some(sx) => {
+                // The end face pushes into relief ahead of it: depth measured along the face
+                // normal, limited by how far the column sits below the surface.
+                let out = f.rot * Vector3::new(sx, 0.0, 0.0);
+                let horizontal = Vector3::new(out.x, out.y, 0.0).normalize();
+                let (kc, dc) = model.column_longitudinal;
+                let pen = depth.min(0.02);
+                let normal = (kc * pen + dc * v.dot(&horizontal)).max(0.0);
+                total += normal;
+                -horizontal * normal
+            }
+        };
+        wrench.force[k] += force;
+        wrench.torque[k] += (x - f.com).cross(&force);
+    }
+    total
+}
+
+/// Solves the equations of motion and advances the base and joint (semi-implicit Euler).
+fn integrate(
+    model: &RoverModel,
+    state: &mut State,
+    frames: &[HalfFrame; 2],
+    w: &Wrenches,
+    dampers: &[Damper],
+    dt: f64,
+) {
+    let axis = (state.orientation * Vector3::x_axis()).into_inner();
+    let free = model.joint == Joint::Free;
+    let mut mass = Mat7::zeros();
+    let mut force = Vec7::zeros();
+    for (k, f) in frames.iter().enumerate() {
+        let part = &model.halves[k];
+        let r = f.com - state.position;
+        let inertia = f.rot.to_rotation_matrix().matrix()
+            * part.inertia
+            * f.rot.to_rotation_matrix().matrix().transpose();
+        // J_k: rows (v_k; ω_k), columns (v_J; ω; φ̇).
+        let mut jac = SMatrix::<f64, 6, 7>::zeros();
+        jac.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&nalgebra::Matrix3::identity());
+        jac.fixed_view_mut::<3, 3>(0, 3)
+            .copy_from(&(-r.cross_matrix()));
+        jac.fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&nalgebra::Matrix3::identity());
+        let (mut acc_bias, mut alpha_bias) = (
+            state
+                .angular_velocity
+                .cross(&state.angular_velocity.cross(&r)),
+            Vector3::zeros(),
+        );
+        if k == Half::Front as usize && free {
+            jac.fixed_view_mut::<3, 1>(0, 6).copy_from(&axis.cross(&r));
+            jac.fixed_view_mut::<3, 1>(3, 6).copy_from(&axis);
+            let spin_axis = state.angular_velocity.cross(&axis) * state.joint_rate;
+            alpha_bias = spin_axis;
+            acc_bias = spin_axis.cross(&r) + f.omega.cross(&f.omega.cross(&r));
+        }
+        let mut m6 = SMatrix::<f64, 6, 6>::zeros();
+        m6.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&(nalgebra::Matrix3::identity() * part.mass));
+        m6.fixed_view_mut::<3, 3>(3, 3).copy_from(&inertia);
+        mass += jac.transpose() * m6 * jac;
+        let lin = w.force[k] - acc_bias * part.mass;
+        let ang = w.torque[k] - inertia * alpha_bias - f.omega.cross(&(inertia * f.omega));
+        let mut wrench = SVector::<f64, 6>::zeros();
+        wrench.fixed_rows_mut::<3>(0).copy_from(&lin);
+        wrench.fixed_rows_mut::<3>(3).copy_from(&ang);
+        force += jac.transpose() * wrench;
+    }
+    // Linearly implicit tyre damping: (M + dt·C) u̇ = Q, C = Σ c Jₚᵀ d dᵀ Jₚ.
+    for d in dampers {
+        let r = d.point - state.position;
+        let mut row = SMatrix::<f64, 1, 7>::zeros();
+        row.fixed_view_mut::<1, 3>(0, 0)
+            .copy_from(&d.dir.transpose());
+        row.fixed_view_mut::<1, 3>(0, 3)
+            .copy_from(&r.cross(&d.dir).transpose());
+        if d.half == Half::Front as usize && free {
+            row[6] = axis.cross(&r).dot(&d.dir);
+        }
+        mass += row.transpose() * row * (dt * d.c);
+    }
+    if !free {
+        // The φ̇ column is empty: pin it.
+        mass[(6, 6)] = 1.0;
+        force[6] = 0.0;
+    }
+    let Some(chol) = mass.cholesky() else {
+        state.velocity = Vector3::repeat(f64::NAN);
+        return;
+    };
+    let accel = chol.solve(&force);
+    state.velocity += Vector3::new(accel[0], accel[1], accel[2]) * dt;
+    state.angular_velocity += Vector3::new(accel[3], accel[4], accel[5]) * dt;
+    state.joint_rate += accel[6] * dt;
+    state.position += state.velocity * dt;
+    state.orientation =
+        UnitQuaternion::from_scaled_axis(state.angular_velocity * dt) * state.orientation;
+    state.joint_angle += state.joint_rate * dt;
+}
