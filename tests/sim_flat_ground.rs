@@ -3,7 +3,7 @@
 use nalgebra::Vector3;
 use rover_opt::rover::{Joint, Preset, RoverParams, set};
 use rover_opt::sim::{GRAVITY, RoverModel, Scratch, State, StepReport, step};
-use rover_opt::terrain::Heightmap;
+use rover_opt::terrain::{Ground, Heightmap};
 
 fn flat() -> Heightmap {
     let n = 121;
@@ -24,10 +24,11 @@ fn run(
     seconds: f64,
 ) -> StepReport {
     let mut scratch = Scratch::default();
+    let ground = Ground::new(ground);
     let steps = (seconds / 0.0005).round() as usize;
     let mut last = StepReport::default();
     for _ in 0..steps {
-        last = step(model, ground, state, omega, &mut scratch).unwrap();
+        last = step(model, &ground, state, omega, &mut scratch).unwrap();
     }
     last
 }

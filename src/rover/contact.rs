@@ -16,7 +16,7 @@
 
 use nalgebra::Vector3;
 
-use crate::terrain::Heightmap;
+use crate::terrain::{Ground, Heightmap};
 
 /// Geometry and element laws of one wheel.
 #[derive(Debug, Clone, PartialEq)]
@@ -30,6 +30,8 @@ pub struct WheelContactModel {
     stiffness: f64,
     /// Element damping, N·s/m.
     damping: f64,
+    /// How far below its centre ray's rim point an element's rays can end, R·sin(φ/4), m.
+    rim_drop: f64,
 }
 
 /// One contact section: a run of contiguous penetrating sectors of one disk.
@@ -80,13 +82,15 @@ impl WheelContactModel {
                 [at(mid - phi / 4.0), at(mid + phi / 4.0), at(mid)]
             })
             .collect();
+        let radius = diameter / 2.0;
         let mut model = Self {
-            radius: diameter / 2.0,
+            radius,
             width,
             disks,
             rays,
             stiffness: 1.0,
             damping: 0.0,
+            rim_drop: radius * (phi / 4.0).sin(),
         };
         let deflection = nominal_load / radial_stiffness;
         let unit_load = model.flat_load(deflection);
@@ -127,7 +131,8 @@ impl WheelContactModel {
     }
 
     /// Contact sections of the wheel at `pose` on `terrain`, appended to `out` (cleared first).
-    pub fn sections(&self, terrain: &Heightmap, pose: &WheelPose, out: &mut Vec<Section>) {
+    pub fn sections(&self, ground: &Ground, pose: &WheelPose, out: &mut Vec<Section>) {
+        let terrain = ground.map();
         out.clear();
         let a = pose.axle;
         let forward = a.cross(&Vector3::z()).normalize();
@@ -137,16 +142,17 @@ impl WheelContactModel {
         for disk in 0..self.disks {
             let offset = (disk as f64 + 0.5) * slice - self.width / 2.0;
             let centre = pose.centre + a * offset;
-            // Cheap cull: a disk whose lowest rim point is above the ground under it and a
-            // radius around it cannot touch.
-            if centre.z - self.radius > terrain.height(centre.x, centre.y) + self.radius {
+            // Cheap cull: no rim point of a disk lies below the highest ground under it.
+            let r = self.radius;
+            let top = ground.max_in(centre.x - r, centre.x + r, centre.y - r, centre.y + r);
+            if centre.z - r >= top {
                 continue;
             }
             elements.clear();
             elements.extend(
                 self.rays
                     .iter()
-                    .map(|rays| self.element(terrain, pose, centre, up, forward, rays)),
+                    .map(|rays| self.element(terrain, top, pose, centre, up, forward, rays)),
             );
             // Walk the rim once from a sector out of contact, so a run through sector 0 is
             // one section, not two.
@@ -172,9 +178,11 @@ impl WheelContactModel {
     }
 
     /// Force on the wheel from one element and its contact point, if it penetrates.
+    #[allow(clippy::too_many_arguments)]
     fn element(
         &self,
         terrain: &Heightmap,
+        top: f64,
         pose: &WheelPose,
         centre: Vector3<f64>,
         up: Vector3<f64>,
@@ -183,9 +191,15 @@ impl WheelContactModel {
     ) -> Option<Element> {
         let dir = |(c, s): (f64, f64)| -up * c + forward * s;
         let e = dir(rays[2]);
+        if e.z > 0.3 {
+            // Pointing well above horizontal: ground there would have buried the axle.
+            return None;
+        }
+        // The element's rays end at most R·sin(φ/4) below the centre ray's rim point: clear of
+        // the disk's bound by that, clear of the ground.
         let rim = centre + e * self.radius;
-        if rim.z >= terrain.height(rim.x, rim.y) + self.radius * 0.05 {
-            return None; // well clear: skip the ray searches
+        if rim.z - self.rim_drop >= top {
+            return None;
         }
         let distance = |c: f64, s: f64| surface_distance(terrain, centre, dir((c, s)), self.radius);
         let h = self.deformation(distance, rays);
@@ -250,27 +264,50 @@ impl Run {
     }
 }
 
-/// Distance from `origin` along unit `dir` to the terrain surface, capped at `max`: the root of
-/// the height difference by bisection then secant, which the bilinear surface makes smooth.
+/// Distance from `origin` along unit `dir` to the terrain surface, capped at `max`. Newton
+/// steps from the rim (the surface is nearly flat across an element, so two usually suffice),
+/// falling back to bracketed regula falsi if Newton strays or stalls.
 fn surface_distance(terrain: &Heightmap, origin: Vector3<f64>, dir: Vector3<f64>, max: f64) -> f64 {
     let gap = |r: f64| {
         let p = origin + dir * r;
-        p.z - terrain.height(p.x, p.y)
+        let (h, [gx, gy]) = terrain.height_gradient(p.x, p.y);
+        (p.z - h, dir.z - gx * dir.x - gy * dir.y)
     };
-    let (mut lo, mut hi) = (0.0, max);
-    let (mut g_lo, mut g_hi) = (gap(lo), gap(hi));
-    if g_hi >= 0.0 {
+    let (g_max, slope) = gap(max);
+    if g_max >= 0.0 {
         return max;
     }
+    let mut r = max;
+    let (mut g, mut dg) = (g_max, slope);
+    for _ in 0..4 {
+        if dg >= -1e-6 {
+            break; // grazing: let the bracket decide
+        }
+        let next = r - g / dg;
+        if !(0.0..=max).contains(&next) {
+            break;
+        }
+        r = next;
+        (g, dg) = gap(r);
+        if g.abs() < 1e-8 {
+            return r; // 10 nm: far below any deformation that matters
+        }
+    }
+    bracketed(|r| gap(r).0, max)
+}
+
+/// Root of `gap` on [0, max] with gap(max) < 0, by regula falsi with the Illinois
+/// modification (keeps the bracket, converges superlinearly). 0 if the origin is below ground.
+fn bracketed(gap: impl Fn(f64) -> f64, max: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0, max);
+    let (mut g_lo, mut g_hi) = (gap(lo), gap(hi));
     if g_lo <= 0.0 {
         return 0.0; // the axis itself is under ground: fully compressed
     }
     for _ in 0..12 {
-        // Regula falsi with the Illinois modification: converges superlinearly and keeps the
-        // bracket, so no step can leave the element.
         let r = (lo * g_hi - hi * g_lo) / (g_hi - g_lo);
         let g = gap(r);
-        if g.abs() < 1e-9 {
+        if g.abs() < 1e-8 {
             return r;
         }
         if g > 0.0 {
@@ -310,7 +347,7 @@ mod tests {
 
     fn load(model: &WheelContactModel, terrain: &Heightmap, p: &WheelPose) -> Vector3<f64> {
         let mut s = Vec::new();
-        model.sections(terrain, p, &mut s);
+        model.sections(&Ground::new(terrain), p, &mut s);
         s.iter().map(|s| s.force).sum()
     }
 
@@ -390,7 +427,7 @@ mod tests {
         let step = Heightmap::new(n, n, (0.001, 0.001), (-0.1, -0.1), z).unwrap();
         let model = WheelContactModel::new(0.09, 0.055, 1, 180, 3000.0, 0.0, W4);
         let mut s = Vec::new();
-        model.sections(&step, &pose(0.0445), &mut s);
+        model.sections(&Ground::new(&step), &pose(0.0445), &mut s);
         assert_eq!(s.len(), 2, "{s:?}");
         assert!(
             s.iter().any(|s| s.force.x < -1e-3),

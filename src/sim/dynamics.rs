@@ -14,7 +14,7 @@ use nalgebra::{SMatrix, SVector, UnitQuaternion, Vector3};
 
 use super::model::{GRAVITY, Half, RoverModel};
 use crate::rover::{Joint, Section, Slip, WheelPose, section_forces};
-use crate::terrain::Heightmap;
+use crate::terrain::Ground;
 
 /// The rover's state.
 #[derive(Debug, Clone, PartialEq)]
@@ -138,7 +138,7 @@ pub struct Scratch {
 /// Advances `state` by `dt` on `terrain`, updating the motors when a control period starts.
 pub fn step(
     model: &RoverModel,
-    terrain: &Heightmap,
+    ground: &Ground,
     state: &mut State,
     omega_desired: f64,
     scratch: &mut Scratch,
@@ -166,7 +166,7 @@ pub fn step(
             velocity: state.point_velocity(&f.omega, &centre),
             angular_velocity: f.omega,
         };
-        model.wheel.sections(terrain, &pose, &mut scratch.sections);
+        model.wheel.sections(ground, &pose, &mut scratch.sections);
         let carrier_spin = f.omega.dot(&axle);
         let k = mount.half as usize;
         let sections = &scratch.sections;
@@ -245,7 +245,7 @@ pub fn step(
         report.motor_power += motor * new_spin;
         state.spin[i] = new_spin;
     }
-    report.body_load = body_contact(model, terrain, state, &frames, &mut wrench);
+    report.body_load = body_contact(model, ground, state, &frames, &mut wrench);
     for (k, half) in model.halves.iter().enumerate() {
         wrench.force[k] += Vector3::new(0.0, 0.0, -half.mass * GRAVITY);
     }
@@ -278,13 +278,21 @@ fn control(model: &RoverModel, state: &mut State, omega_desired: f64) {
 /// total normal force.
 fn body_contact(
     model: &RoverModel,
-    terrain: &Heightmap,
+    ground: &Ground,
     state: &State,
     frames: &[HalfFrame; 2],
     wrench: &mut Wrenches,
 ) -> f64 {
     let p = &model.params;
+    let terrain = ground.map();
     let mut total = 0.0;
+    // Cull the whole body when its lowest corner clears the ground under it.
+    let reach = 0.5 * (p.body_length.powi(2) + p.body_width.powi(2)).sqrt() + p.body_height;
+    let (x, y) = (state.position.x, state.position.y);
+    let top = ground.max_in(x - reach, x + reach, y - reach, y + reach);
+    if state.position.z - reach > top {
+        return 0.0;
+    }
     for c in &model.columns {
         let k = c.half as usize;
         let f = &frames[k];

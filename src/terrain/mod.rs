@@ -12,6 +12,7 @@
 //! so σ is a property of the ground, not of the patch size or grid. For a 1 m × 1 m patch it is
 //! the paper's σ of eq 4.
 
+mod bounds;
 mod fbm;
 mod fill;
 mod fit;
@@ -19,6 +20,7 @@ mod heightmap;
 pub mod io;
 mod spectrum;
 
+pub use bounds::Ground;
 pub use fbm::{FbmParams, GridSpec, add_scan_defects, generate};
 pub use fill::{MAX_NODATA_FRACTION, fill_nodata};
 pub use fit::{FitOptions, FitReport, FitWarning, fit};

@@ -1,0 +1,112 @@
+//! Upper bounds of a height map over rectangles, for cheap contact culling.
+//!
+//! The bilinear surface over a cell never exceeds its four corner samples, so the maximum of the
+//! samples of a block of cells bounds the surface over that block. Blocks of 4 × 4 cells make
+//! a query over a wheel element's footprint one to four lookups.
+
+use super::Heightmap;
+
+/// Cells per block side.
+const BLOCK: usize = 4;
+
+/// A height map with per-block maxima.
+#[derive(Debug, Clone)]
+pub struct Ground<'a> {
+    map: &'a Heightmap,
+    /// Blocks along x and y.
+    blocks: (usize, usize),
+    max: Vec<f64>,
+}
+
+impl<'a> Ground<'a> {
+    /// Indexes `map` (one pass over its samples).
+    pub fn new(map: &'a Heightmap) -> Self {
+        let (cx, cy) = (map.nx() - 1, map.ny() - 1);
+        let blocks = (cx.div_ceil(BLOCK), cy.div_ceil(BLOCK));
+        let mut max = vec![f64::NEG_INFINITY; blocks.0 * blocks.1];
+        for j in 0..map.ny() {
+            for i in 0..map.nx() {
+                let z = map.at(i, j);
+                // A sample is a corner of the cells on both sides of it: it bounds both blocks.
+                for bj in [j.saturating_sub(1) / BLOCK, j.min(cy - 1) / BLOCK] {
+                    for bi in [i.saturating_sub(1) / BLOCK, i.min(cx - 1) / BLOCK] {
+                        let m = &mut max[bj * blocks.0 + bi];
+                        *m = m.max(z);
+                    }
+                }
+            }
+        }
+        Self { map, blocks, max }
+    }
+
+    /// The height map.
+    pub fn map(&self) -> &'a Heightmap {
+        self.map
+    }
+
+    /// An upper bound of the surface height over [x0, x1] × [y0, y1], m (queries beyond the
+    /// map see its clamped edge, as [`Heightmap::height`] does).
+    pub fn max_in(&self, x0: f64, x1: f64, y0: f64, y1: f64) -> f64 {
+        let m = self.map;
+        let (ox, oy) = m.origin();
+        let cell = |v: f64, o: f64, d: f64, cells: usize| {
+            (((v - o) / d).floor().max(0.0) as usize).min(cells - 1)
+        };
+        let (cx, cy) = (m.nx() - 1, m.ny() - 1);
+        let (i0, i1) = (
+            cell(x0, ox, m.dx(), cx) / BLOCK,
+            cell(x1, ox, m.dx(), cx) / BLOCK,
+        );
+        let (j0, j1) = (
+            cell(y0, oy, m.dy(), cy) / BLOCK,
+            cell(y1, oy, m.dy(), cy) / BLOCK,
+        );
+        let mut top = f64::NEG_INFINITY;
+        for bj in j0..=j1 {
+            for bi in i0..=i1 {
+                top = top.max(self.max[bj * self.blocks.0 + bi]);
+            }
+        }
+        top
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_bound_is_never_below_the_surface_and_is_tight_on_a_ramp() {
+        let n = 40;
+        let z = (0..n * n)
+            .map(|k| ((k * 7919) % 101) as f64 * 1e-3)
+            .collect();
+        let m = Heightmap::new(n, n, (0.01, 0.01), (0.0, 0.0), z).unwrap();
+        let g = Ground::new(&m);
+        for k in 0..500 {
+            let (x, y) = ((k * 37 % 400) as f64 * 1e-3, (k * 53 % 400) as f64 * 1e-3);
+            let b = g.max_in(x - 0.02, x + 0.03, y - 0.01, y + 0.02);
+            for s in 0..20 {
+                let (px, py) = (
+                    x - 0.02 + 0.05 * s as f64 / 19.0,
+                    y - 0.01 + 0.03 * (s % 7) as f64 / 6.0,
+                );
+                assert!(
+                    m.height(px, py) <= b + 1e-15,
+                    "surface above its bound at ({px}, {py})"
+                );
+            }
+        }
+        let ramp = Heightmap::new(
+            n,
+            n,
+            (0.01, 0.01),
+            (0.0, 0.0),
+            (0..n * n).map(|k| (k % n) as f64).collect(),
+        )
+        .unwrap();
+        let g = Ground::new(&ramp);
+        // Block 0 along x spans cells 0..4, whose corners carry heights 0..=4.
+        assert!(g.max_in(0.0, 0.025, 0.1, 0.2) <= 4.0 + 1e-12);
+    }
+}
