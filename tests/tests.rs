@@ -3,6 +3,7 @@
 mod util;
 
 mod sim_flat_ground;
+mod sim_mobility;
 mod terrain_cli;
 mod terrain_fit;
 mod terrain_io;
