@@ -4,6 +4,7 @@ mod util;
 
 mod sim_flat_ground;
 mod sim_mobility;
+mod sim_protocol;
 mod terrain_cli;
 mod terrain_fit;
 mod terrain_io;

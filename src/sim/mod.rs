@@ -1,7 +1,9 @@
-//! Time stepping of the rover on a terrain (paper §4.3, eq 23; §5.3).
+//! Time stepping of the rover on a terrain (paper §4.3, eq 23) and the trial protocol (§5.3).
 
 mod dynamics;
 mod model;
+mod trial;
 
 pub use dynamics::{Diverged, Scratch, State, StepReport, step};
 pub use model::{GRAVITY, RoverModel};
+pub use trial::{Outcome, Protocol, StartPose, TracePoint, TrialOutcome, run_trial};

@@ -1,0 +1,309 @@
+//! The trial protocol (paper §5.3, Figure 17): start area, goal line, OUT area, stuck rule.
+//!
+//! The course runs along +x. The rover starts in an area near the low-x edge, with a start pose
+//! drawn per trial, settles with its motors holding, then drives at ω_d. It succeeds when the
+//! joint point J crosses the goal line; it fails when a wheel leaves the terrain (OUT), when J
+//! advances less than the stuck threshold over the stuck window, when it rolls or pitches past
+//! the tip angle, or at the time limit.
+
+use nalgebra::{UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::dynamics::{Diverged, Scratch, State, step};
+use super::model::RoverModel;
+use crate::terrain::Ground;
+
+/// The protocol's geometry and rules. Positions are fractions of the patch where noted.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Protocol {
+    /// Start-area centre along x, as a fraction of the patch length (default 0.2).
+    pub start_x: f64,
+    /// Half-width of the start area across y, as a fraction of the patch width (default 0.15).
+    pub start_half_width: f64,
+    /// Largest heading error at the start, rad (default 10°).
+    pub start_yaw: f64,
+    /// Goal line along x, as a fraction of the patch length (default 0.8).
+    pub goal_x: f64,
+    /// Stuck window, s (default 1.0, the paper's "more than one second").
+    pub stuck_window: f64,
+    /// Progress along x below which a window counts as stuck, m (default 0.005).
+    pub stuck_progress: f64,
+    /// Time limit of the drive, s (default 30).
+    pub time_limit: f64,
+    /// Roll or pitch beyond which the rover has tipped over, rad (default 60°).
+    pub tip_angle: f64,
+    /// Settling time before the drive, motors holding, s (default 0.3).
+    pub settle: f64,
+}
+
+impl Default for Protocol {
+    fn default() -> Self {
+        Self {
+            start_x: 0.2,
+            start_half_width: 0.15,
+            start_yaw: 10f64.to_radians(),
+            goal_x: 0.8,
+            stuck_window: 1.0,
+            stuck_progress: 0.005,
+            time_limit: 30.0,
+            tip_angle: 60f64.to_radians(),
+            settle: 0.3,
+        }
+    }
+}
+
+/// How a trial ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Outcome {
+    /// J crossed the goal line.
+    Success,
+    /// A wheel left the terrain.
+    Out,
+    /// Less than the stuck progress over the stuck window.
+    Stuck,
+    /// The time limit passed.
+    Timeout,
+    /// Roll or pitch beyond the tip angle.
+    Tipped,
+}
+
+impl Outcome {
+    /// Lower-case name, as written in results.
+    pub fn name(self) -> &'static str {
+        match self {
+            Outcome::Success => "success",
+            Outcome::Out => "out",
+            Outcome::Stuck => "stuck",
+            Outcome::Timeout => "timeout",
+            Outcome::Tipped => "tipped",
+        }
+    }
+}
+
+/// A start pose: J's position across the start area and the heading.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StartPose {
+    /// x of J, m.
+    pub x: f64,
+    /// y of J, m.
+    pub y: f64,
+    /// Heading, rad (0 along +x).
+    pub yaw: f64,
+}
+
+impl Protocol {
+    /// The start pose of trial `k`, drawn from (seed, k) alone, so that every design meets the
+    /// same start on the same terrain.
+    pub fn start_pose(&self, ground: &Ground, seed: u64, k: u64) -> StartPose {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        // Stream 2 of the study seed: terrains use stream 0 (their own seeds), defects stream 1.
+        rng.set_stream(2);
+        rng.set_word_pos(u128::from(k) * 16);
+        let ((x0, x1), (y0, y1)) = extent(ground);
+        let (w, l) = (y1 - y0, x1 - x0);
+        let across: f64 = rng.random_range(-1.0..1.0);
+        let yaw: f64 = rng.random_range(-1.0..1.0);
+        StartPose {
+            x: x0 + self.start_x * l,
+            y: y0 + 0.5 * w + across * self.start_half_width * w,
+            yaw: yaw * self.start_yaw,
+        }
+    }
+}
+
+/// Extent of the terrain, cell edges included: ((x0, x1), (y0, y1)).
+fn extent(ground: &Ground) -> ((f64, f64), (f64, f64)) {
+    let m = ground.map();
+    let ((x0, x1), (y0, y1)) = m.bounds();
+    (
+        (x0 - m.dx() / 2.0, x1 + m.dx() / 2.0),
+        (y0 - m.dy() / 2.0, y1 + m.dy() / 2.0),
+    )
+}
+
+/// What a trial measured.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrialOutcome {
+    /// How it ended.
+    pub outcome: Outcome,
+    /// Progress of J along x from the start, m.
+    pub distance: f64,
+    /// Driving time, s (settling excluded).
+    pub time: f64,
+    /// Mechanical energy drawn by the motors, J (regeneration not credited).
+    pub energy: f64,
+    /// Largest |pitch| of the base, rad.
+    pub peak_pitch: f64,
+    /// Largest |roll| of the base, rad.
+    pub peak_roll: f64,
+    /// Fraction of wheel-time with a wheel off the ground.
+    pub wheel_lift: f64,
+    /// Time with the body touching the ground, s.
+    pub body_contact_time: f64,
+}
+
+/// One sample of a trace.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TracePoint {
+    /// Time since the drive started, s.
+    pub time: f64,
+    /// J, m.
+    pub position: [f64; 3],
+    /// Roll and pitch of the base, rad.
+    pub roll: f64,
+    /// Pitch of the base, rad.
+    pub pitch: f64,
+    /// Speed of J, m/s.
+    pub speed: f64,
+    /// Wheel loads, N (RL, RR, FL, FR).
+    pub wheel_load: [f64; 4],
+    /// Wheel centres (x, y), m.
+    pub wheels: [[f64; 2]; 4],
+    /// Body contact force, N.
+    pub body_load: f64,
+}
+
+/// Trace samples are kept this often, s.
+const TRACE_PERIOD: f64 = 0.02;
+
+/// Runs one trial of `model` on `ground` from `start`. A non-finite state is an error.
+pub fn run_trial(
+    model: &RoverModel,
+    ground: &Ground,
+    start: StartPose,
+    protocol: &Protocol,
+    omega_desired: f64,
+    mut trace: Option<&mut Vec<TracePoint>>,
+) -> Result<TrialOutcome, Diverged> {
+    let mut state = place(model, ground, start);
+    let mut scratch = Scratch::default();
+    let dt = model.params.dt;
+    let settle_steps = (protocol.settle / dt).round() as usize;
+    for _ in 0..settle_steps {
+        step(model, ground, &mut state, 0.0, &mut scratch)?;
+    }
+    let ((x0, x1), (y0, y1)) = extent(ground);
+    let goal = x0 + protocol.goal_x * (x1 - x0);
+    let (t0, start_x) = (state.time, state.position.x);
+    let mut history = std::collections::VecDeque::from([(0.0, start_x)]);
+    let mut out = TrialOutcome {
+        outcome: Outcome::Timeout,
+        distance: 0.0,
+        time: 0.0,
+        energy: 0.0,
+        peak_pitch: 0.0,
+        peak_roll: 0.0,
+        wheel_lift: 0.0,
+        body_contact_time: 0.0,
+    };
+    let (mut lifted, mut samples) = (0usize, 0usize);
+    let mut next_trace = 0.0;
+    loop {
+        let report = step(model, ground, &mut state, omega_desired, &mut scratch)?;
+        let t = state.time - t0;
+        out.time = t;
+        out.distance = state.position.x - start_x;
+        out.energy += report.motor_power.max(0.0) * dt;
+        let (roll, pitch) = state.roll_pitch();
+        out.peak_roll = out.peak_roll.max(roll.abs());
+        out.peak_pitch = out.peak_pitch.max(pitch.abs());
+        lifted += report.wheel_load.iter().filter(|&&l| l <= 0.0).count();
+        samples += 4;
+        if report.body_load > 0.0 {
+            out.body_contact_time += dt;
+        }
+        let wheels = wheel_centres(model, &state);
+        if let Some(tr) = trace.as_deref_mut()
+            && t >= next_trace
+        {
+            next_trace += TRACE_PERIOD;
+            tr.push(TracePoint {
+                time: t,
+                position: [state.position.x, state.position.y, state.position.z],
+                roll,
+                pitch,
+                speed: state.velocity.norm(),
+                wheel_load: report.wheel_load,
+                wheels: wheels.map(|w| [w.x, w.y]),
+                body_load: report.body_load,
+            });
+        }
+        let outside = wheels
+            .iter()
+            .any(|w| w.x < x0 || w.x > x1 || w.y < y0 || w.y > y1);
+        let verdict = if state.position.x >= goal {
+            Some(Outcome::Success)
+        } else if outside {
+            Some(Outcome::Out)
+        } else if roll.abs() > protocol.tip_angle || pitch.abs() > protocol.tip_angle {
+            Some(Outcome::Tipped)
+        } else if stuck(&mut history, t, state.position.x, protocol) {
+            Some(Outcome::Stuck)
+        } else if t >= protocol.time_limit {
+            Some(Outcome::Timeout)
+        } else {
+            None
+        };
+        if let Some(v) = verdict {
+            out.outcome = v;
+            out.wheel_lift = lifted as f64 / samples.max(1) as f64;
+            return Ok(out);
+        }
+    }
+}
+
+/// Keeps (t, x) samples over the stuck window; true once a full window shows too little
+/// progress.
+fn stuck(
+    history: &mut std::collections::VecDeque<(f64, f64)>,
+    t: f64,
+    x: f64,
+    p: &Protocol,
+) -> bool {
+    const SAMPLE: f64 = 0.05;
+    if t - history.back().map_or(0.0, |h| h.0) >= SAMPLE {
+        history.push_back((t, x));
+    }
+    while history.len() > 1 && t - history[1].0 >= p.stuck_window {
+        history.pop_front();
+    }
+    let (t_old, x_old) = history[0];
+    t - t_old >= p.stuck_window && x - x_old < p.stuck_progress
+}
+
+fn wheel_centres(model: &RoverModel, state: &State) -> [Vector3<f64>; 4] {
+    let front = state.orientation * UnitQuaternion::from_euler_angles(state.joint_angle, 0.0, 0.0);
+    model.wheels.map(|w| {
+        let rot = if w.half == super::model::Half::Front {
+            front
+        } else {
+            state.orientation
+        };
+        state.position + rot * w.centre
+    })
+}
+
+/// The rover at `start`, lifted so that no wheel or body point starts inside the ground.
+fn place(model: &RoverModel, ground: &Ground, start: StartPose) -> State {
+    let p = &model.params;
+    let mut state = State::at_rest(Vector3::new(start.x, start.y, 0.0), start.yaw);
+    let reach = 0.5
+        * p.body_length
+            .max(p.wheelbase + 2.0 * model.radius)
+            .hypot(p.track + model.radius);
+    let top = ground.max_in(
+        start.x - reach,
+        start.x + reach,
+        start.y - reach,
+        start.y + reach,
+    );
+    let lowest = model
+        .wheels
+        .iter()
+        .map(|w| w.centre.z - model.radius)
+        .chain(model.columns.iter().map(|c| c.at.z))
+        .fold(f64::INFINITY, f64::min);
+    state.position.z = top - lowest + 0.002;
+    state
+}
