@@ -2,6 +2,7 @@
 
 mod util;
 
+mod sim_cli;
 mod sim_flat_ground;
 mod sim_mobility;
 mod sim_protocol;

@@ -8,6 +8,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod simulate;
 mod terrain;
 
 /// rover-opt: choose rover wheels and bodies by their chance of crossing fractal terrain.
@@ -23,6 +24,8 @@ enum Command {
     /// Generate fBm terrains and fit (H, σ) to measured scans.
     #[command(subcommand)]
     Terrain(terrain::TerrainCommand),
+    /// Simulate one trial of a rover on a terrain, with its path and time histories.
+    Simulate(simulate::SimulateArgs),
 }
 
 /// A failure of one command, with the context the user needs to fix it.
@@ -50,6 +53,9 @@ pub enum CliError {
     /// A figure could not be drawn or written.
     #[error(transparent)]
     Plot(#[from] crate::plot::PlotError),
+    /// The simulation produced a non-finite state: a bug or a parameter far outside the model.
+    #[error("{0}")]
+    Diverged(crate::sim::Diverged),
     /// Standard output failed (other than a closed pipe).
     #[error("writing output: {0}")]
     Output(#[from] io::Error),
@@ -58,7 +64,7 @@ pub enum CliError {
 impl CliError {
     fn exit_code(&self) -> u8 {
         match self {
-            CliError::Plot(crate::plot::PlotError::Draw { .. }) => 2,
+            CliError::Plot(crate::plot::PlotError::Draw { .. }) | CliError::Diverged(_) => 2,
             _ => 1,
         }
     }
@@ -95,6 +101,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
     let mut out = io::stdout().lock();
     match cli.command {
         Command::Terrain(cmd) => terrain::run(cmd, &mut out)?,
+        Command::Simulate(args) => simulate::run(args, &mut out)?,
     }
     out.flush()?;
     Ok(())

@@ -9,9 +9,11 @@ use plotters::prelude::*;
 use crate::fsutil::write_atomic;
 
 mod psd;
+mod run;
 mod terrain;
 
 pub use psd::psd_svg;
+pub use run::run_svg;
 pub use terrain::heightmap_svg;
 
 /// A figure that could not be drawn or written.

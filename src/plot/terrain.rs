@@ -2,6 +2,7 @@
 
 use std::path::Path;
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use super::{PlotError, msg, render};
@@ -51,11 +52,27 @@ fn colour(t: f64) -> RGBColor {
     ViridisRGB::get_color(t.clamp(0.0, 1.0))
 }
 
+/// The map's chart, on which other figures draw paths.
+pub(super) type MapChart<'a, 'b> =
+    ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
 fn draw(
     root: DrawingArea<SVGBackend, plotters::coord::Shift>,
     map: &Heightmap,
     title: &str,
 ) -> Result<(), String> {
+    let root = root.titled(title, ("sans-serif", 22)).map_err(msg)?;
+    let (left, right) = root.split_horizontally(760);
+    let (_, range) = map_chart(&left, map)?;
+    colour_bar(&right, range)
+}
+
+/// Draws `map` as a colour map with axes in metres on `area`; returns the chart and the
+/// height range (m) its colours span.
+pub(super) fn map_chart<'a, 'b>(
+    area: &'a DrawingArea<SVGBackend<'b>, plotters::coord::Shift>,
+    map: &Heightmap,
+) -> Result<(MapChart<'a, 'b>, (f64, f64)), String> {
     let cells = blocks(map);
     let (lo, hi) = cells
         .iter()
@@ -69,9 +86,7 @@ fn draw(
         y0 - map.dy() / 2.0,
         y1 + map.dy() / 2.0,
     );
-    let root = root.titled(title, ("sans-serif", 22)).map_err(msg)?;
-    let (left, right) = root.split_horizontally(760);
-    let mut chart = ChartBuilder::on(&left)
+    let mut chart = ChartBuilder::on(area)
         .margin(12)
         .x_label_area_size(44)
         .y_label_area_size(60)
@@ -96,8 +111,16 @@ fn draw(
             Rectangle::new([(a, b), (c, d)], fill.filled())
         }))
         .map_err(msg)?;
+    Ok((chart, (lo, hi)))
+}
+
+/// A vertical colour bar for heights `lo..hi` (m), labelled in millimetres.
+pub(super) fn colour_bar(
+    area: &DrawingArea<SVGBackend, plotters::coord::Shift>,
+    (lo, hi): (f64, f64),
+) -> Result<(), String> {
     let (lo_mm, hi_mm) = (lo * 1e3, hi * 1e3);
-    let mut bar = ChartBuilder::on(&right)
+    let mut bar = ChartBuilder::on(area)
         .margin_top(12)
         .margin_bottom(56)
         .margin_right(8)
