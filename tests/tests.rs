@@ -3,6 +3,7 @@
 mod util;
 
 mod sim_cli;
+mod sim_convergence;
 mod sim_flat_ground;
 mod sim_mobility;
 mod sim_protocol;
