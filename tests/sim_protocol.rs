@@ -58,31 +58,25 @@ fn a_body_too_low_for_a_ridge_rests_on_it_and_the_trial_ends_stuck() {
     // on the log, whose top is wide enough that the rover cannot tip off it: high-centred. (The
     // paper's soft body stiffness, 1200 N/m, lets the body sink far enough into the log for the
     // wheels to keep some load, but body friction holds them.)
-    let (mut d, mut p) = Preset::PaperD90.build(Joint::Free);
-    set(&mut d, &mut p, "gear_offset", 0.0).unwrap();
-    let low = run_trial(
-        &RoverModel::new(&d, &p),
-        &ground,
-        astride,
-        &Protocol::default(),
-        3.0,
-        None,
-    )
-    .unwrap();
+    let with_offset = |offset: f64| {
+        let (mut d, mut p) = Preset::PaperD90.build(Joint::Free);
+        set(&mut d, &mut p, "gear_offset", offset).unwrap();
+        run_trial(
+            &RoverModel::new(&d, &p),
+            &ground,
+            astride,
+            &Protocol::default(),
+            3.0,
+            None,
+        )
+        .unwrap()
+    };
+    let low = with_offset(0.0);
     assert_eq!(low.outcome, Outcome::Stuck, "{low:?}");
     assert!(low.body_contact_time > 0.9, "{low:?}");
     // With 75 mm of clearance the body never touches it (the wheels, facing a 60 mm wall, are
     // another matter).
-    set(&mut d, &mut p, "gear_offset", 0.03).unwrap();
-    let high = run_trial(
-        &RoverModel::new(&d, &p),
-        &ground,
-        astride,
-        &Protocol::default(),
-        3.0,
-        None,
-    )
-    .unwrap();
+    let high = with_offset(0.03);
     assert_eq!(high.body_contact_time, 0.0, "{high:?}");
 }
 

@@ -107,6 +107,13 @@ fn run(cli: Cli) -> Result<(), CliError> {
     Ok(())
 }
 
+/// Prints `value` as pretty JSON on one stream: the `--json` output of every command.
+fn print_json(out: &mut dyn Write, value: &impl serde::Serialize) -> Result<(), CliError> {
+    let text = serde_json::to_string_pretty(value).expect("plain data serialises");
+    writeln!(out, "{text}")?;
+    Ok(())
+}
+
 /// Parses `AxB` (or a single `A`, meaning `AxA`).
 fn parse_pair<T: std::str::FromStr>(s: &str) -> Result<(T, T), String> {
     let one = |t: &str| {

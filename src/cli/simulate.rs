@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use clap::{Args, ValueEnum};
 use serde::Serialize;
 
-use super::{CliError, parse_pair};
+use super::{CliError, parse_pair, print_json};
 use crate::fsutil::write_atomic;
 use crate::plot;
 use crate::rover::{self, Joint, Preset};
@@ -156,11 +156,7 @@ pub(super) fn run(a: SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> 
         clearance_m: design.clearance(),
     };
     if a.json {
-        writeln!(
-            out,
-            "{}",
-            serde_json::to_string_pretty(&s).expect("plain data serialises")
-        )?;
+        print_json(out, &s)?;
     } else {
         writeln!(
             out,

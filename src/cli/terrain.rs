@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use clap::{Args, Subcommand, ValueEnum};
 use serde::Serialize;
 
-use super::{CliError, parse_band, parse_pair};
+use super::{CliError, parse_band, parse_pair, print_json};
 use crate::plot;
 use crate::terrain::{self, Band, FbmParams, FitOptions, FitReport, GridSpec, Window, io};
 
@@ -162,11 +162,7 @@ fn generate(a: GenerateArgs, out: &mut dyn Write) -> Result<(), CliError> {
         expected_rms_m: params.expected_variance(&grid).sqrt(),
     };
     if a.json {
-        writeln!(
-            out,
-            "{}",
-            serde_json::to_string_pretty(&summary).expect("plain data serialises")
-        )?;
+        print_json(out, &summary)?;
     } else {
         writeln!(
             out,
@@ -248,11 +244,7 @@ fn fit(a: FitArgs, out: &mut dyn Write) -> Result<(), CliError> {
     }
     let s = FitSummary::from(&report);
     if a.json {
-        writeln!(
-            out,
-            "{}",
-            serde_json::to_string_pretty(&s).expect("plain data serialises")
-        )?;
+        print_json(out, &s)?;
         return Ok(());
     }
     writeln!(out, "{}", a.file.display())?;

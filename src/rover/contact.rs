@@ -264,9 +264,8 @@ impl Run {
     }
 }
 
-/// Distance from `origin` along unit `dir` to the terrain surface, capped at `max`. Newton
-/// steps from the rim (the surface is nearly flat across an element, so two usually suffice),
-/// falling back to bracketed regula falsi if Newton strays or stalls.
+/// Distance from `origin` along unit `dir` to the terrain surface, capped at `max`: a Newton
+/// step from the rim, falling back to bracketed regula falsi if it strays.
 fn surface_distance(terrain: &Heightmap, origin: Vector3<f64>, dir: Vector3<f64>, max: f64) -> f64 {
     let gap = |r: f64| {
         let p = origin + dir * r;
@@ -277,20 +276,13 @@ fn surface_distance(terrain: &Heightmap, origin: Vector3<f64>, dir: Vector3<f64>
     if g_max >= 0.0 {
         return max;
     }
-    let mut r = max;
-    let (mut g, mut dg) = (g_max, slope);
-    for _ in 0..4 {
-        if dg >= -1e-6 {
-            break; // grazing: let the bracket decide
-        }
-        let next = r - g / dg;
-        if !(0.0..=max).contains(&next) {
-            break;
-        }
-        r = next;
-        (g, dg) = gap(r);
-        if g.abs() < 1e-8 {
-            return r; // 10 nm: far below any deformation that matters
+    // One Newton step from the rim: the surface is planar within a terrain cell, and the
+    // penetration (millimetres) rarely reaches across one, so this is exact on a plane and
+    // second-order accurate elsewhere. Grazing rays and steps out of range take the bracket.
+    if slope < -0.05 {
+        let r = max - g_max / slope;
+        if (0.0..=max).contains(&r) {
+            return r;
         }
     }
     bracketed(|r| gap(r).0, max)
