@@ -2,7 +2,7 @@
 //!
 //! Each wheel is `N` disks across its width, each of `M` sectors around the rim. An element
 //! penetrates when its rim lies below the terrain; `R_m` is the distance from the axis to the
-//! surface within it (averaged over two rays), its deformation `h = (R² − R_m²)/(2R)` (eqs 9–10)
+//! surface along the sector's centre ray, its deformation `h = (R² − R_m²)/(2R)` (eqs 9–10)
 //! and its force `(k h + c ḣ)` pushes along the sector's ray towards the axis (eq 11). Runs of
 //! contiguous penetrating sectors of one disk form a *contact section*, to which the tyre model
 //! of STEP 1–3 applies.
@@ -24,14 +24,14 @@ pub struct WheelContactModel {
     radius: f64,
     width: f64,
     disks: usize,
-    /// (cos θ, sin θ) of each sector's two rays and of its centre, θ from straight down.
-    rays: Vec<[(f64, f64); 3]>,
+    /// (cos θ, sin θ) of each sector's centre ray, θ from straight down. (Averaging R_m² over
+    /// two rays a sector converged more slowly in M: a gravel run's time to goal moved 1% from
+    /// 72 to 144 sectors, against 0.1% for the centre ray.)
+    rays: Vec<(f64, f64)>,
     /// Element stiffness, N/m.
     stiffness: f64,
     /// Element damping, N·s/m.
     damping: f64,
-    /// How far below its centre ray's rim point an element's rays can end, R·sin(φ/4), m.
-    rim_drop: f64,
 }
 
 /// One contact section: a run of contiguous penetrating sectors of one disk.
@@ -76,11 +76,7 @@ impl WheelContactModel {
     ) -> Self {
         let phi = std::f64::consts::TAU / sectors as f64;
         let rays = (0..sectors)
-            .map(|j| {
-                let mid = phi * j as f64;
-                let at = |t: f64| (t.cos(), t.sin());
-                [at(mid - phi / 4.0), at(mid + phi / 4.0), at(mid)]
-            })
+            .map(|j| ((phi * j as f64).cos(), (phi * j as f64).sin()))
             .collect();
         let radius = diameter / 2.0;
         let mut model = Self {
@@ -90,7 +86,6 @@ impl WheelContactModel {
             rays,
             stiffness: 1.0,
             damping: 0.0,
-            rim_drop: radius * (phi / 4.0).sin(),
         };
         let deflection = nominal_load / radial_stiffness;
         let unit_load = model.flat_load(deflection);
@@ -105,24 +100,18 @@ impl WheelContactModel {
         let per_disk: f64 = self
             .rays
             .iter()
-            .map(|r| {
-                let h = self.deformation(|c, _| if c > 0.0 { axis / c } else { f64::INFINITY }, r);
-                h * r[2].0
+            .map(|&(c, _)| {
+                let distance = if c > 0.0 { axis / c } else { f64::INFINITY };
+                self.deformation(distance) * c
             })
             .sum();
         per_disk * self.disks as f64
     }
 
-    /// Element deformation (eqs 9–10) from the distance to the surface along a ray of
-    /// direction (cos θ, sin θ), averaged in R_m² over the element's two rays.
-    fn deformation(&self, distance: impl Fn(f64, f64) -> f64, rays: &[(f64, f64); 3]) -> f64 {
+    /// Element deformation (eqs 9–10) from the distance to the surface along its ray.
+    fn deformation(&self, distance: f64) -> f64 {
         let r = self.radius;
-        let mean_sq = rays[..2]
-            .iter()
-            .map(|&(c, s)| distance(c, s).min(r).powi(2))
-            .sum::<f64>()
-            / 2.0;
-        (r * r - mean_sq) / (2.0 * r)
+        (r * r - distance.min(r).powi(2)) / (2.0 * r)
     }
 
     /// The element stiffness, N/m.
@@ -152,7 +141,7 @@ impl WheelContactModel {
             elements.extend(
                 self.rays
                     .iter()
-                    .map(|rays| self.element(terrain, top, pose, centre, up, forward, rays)),
+                    .map(|&ray| self.element(terrain, top, pose, centre, up, forward, ray)),
             );
             // Walk the rim once from a sector out of contact, so a run through sector 0 is
             // one section, not two.
@@ -187,22 +176,19 @@ impl WheelContactModel {
         centre: Vector3<f64>,
         up: Vector3<f64>,
         forward: Vector3<f64>,
-        rays: &[(f64, f64); 3],
+        (cos, sin): (f64, f64),
     ) -> Option<Element> {
-        let dir = |(c, s): (f64, f64)| -up * c + forward * s;
-        let e = dir(rays[2]);
+        let e = -up * cos + forward * sin;
         if e.z > 0.3 {
             // Pointing well above horizontal: ground there would have buried the axle.
             return None;
         }
-        // The element's rays end at most R·sin(φ/4) below the centre ray's rim point: clear of
-        // the disk's bound by that, clear of the ground.
+        // A rim point above the highest ground under the disk cannot touch it.
         let rim = centre + e * self.radius;
-        if rim.z - self.rim_drop >= top {
+        if rim.z >= top {
             return None;
         }
-        let distance = |c: f64, s: f64| surface_distance(terrain, centre, dir((c, s)), self.radius);
-        let h = self.deformation(distance, rays);
+        let h = self.deformation(surface_distance(terrain, centre, e, self.radius));
         if h <= 0.0 {
             return None;
         }

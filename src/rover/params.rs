@@ -181,9 +181,8 @@ pub struct RoverParams {
     pub body_friction: f64,
     /// Disks per wheel N (1 ..= 64). Default 5.
     pub disks: usize,
-    /// Sectors per disk M (8 ..= 720). Default 72: a 45 mm rim is then sampled every 3.9 mm,
-    /// the spacing of a 256² terrain on 1 m; 36 sectors lengthen a gravel run's time to goal by
-    /// about 2% against 144.
+    /// Sectors per disk M (8 ..= 720). Default 36: a gravel run's time to goal moves by under
+    /// 0.3% against 144 sectors and 10 disks.
     pub sectors: usize,
     /// Integration step, s (> 0). Paper: 0.0005.
     pub dt: f64,
@@ -261,7 +260,7 @@ impl Preset {
             body_longitudinal_damping: 50.0,
             body_friction: 0.4,
             disks: 5,
-            sectors: 72,
+            sectors: 36,
             dt: 0.0005,
         };
         (design, params)
