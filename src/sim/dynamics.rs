@@ -170,9 +170,10 @@ pub fn step(
         let carrier_spin = f.omega.dot(&axle);
         let k = mount.half as usize;
         let sections = &scratch.sections;
-        let torque_at = |spin: f64,
-                         apply: &mut dyn FnMut(Vector3<f64>, Vector3<f64>, [Damper; 2])|
-         -> f64 {
+        // `apply`, when given, receives each section's force, point and linearised dampers.
+        type Apply<'a> = Option<&'a mut dyn FnMut(Vector3<f64>, Vector3<f64>, [Damper; 2])>;
+        let torque_at = |spin: f64, apply: Apply| -> f64 {
+            let mut apply = apply;
             let mut torque = 0.0;
             for s in sections {
                 let n = s.normal;
@@ -199,6 +200,9 @@ pub fn step(
                 };
                 let tangential = t_long * ft - t_lat * (fa * side);
                 torque += arm.cross(&tangential).dot(&axle);
+                let Some(apply) = apply.as_deref_mut() else {
+                    continue;
+                };
                 // The forces' slopes in the centre's velocity, for the implicit dampers.
                 let eps = 1e-6 + 1e-4 * v.abs().max(v_lat.abs());
                 let c_long = ((ft - forces(v + eps, v_lat).0) / eps).max(0.0);
@@ -218,10 +222,10 @@ pub fn step(
             torque
         };
         let spin = state.spin[i];
-        let tau = torque_at(spin, &mut |_, _, _| {});
+        let tau = torque_at(spin, None);
         // Linearised tyre torque in spin → backward-Euler spin update.
         let eps = 1e-4 * (1.0 + spin.abs());
-        let slope = (torque_at(spin + eps, &mut |_, _, _| {}) - tau) / eps;
+        let slope = (torque_at(spin + eps, None) - tau) / eps;
         let motor = state.motor_torque[i];
         let j = model.spin_inertia;
         let new_spin = spin + dt * (motor + tau) / (j - dt * slope.min(0.0));
@@ -230,12 +234,15 @@ pub fn step(
         let dampers = &mut scratch.dampers;
         // The carrier takes the contact force but not its moment about the axle, which turns
         // the wheel; the motor's reaction (below) closes the balance.
-        torque_at(new_spin, &mut |force, at, pair| {
-            wrench.force[k] += force;
-            wrench.torque[k] +=
-                (at - com).cross(&force) - axle * (at - centre).cross(&force).dot(&axle);
-            dampers.extend(pair);
-        });
+        torque_at(
+            new_spin,
+            Some(&mut |force, at, pair| {
+                wrench.force[k] += force;
+                wrench.torque[k] +=
+                    (at - com).cross(&force) - axle * (at - centre).cross(&force).dot(&axle);
+                dampers.extend(pair);
+            }),
+        );
         for s in sections {
             load += s.force.norm();
         }
