@@ -137,10 +137,8 @@ pub(super) fn run(a: SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> 
         })?;
     }
     if let Some(svg) = &a.svg {
-        let ((x0, x1), _) = map.bounds();
-        let goal = x0 - map.dx() / 2.0 + protocol.goal_x * (x1 - x0 + map.dx());
         let title = format!("{:?} {:?}", preset, joint);
-        plot::run_svg(svg, &map, &trace, &r, goal, &title)?;
+        plot::run_svg(svg, &map, &trace, &r, protocol.goal_line(&map), &title)?;
     }
     let s = Summary {
         outcome: r.outcome.name(),

@@ -79,13 +79,7 @@ pub(super) fn map_chart<'a, 'b>(
         .filter(|c| c.4.is_finite())
         .fold((f64::MAX, f64::MIN), |(a, b), c| (a.min(c.4), b.max(c.4)));
     let span = (hi - lo).max(1e-12);
-    let ((x0, x1), (y0, y1)) = map.bounds();
-    let (x0, x1, y0, y1) = (
-        x0 - map.dx() / 2.0,
-        x1 + map.dx() / 2.0,
-        y0 - map.dy() / 2.0,
-        y1 + map.dy() / 2.0,
-    );
+    let ((x0, x1), (y0, y1)) = map.extent();
     let mut chart = ChartBuilder::on(area)
         .margin(12)
         .x_label_area_size(44)

@@ -12,7 +12,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::dynamics::{Diverged, Scratch, State, step};
 use super::model::RoverModel;
-use crate::terrain::Ground;
+use crate::terrain::{Ground, Heightmap};
 
 /// The protocol's geometry and rules. Positions are fractions of the patch where noted.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -93,6 +93,12 @@ pub struct StartPose {
 }
 
 impl Protocol {
+    /// x of the goal line on `map`, m.
+    pub fn goal_line(&self, map: &Heightmap) -> f64 {
+        let ((x0, x1), _) = map.extent();
+        x0 + self.goal_x * (x1 - x0)
+    }
+
     /// The start pose of trial `k`, drawn from (seed, k) alone, so that every design meets the
     /// same start on the same terrain.
     pub fn start_pose(&self, ground: &Ground, seed: u64, k: u64) -> StartPose {
@@ -100,7 +106,7 @@ impl Protocol {
         // Stream 2 of the study seed: terrains use stream 0 (their own seeds), defects stream 1.
         rng.set_stream(2);
         rng.set_word_pos(u128::from(k) * 16);
-        let ((x0, x1), (y0, y1)) = extent(ground);
+        let ((x0, x1), (y0, y1)) = ground.map().extent();
         let (w, l) = (y1 - y0, x1 - x0);
         let across: f64 = rng.random_range(-1.0..1.0);
         let yaw: f64 = rng.random_range(-1.0..1.0);
@@ -110,16 +116,6 @@ impl Protocol {
             yaw: yaw * self.start_yaw,
         }
     }
-}
-
-/// Extent of the terrain, cell edges included: ((x0, x1), (y0, y1)).
-fn extent(ground: &Ground) -> ((f64, f64), (f64, f64)) {
-    let m = ground.map();
-    let ((x0, x1), (y0, y1)) = m.bounds();
-    (
-        (x0 - m.dx() / 2.0, x1 + m.dx() / 2.0),
-        (y0 - m.dy() / 2.0, y1 + m.dy() / 2.0),
-    )
 }
 
 /// What a trial measured.
@@ -183,8 +179,8 @@ pub fn run_trial(
     for _ in 0..settle_steps {
         step(model, ground, &mut state, 0.0, &mut scratch)?;
     }
-    let ((x0, x1), (y0, y1)) = extent(ground);
-    let goal = x0 + protocol.goal_x * (x1 - x0);
+    let ((x0, x1), (y0, y1)) = ground.map().extent();
+    let goal = protocol.goal_line(ground.map());
     let (t0, start_x) = (state.time, state.position.x);
     let mut history = std::collections::VecDeque::from([(0.0, start_x)]);
     let mut out = TrialOutcome {

@@ -120,6 +120,13 @@ impl Heightmap {
         )
     }
 
+    /// Range of x and y covered by the cells, edges included, m: ((x_min, x_max), (y_min, y_max)).
+    pub fn extent(&self) -> ((f64, f64), (f64, f64)) {
+        let ((x0, x1), (y0, y1)) = self.bounds();
+        let (hx, hy) = (self.dx / 2.0, self.dy / 2.0);
+        ((x0 - hx, x1 + hx), (y0 - hy, y1 + hy))
+    }
+
     /// Root-mean-square deviation of the samples from their mean, m.
     pub fn rms(&self) -> f64 {
         let n = self.z.len() as f64;
