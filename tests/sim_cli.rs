@@ -110,3 +110,12 @@ fn bad_rover_parameters_are_one_line_errors() {
     assert_one_line_error(&with(&["--set", "disks"]), &["--set", "key=value"]);
     assert!(d.files().is_empty());
 }
+
+#[test]
+fn every_settable_key_is_documented_in_the_readme() {
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    for key in rover_opt::rover::keys() {
+        assert!(readme.contains(key), "README does not list `{key}`");
+    }
+}

@@ -9,7 +9,7 @@ mod tyre;
 
 pub use contact::{Section, WheelContactModel, WheelPose};
 pub use params::{
-    Design, Joint, KEYS, MassLaw, Preset, RoverError, RoverParams, TABLE2_D60, TABLE2_D90, TyreLaw,
-    WheelModel, set,
+    Design, Joint, MassLaw, Preset, RoverError, RoverParams, TABLE2_D60, TABLE2_D90, TyreLaw,
+    WheelModel, keys, set,
 };
 pub use tyre::{Slip, TyreParams, section_forces};

@@ -394,37 +394,64 @@ impl RoverParams {
     }
 }
 
-/// The keys [`set`] accepts.
-pub const KEYS: &[&str] = &[
-    "wheel_diameter",
-    "wheel_width",
-    "gear_offset",
-    "radial_stiffness",
-    "wheel_mass",
-    "half_mass",
-    "link_mass",
-    "body_length",
-    "body_width",
-    "body_height",
-    "wheelbase",
-    "track",
-    "gear_unit_length",
-    "radial_damping",
-    "motor_gain",
-    "gear_ratio",
-    "stall_torque",
-    "rotor_inertia",
-    "omega_desired",
-    "control_period",
-    "body_vertical_stiffness",
-    "body_vertical_damping",
-    "body_longitudinal_stiffness",
-    "body_longitudinal_damping",
-    "body_friction",
-    "disks",
-    "sectors",
-    "dt",
+/// A setter of one parameter from an SI value.
+type Setter = fn(&mut Design, &mut RoverParams, f64);
+
+/// Every parameter [`set`] accepts, by key: the one list the keys and the setters come from.
+const SETTERS: &[(&str, Setter)] = &[
+    ("wheel_diameter", |d, _, v| d.wheel_diameter = v),
+    ("wheel_width", |d, _, v| d.wheel_width = v),
+    ("gear_offset", |d, _, v| d.gear_offset = v),
+    ("radial_stiffness", |d, _, v| d.radial_stiffness = v),
+    ("wheel_mass", |_, p, v| {
+        p.wheel.mass = MassLaw::Fixed { kg: v }
+    }),
+    ("half_mass", |_, p, v| p.half_mass = v),
+    ("link_mass", |_, p, v| p.link_mass = v),
+    ("body_length", |_, p, v| p.body_length = v),
+    ("body_width", |_, p, v| p.body_width = v),
+    ("body_height", |_, p, v| p.body_height = v),
+    ("wheelbase", |_, p, v| p.wheelbase = v),
+    ("track", |_, p, v| p.track = v),
+    ("gear_unit_length", |_, p, v| p.gear_unit_length = v),
+    ("radial_damping", |_, p, v| p.radial_damping = v),
+    ("motor_gain", |_, p, v| p.motor_gain = v),
+    ("gear_ratio", |_, p, v| p.gear_ratio = v),
+    ("stall_torque", |_, p, v| p.stall_torque = v),
+    ("rotor_inertia", |_, p, v| p.rotor_inertia = v),
+    ("omega_desired", |_, p, v| p.omega_desired = v),
+    ("control_period", |_, p, v| p.control_period = v),
+    ("body_vertical_stiffness", |_, p, v| {
+        p.body_vertical_stiffness = v
+    }),
+    ("body_vertical_damping", |_, p, v| {
+        p.body_vertical_damping = v
+    }),
+    ("body_longitudinal_stiffness", |_, p, v| {
+        p.body_longitudinal_stiffness = v
+    }),
+    ("body_longitudinal_damping", |_, p, v| {
+        p.body_longitudinal_damping = v
+    }),
+    ("body_friction", |_, p, v| p.body_friction = v),
+    ("disks", |_, p, v| p.disks = whole(v)),
+    ("sectors", |_, p, v| p.sectors = whole(v)),
+    ("dt", |_, p, v| p.dt = v),
 ];
+
+/// A whole number from an SI value, or one out of every range (so validation names it).
+fn whole(v: f64) -> usize {
+    if v >= 0.0 && v.fract() == 0.0 {
+        v as usize
+    } else {
+        usize::MAX
+    }
+}
+
+/// The keys [`set`] accepts.
+pub fn keys() -> impl Iterator<Item = &'static str> {
+    SETTERS.iter().map(|(k, _)| *k)
+}
 
 /// Sets one parameter by name (SI units), then validates both structs: for `--set key=value`.
 pub fn set(
@@ -433,49 +460,13 @@ pub fn set(
     key: &str,
     value: f64,
 ) -> Result<(), RoverError> {
-    let count = |v: f64| {
-        if v >= 0.0 && v.fract() == 0.0 {
-            v as usize
-        } else {
-            usize::MAX
-        }
+    let Some((_, setter)) = SETTERS.iter().find(|(k, _)| *k == key) else {
+        return Err(RoverError::UnknownKey {
+            key: key.to_owned(),
+            known: keys().collect::<Vec<_>>().join(", "),
+        });
     };
-    match key {
-        "wheel_diameter" => design.wheel_diameter = value,
-        "wheel_width" => design.wheel_width = value,
-        "gear_offset" => design.gear_offset = value,
-        "radial_stiffness" => design.radial_stiffness = value,
-        "wheel_mass" => params.wheel.mass = MassLaw::Fixed { kg: value },
-        "half_mass" => params.half_mass = value,
-        "link_mass" => params.link_mass = value,
-        "body_length" => params.body_length = value,
-        "body_width" => params.body_width = value,
-        "body_height" => params.body_height = value,
-        "wheelbase" => params.wheelbase = value,
-        "track" => params.track = value,
-        "gear_unit_length" => params.gear_unit_length = value,
-        "radial_damping" => params.radial_damping = value,
-        "motor_gain" => params.motor_gain = value,
-        "gear_ratio" => params.gear_ratio = value,
-        "stall_torque" => params.stall_torque = value,
-        "rotor_inertia" => params.rotor_inertia = value,
-        "omega_desired" => params.omega_desired = value,
-        "control_period" => params.control_period = value,
-        "body_vertical_stiffness" => params.body_vertical_stiffness = value,
-        "body_vertical_damping" => params.body_vertical_damping = value,
-        "body_longitudinal_stiffness" => params.body_longitudinal_stiffness = value,
-        "body_longitudinal_damping" => params.body_longitudinal_damping = value,
-        "body_friction" => params.body_friction = value,
-        "disks" => params.disks = count(value),
-        "sectors" => params.sectors = count(value),
-        "dt" => params.dt = value,
-        _ => {
-            return Err(RoverError::UnknownKey {
-                key: key.to_owned(),
-                known: KEYS.join(", "),
-            });
-        }
-    }
+    setter(design, params, value);
     design.validate()?;
     params.validate()?;
     params.check_motor_loop(design)

@@ -359,9 +359,8 @@ fn integrate(
     for (k, f) in frames.iter().enumerate() {
         let part = &model.halves[k];
         let r = f.com - state.position;
-        let inertia = f.rot.to_rotation_matrix().matrix()
-            * part.inertia
-            * f.rot.to_rotation_matrix().matrix().transpose();
+        let rot = f.rot.to_rotation_matrix();
+        let inertia = rot.matrix() * part.inertia * rot.matrix().transpose();
         // J_k: rows (v_k; ω_k), columns (v_J; ω; φ̇).
         let mut jac = SMatrix::<f64, 6, 7>::zeros();
         jac.fixed_view_mut::<3, 3>(0, 0)
