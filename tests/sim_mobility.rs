@@ -60,7 +60,7 @@ fn the_rover_climbs_below_the_traction_limit_and_slides_back_above_it() {
     // tan θ < μ_x, whatever the load transfer; the motors' stall torque (0.5 N·m) exceeds
     // μ N R there, so traction, not torque, sets the limit: 42.0° (μ 0.9), 31.0° (μ 0.6).
     // Bracketing it at ±1° puts the measured limit within 2° of the analytic one (measured:
-    // between 41.5° and 42.5°, and between 30.5° and 31.5°).
+    // between 41.0° and 41.5°, and between 30.5° and 31.5°).
     for (preset, mu) in [(Preset::PaperD90, 0.9f64), (Preset::PaperD60, 0.6f64)] {
         let limit = mu.atan().to_degrees();
         let below = climb(preset, limit - 1.0, 1.5);
