@@ -9,6 +9,7 @@
 #![deny(clippy::float_cmp)]
 
 pub mod cli;
+pub mod estimate;
 mod fsutil;
 pub mod plot;
 pub mod rover;

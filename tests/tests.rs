@@ -2,6 +2,8 @@
 
 mod util;
 
+mod estimate_intervals;
+
 mod sim_cli;
 mod sim_convergence;
 mod sim_flat_ground;
