@@ -114,11 +114,6 @@ impl WheelContactModel {
         (r * r - distance.min(r).powi(2)) / (2.0 * r)
     }
 
-    /// The element stiffness, N/m.
-    pub fn element_stiffness(&self) -> f64 {
-        self.stiffness
-    }
-
     /// Contact sections of the wheel at `pose` on `terrain`, appended to `out` (cleared first).
     pub fn sections(&self, ground: &Ground, pose: &WheelPose, out: &mut Vec<Section>) {
         let terrain = ground.map();

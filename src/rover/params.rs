@@ -147,9 +147,6 @@ pub struct RoverParams {
     pub wheelbase: f64,
     /// Distance between left and right wheel mid-planes, m (> 0). Default 0.25.
     pub track: f64,
-    /// Length along the course of each gear unit, the part that hits the ground, m (> 0).
-    /// Default 0.04.
-    pub gear_unit_length: f64,
     /// Wheel model.
     pub wheel: WheelModel,
     /// Radial wheel damping D_v, N·s/m (≥ 0). Table 2: 200.
@@ -242,7 +239,6 @@ impl Preset {
             body_height: 0.06,
             wheelbase: 0.20,
             track: 0.25,
-            gear_unit_length: 0.04,
             wheel: WheelModel {
                 mass: MassLaw::Fixed { kg: mass },
                 tyre: TyreLaw::Fixed(tyre),
@@ -340,7 +336,6 @@ impl RoverParams {
         pos("body_height", self.body_height)?;
         pos("wheelbase", self.wheelbase)?;
         pos("track", self.track)?;
-        pos("gear_unit_length", self.gear_unit_length)?;
         match self.wheel.mass {
             MassLaw::Areal { kg_per_m2 } => pos("wheel_areal_density", kg_per_m2)?,
             MassLaw::Fixed { kg } => pos("wheel_mass", kg)?,
@@ -413,7 +408,6 @@ const SETTERS: &[(&str, Setter)] = &[
     ("body_height", |_, p, v| p.body_height = v),
     ("wheelbase", |_, p, v| p.wheelbase = v),
     ("track", |_, p, v| p.track = v),
-    ("gear_unit_length", |_, p, v| p.gear_unit_length = v),
     ("radial_damping", |_, p, v| p.radial_damping = v),
     ("motor_gain", |_, p, v| p.motor_gain = v),
     ("gear_ratio", |_, p, v| p.gear_ratio = v),
