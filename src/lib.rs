@@ -14,4 +14,5 @@ mod fsutil;
 pub mod plot;
 pub mod rover;
 pub mod sim;
+pub mod study;
 pub mod terrain;

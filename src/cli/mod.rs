@@ -9,6 +9,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod simulate;
+mod study;
 mod terrain;
 
 /// rover-opt: choose rover wheels and bodies by their chance of crossing fractal terrain.
@@ -26,6 +27,10 @@ enum Command {
     Terrain(terrain::TerrainCommand),
     /// Simulate one trial of a rover on a terrain, with its path and time histories.
     Simulate(simulate::SimulateArgs),
+    /// Run a study file: its case table, with results in the study's results folder.
+    Study(study::StudyArgs),
+    /// Sweep designs of a study over rougher ground (σ × factor) and report their σ margin.
+    Robustness(study::RobustnessArgs),
 }
 
 /// A failure of one command, with the context the user needs to fix it.
@@ -50,6 +55,9 @@ pub enum CliError {
         /// The cause.
         source: crate::terrain::TerrainError,
     },
+    /// A study file is invalid, or its run or results failed.
+    #[error(transparent)]
+    Study(#[from] crate::study::StudyError),
     /// A figure could not be drawn or written.
     #[error(transparent)]
     Plot(#[from] crate::plot::PlotError),
@@ -64,7 +72,12 @@ pub enum CliError {
 impl CliError {
     fn exit_code(&self) -> u8 {
         match self {
-            CliError::Plot(crate::plot::PlotError::Draw { .. }) | CliError::Diverged(_) => 2,
+            CliError::Plot(crate::plot::PlotError::Draw { .. })
+            | CliError::Diverged(_)
+            | CliError::Study(crate::study::StudyError::Estimate(_))
+            | CliError::Study(crate::study::StudyError::Plot(crate::plot::PlotError::Draw {
+                ..
+            })) => 2,
             _ => 1,
         }
     }
@@ -102,6 +115,8 @@ fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Terrain(cmd) => terrain::run(cmd, &mut out)?,
         Command::Simulate(args) => simulate::run(args, &mut out)?,
+        Command::Study(args) => study::run_study(args, &mut out)?,
+        Command::Robustness(args) => study::run_robustness(args, &mut out)?,
     }
     out.flush()?;
     Ok(())

@@ -1,7 +1,19 @@
-//! Statistics of traversability: confidence intervals for success probabilities. (The Monte
-//! Carlo estimator over a terrain bank, sequential stopping, paired comparisons and the
-//! robustness sweep are not built yet.)
+//! Statistics of traversability: Monte Carlo over a bank of common random terrains, confidence
+//! intervals, sequential stopping, paired comparisons and the σ-robustness sweep.
+//!
+//! This module runs trials and counts; it knows nothing about how designs are searched.
 
+mod bank;
+mod estimator;
 mod interval;
+mod paired;
+mod robustness;
 
+pub use bank::{DEFAULT_CACHE_BYTES, TerrainBank, terrain_seed};
+pub use estimator::{
+    Estimate, EstimateError, Evaluator, Failures, IntervalSpec, Progress, Sequential, Silent,
+    StopReason, Stopping, TrialRecord,
+};
 pub use interval::{Method, interval, lower_bound, normal_quantile};
+pub use paired::{Paired, mcnemar_exact, paired};
+pub use robustness::{RobustnessPoint, sigma_margin, sweep};

@@ -8,10 +8,12 @@ use plotters::prelude::*;
 
 use crate::fsutil::write_atomic;
 
+mod estimate;
 mod psd;
 mod run;
 mod terrain;
 
+pub use estimate::{Band, BarGroup, cases_svg, robustness_svg};
 pub use psd::psd_svg;
 pub use run::run_svg;
 pub use terrain::heightmap_svg;

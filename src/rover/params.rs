@@ -7,7 +7,8 @@
 use super::tyre::TyreParams;
 
 /// The body joint between the front and rear halves.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Joint {
     /// The halves roll freely about the longitudinal axis through the centre link.
     Free,
@@ -209,7 +210,8 @@ pub enum RoverError {
 }
 
 /// A named preset: the paper's rover with one of its two wheels.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Preset {
     /// D = 90 mm wheels (Table 2, right column).
     PaperD90,

@@ -1,0 +1,279 @@
+//! `rover-opt study FILE` and `rover-opt robustness --study FILE`: run a study's case table or
+//! robustness sweep and write its results.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+use super::CliError;
+use crate::estimate::Progress;
+use crate::rover::{self, Design, Joint, Preset, RoverParams};
+use crate::study::{self, Study};
+
+#[derive(Debug, Args)]
+pub(super) struct StudyArgs {
+    /// The study file (TOML).
+    file: PathBuf,
+    /// Results folder (overrides the study's `[output] dir`).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
+    /// Print the summary as JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Debug, Args)]
+pub(super) struct RobustnessArgs {
+    /// The study file (TOML): its terrain, protocol, estimator and `[robustness]` section.
+    #[arg(long, value_name = "FILE")]
+    study: PathBuf,
+    /// A design to sweep: PRESET[:JOINT][,key=value…] (e.g. paper-d90:fixed,gear_offset=0.02);
+    /// repeatable. Default: every preset × joint of the study's cases, or its rover.
+    #[arg(long, value_name = "SPEC")]
+    design: Vec<String>,
+    /// Results folder (overrides the study's `[output] dir`).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
+}
+
+/// An indicatif bar on stderr; hidden when stderr is not a terminal.
+struct Bar(ProgressBar);
+
+impl Bar {
+    fn new(total: Option<u64>, what: &str) -> Self {
+        let bar = match total {
+            Some(n) => ProgressBar::with_draw_target(Some(n), ProgressDrawTarget::stderr()),
+            None => ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr()),
+        };
+        let template = if total.is_some() {
+            "{msg} [{bar:30}] {pos}/{len} trials, {per_sec}, ETA {eta}"
+        } else {
+            "{msg} {pos} trials, {per_sec}"
+        };
+        bar.set_style(
+            ProgressStyle::with_template(template)
+                .expect("a valid template")
+                .progress_chars("=> "),
+        );
+        bar.set_message(what.to_owned());
+        Self(bar)
+    }
+}
+
+impl Progress for Bar {
+    fn advance(&self, n: u64) {
+        self.0.inc(n);
+    }
+}
+
+impl Drop for Bar {
+    fn drop(&mut self) {
+        self.0.finish_and_clear();
+    }
+}
+
+/// Runs `f` on a pool of `threads` workers (or rayon's default pool).
+fn with_threads<T: Send>(
+    threads: Option<usize>,
+    f: impl FnOnce() -> T + Send,
+) -> Result<T, CliError> {
+    match threads {
+        None => Ok(f()),
+        Some(n) => {
+            if n == 0 {
+                return Err(CliError::Flag {
+                    flag: "--threads",
+                    message: "must be at least 1".into(),
+                });
+            }
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .map_err(|e| CliError::Flag {
+                    flag: "--threads",
+                    message: e.to_string(),
+                })?;
+            Ok(pool.install(f))
+        }
+    }
+}
+
+fn load(path: &Path, out: &Option<PathBuf>) -> Result<Study, CliError> {
+    let mut s = study::load(path)?;
+    if let Some(dir) = out {
+        s.out_dir = dir.clone();
+    }
+    Ok(s)
+}
+
+pub(super) fn run_study(a: StudyArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    let study = load(&a.file, &a.out)?;
+    if study.cases.is_none() {
+        return Err(CliError::Study(study::StudyError::Value {
+            path: study.path.clone(),
+            line: 1,
+            key: "cases".into(),
+            value: "(missing)".into(),
+            allowed: "a [cases] table: what the study runs".into(),
+        }));
+    }
+    let bar = Bar::new(study::planned_trials(&study), &study.name);
+    let result =
+        with_threads(a.threads, || study::run_cases(&study, &bar))??.expect("the study has cases");
+    drop(bar);
+    let written = study::write_cases(&study, &result, &study.out_dir)?;
+    if a.json {
+        out.write_all(study::summary_json(&study, &result).as_bytes())?;
+    } else {
+        for reading in std::iter::once(&result.reading).chain(&result.other_reading) {
+            writeln!(out, "{} (σ × {}):", reading.label, reading.sigma_scale)?;
+            writeln!(
+                out,
+                "  {:<8} {:<10} {:<6} {:>6} {:>6} {:>15} {:>6}  failures (out/stuck/timeout/tipped)",
+                "terrain", "rover", "joint", "k/n", "p̂", "95% interval", "lower"
+            )?;
+            for c in &reading.cases {
+                let e = &c.estimate;
+                let f = &e.failures;
+                writeln!(
+                    out,
+                    "  {:<8} {:<10} {:<6} {:>6} {:>6.2} {:>15} {:>6.2}  {}/{}/{}/{}",
+                    c.terrain,
+                    study::preset_name(c.preset),
+                    study::joint_name(c.joint),
+                    format!("{}/{}", e.successes, e.trials),
+                    e.p_hat,
+                    format!("[{:.2}, {:.2}]", e.ci[0], e.ci[1]),
+                    e.lower_bound,
+                    f.out,
+                    f.stuck,
+                    f.timeout,
+                    f.tipped
+                )?;
+            }
+        }
+        writeln!(out, "wrote {}", list(&written))?;
+    }
+    Ok(())
+}
+
+fn list(paths: &[PathBuf]) -> String {
+    paths
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Parses `PRESET[:JOINT][,key=value…]` into a labelled design.
+fn parse_design(spec: &str) -> Result<(String, Design, RoverParams), CliError> {
+    let bad = |message: String| CliError::Flag {
+        flag: "--design",
+        message,
+    };
+    let mut parts = spec.split(',');
+    let head = parts.next().unwrap_or("").trim();
+    let (preset, joint) = head.split_once(':').unwrap_or((head, "free"));
+    let preset: Preset = serde_plain(preset).ok_or_else(|| {
+        bad(format!(
+            "`{preset}` in `{spec}` is not a preset (paper-d90, paper-d60)"
+        ))
+    })?;
+    let joint: Joint = serde_plain(joint).ok_or_else(|| {
+        bad(format!(
+            "`{joint}` in `{spec}` is not a joint (free, fixed)"
+        ))
+    })?;
+    let (mut d, mut p) = preset.build(joint);
+    for kv in parts {
+        let (k, v) = kv
+            .split_once('=')
+            .ok_or_else(|| bad(format!("`{kv}` in `{spec}` is not key=value")))?;
+        let v: f64 = v
+            .trim()
+            .parse()
+            .map_err(|_| bad(format!("`{v}` in `{spec}` is not a number")))?;
+        rover::set(&mut d, &mut p, k.trim(), v).map_err(|e| bad(format!("{spec}: {e}")))?;
+    }
+    Ok((spec.to_owned(), d, p))
+}
+
+/// A kebab-case enum value parsed through serde.
+fn serde_plain<T: serde::de::DeserializeOwned>(s: &str) -> Option<T> {
+    T::deserialize(serde::de::value::StrDeserializer::<serde::de::value::Error>::new(s.trim())).ok()
+}
+
+pub(super) fn run_robustness(a: RobustnessArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    let study = load(&a.study, &a.out)?;
+    let designs: Vec<_> = if a.design.is_empty() {
+        match &study.cases {
+            Some(c) => c
+                .presets
+                .iter()
+                .flat_map(|&p| c.joints.iter().map(move |&j| (p, j)))
+                .map(|(p, j)| {
+                    let (d, params) = study.rover.build_with(p, j);
+                    (
+                        format!("{} {}", study::preset_name(p), study::joint_name(j)),
+                        d,
+                        params,
+                    )
+                })
+                .collect(),
+            None => {
+                let (d, p) = study.rover.build();
+                vec![("baseline".to_owned(), d, p)]
+            }
+        }
+    } else {
+        a.design
+            .iter()
+            .map(|s| parse_design(s))
+            .collect::<Result<_, _>>()?
+    };
+    let r = &study.robustness;
+    let series = 1 + u64::from(r.hurst_delta > 0.0);
+    let total = designs.len() as u64 * r.factors.len() as u64 * r.trials * series;
+    let bar = Bar::new(Some(total), &format!("{} robustness", study.name));
+    let result = with_threads(a.threads, || study::run_robustness(&study, &designs, &bar))??;
+    drop(bar);
+    let written = study::write_robustness(&study, &result, &study.out_dir)?;
+    writeln!(
+        out,
+        "success against σ × factor on {} (required {}):",
+        result.terrain, result.required
+    )?;
+    for row in &result.rows {
+        let cells: Vec<String> = row
+            .points
+            .iter()
+            .map(|p| {
+                format!(
+                    "×{}: {}/{} [{:.2}, {:.2}]",
+                    p.factor,
+                    p.estimate.successes,
+                    p.estimate.trials,
+                    p.estimate.ci[0],
+                    p.estimate.ci[1]
+                )
+            })
+            .collect();
+        writeln!(
+            out,
+            "  {:<18} σ margin {:<6} {}",
+            row.label,
+            study::margin_text(row.margin, &r.factors),
+            cells.join("  ")
+        )?;
+    }
+    writeln!(out, "wrote {}", list(&written))?;
+    Ok(())
+}

@@ -1,0 +1,249 @@
+//! The robustness sweep of a study: chosen designs against σ × factor (and optionally H − δ),
+//! with the σ margin of each.
+
+use serde::Serialize;
+
+use super::cases::joint_name;
+use super::{Study, StudyError};
+use crate::estimate::{Progress, RobustnessPoint, sigma_margin, sweep};
+use crate::fsutil::write_atomic;
+use crate::plot::{Band as PlotBand, robustness_svg};
+use crate::rover::{Design, RoverParams};
+use crate::sim::RoverModel;
+
+/// One design's sweep.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobustnessRow {
+    /// The design's label.
+    pub label: String,
+    /// The design.
+    pub design: Design,
+    /// Points at H, by factor.
+    pub points: Vec<RobustnessPoint>,
+    /// Points at H − δ, if asked for.
+    pub rougher_h: Vec<RobustnessPoint>,
+    /// The σ margin at H (see [`sigma_margin`]).
+    pub margin: Option<f64>,
+}
+
+/// A study's robustness result.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobustnessResult {
+    /// The terrain swept.
+    pub terrain: String,
+    /// Its σ at factor 1.
+    pub sigma: f64,
+    /// The required success rate the margin is judged against.
+    pub required: f64,
+    /// One row per design.
+    pub rows: Vec<RobustnessRow>,
+}
+
+/// Sweeps each `(label, design, params)` over the study's robustness factors.
+pub fn run_robustness(
+    study: &Study,
+    designs: &[(String, Design, RoverParams)],
+    progress: &dyn Progress,
+) -> Result<RobustnessResult, StudyError> {
+    let spec = &study.robustness;
+    let bank = study.bank(spec.terrain, 1.0, 0.0);
+    let rough_bank =
+        (spec.hurst_delta > 0.0).then(|| study.bank(spec.terrain, 1.0, spec.hurst_delta));
+    let mut rows = Vec::new();
+    for (label, design, params) in designs {
+        let model = RoverModel::new(design, params);
+        let run = |b| {
+            sweep(
+                &model,
+                b,
+                &study.protocol,
+                &spec.factors,
+                spec.trials,
+                study.estimator.interval,
+                progress,
+            )
+        };
+        let points = run(&bank)?;
+        let rougher_h = match &rough_bank {
+            Some(b) => run(b)?,
+            None => Vec::new(),
+        };
+        rows.push(RobustnessRow {
+            label: label.clone(),
+            design: *design,
+            margin: sigma_margin(&points, study.estimator.required),
+            points,
+            rougher_h,
+        });
+    }
+    Ok(RobustnessResult {
+        terrain: study.terrains[spec.terrain].name.clone(),
+        sigma: study.terrains[spec.terrain].params.sigma,
+        required: study.estimator.required,
+        rows,
+    })
+}
+
+#[derive(Serialize)]
+struct PointJson {
+    factor: f64,
+    hurst: f64,
+    sigma: f64,
+    successes: u64,
+    trials: u64,
+    p_hat: f64,
+    ci: [f64; 2],
+    lower_bound: f64,
+}
+
+#[derive(Serialize)]
+struct RowJson<'a> {
+    design: &'a str,
+    wheel_diameter_m: f64,
+    wheel_width_m: f64,
+    clearance_m: f64,
+    radial_stiffness_n_per_m: f64,
+    joint: &'static str,
+    sigma_margin: Option<f64>,
+    points: Vec<PointJson>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    rougher_h: Vec<PointJson>,
+}
+
+#[derive(Serialize)]
+struct ResultJson<'a> {
+    terrain: &'a str,
+    required: f64,
+    designs: Vec<RowJson<'a>>,
+}
+
+fn points_json(ps: &[RobustnessPoint], sigma: f64) -> Vec<PointJson> {
+    ps.iter()
+        .map(|p| PointJson {
+            factor: p.factor,
+            hurst: p.hurst,
+            sigma: sigma * p.factor,
+            successes: p.estimate.successes,
+            trials: p.estimate.trials,
+            p_hat: p.estimate.p_hat,
+            ci: p.estimate.ci,
+            lower_bound: p.estimate.lower_bound,
+        })
+        .collect()
+}
+
+/// The margin as text: "1.5", "< 1.0" when even factor 1 fails.
+pub fn margin_text(m: Option<f64>, factors: &[f64]) -> String {
+    match m {
+        Some(f) if factors.last() == Some(&f) => format!("≥ {f}"),
+        Some(f) => format!("{f}"),
+        None => format!("< {}", factors.first().copied().unwrap_or(1.0)),
+    }
+}
+
+/// Writes `robustness.json`, `robustness.csv` and `robustness.svg` into `dir`.
+pub fn write_robustness(
+    study: &Study,
+    r: &RobustnessResult,
+    dir: &std::path::Path,
+) -> Result<Vec<std::path::PathBuf>, StudyError> {
+    let json = ResultJson {
+        terrain: &r.terrain,
+        required: r.required,
+        designs: r
+            .rows
+            .iter()
+            .map(|row| RowJson {
+                design: &row.label,
+                wheel_diameter_m: row.design.wheel_diameter,
+                wheel_width_m: row.design.wheel_width,
+                clearance_m: row.design.clearance(),
+                radial_stiffness_n_per_m: row.design.radial_stiffness,
+                joint: joint_name(row.design.joint),
+                sigma_margin: row.margin,
+                points: points_json(&row.points, r.sigma),
+                rougher_h: points_json(&row.rougher_h, r.sigma),
+            })
+            .collect(),
+    };
+    let mut csv =
+        String::from("design,hurst,factor,sigma,successes,trials,p_hat,ci_lo,ci_hi,lower_bound\n");
+    for row in &r.rows {
+        for p in row.points.iter().chain(&row.rougher_h) {
+            let e = &p.estimate;
+            csv += &format!(
+                "{},{},{},{},{},{},{:.4},{:.4},{:.4},{:.4}\n",
+                row.label,
+                p.hurst,
+                p.factor,
+                r.sigma * p.factor,
+                e.successes,
+                e.trials,
+                e.p_hat,
+                e.ci[0],
+                e.ci[1],
+                e.lower_bound
+            );
+        }
+    }
+    let mut written = Vec::new();
+    for (name, text) in [
+        (
+            "robustness.json",
+            serde_json::to_string_pretty(&json).expect("plain data serialises") + "\n",
+        ),
+        ("robustness.csv", csv),
+    ] {
+        let path = dir.join(name);
+        write_atomic(&path, |w| w.write_all(text.as_bytes())).map_err(|source| {
+            StudyError::Write {
+                path: path.clone(),
+                source,
+            }
+        })?;
+        written.push(path);
+    }
+    let bands: Vec<PlotBand> = r
+        .rows
+        .iter()
+        .flat_map(|row| {
+            let h = row.points.first().map_or(0.0, |p| p.hurst);
+            let main = PlotBand {
+                label: format!(
+                    "{} (margin {})",
+                    row.label,
+                    margin_text(row.margin, &study.robustness.factors)
+                ),
+                points: row
+                    .points
+                    .iter()
+                    .map(|p| (p.factor, p.estimate.p_hat, p.estimate.ci))
+                    .collect(),
+                dashed: false,
+            };
+            let rough = (!row.rougher_h.is_empty()).then(|| PlotBand {
+                label: format!(
+                    "{}, H = {:.2} (−{})",
+                    row.label,
+                    row.rougher_h[0].hurst,
+                    h - row.rougher_h[0].hurst
+                ),
+                points: row
+                    .rougher_h
+                    .iter()
+                    .map(|p| (p.factor, p.estimate.p_hat, p.estimate.ci))
+                    .collect(),
+                dashed: true,
+            });
+            std::iter::once(main).chain(rough)
+        })
+        .collect();
+    let svg = dir.join("robustness.svg");
+    let title = format!(
+        "{}: success against roughness on {} (σ = {} at × 1)",
+        study.name, r.terrain, r.sigma
+    );
+    robustness_svg(&svg, &bands, r.required, &title)?;
+    written.push(svg);
+    Ok(written)
+}

@@ -1,0 +1,135 @@
+//! The study file as written: serde structs that mirror the TOML, unknown keys rejected, every
+//! value that is range-checked kept with its span so an error can name its line.
+//!
+//! Keys are snake_case like the `--set` keys; a unit suffix (`_m`, `_s`, `_deg`, `_mb`) says
+//! the unit where a key's value is not plainly SI.
+
+use std::collections::BTreeMap;
+
+use serde::Deserialize;
+use toml::Spanned;
+
+use crate::estimate::Method;
+use crate::rover::{Joint, Preset};
+
+pub(super) type S<T> = Spanned<T>;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawStudy {
+    pub name: Option<S<String>>,
+    pub description: Option<String>,
+    pub terrain: Vec<RawTerrain>,
+    pub rover: Option<RawRover>,
+    pub protocol: Option<RawProtocol>,
+    pub estimator: RawEstimator,
+    pub cases: Option<RawCases>,
+    pub robustness: Option<RawRobustness>,
+    pub output: Option<RawOutput>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawTerrain {
+    pub name: S<String>,
+    pub hurst: Option<S<f64>>,
+    pub sigma: Option<S<f64>>,
+    pub scan: Option<S<String>>,
+    pub size_m: Option<S<f64>>,
+    pub samples: Option<S<i64>>,
+    pub band_per_m: Option<S<[f64; 2]>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawRover {
+    pub preset: Option<S<Preset>>,
+    pub joint: Option<S<Joint>>,
+    #[serde(default)]
+    pub set: BTreeMap<S<String>, S<f64>>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawProtocol {
+    pub start_x: Option<S<f64>>,
+    pub start_half_width: Option<S<f64>>,
+    pub start_yaw_deg: Option<S<f64>>,
+    pub goal_x: Option<S<f64>>,
+    pub stuck_window_s: Option<S<f64>>,
+    pub stuck_progress_m: Option<S<f64>>,
+    pub time_limit_s: Option<S<f64>>,
+    pub tip_angle_deg: Option<S<f64>>,
+    pub settle_s: Option<S<f64>>,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub(super) enum RawMethod {
+    Wilson,
+    ClopperPearson,
+    Jeffreys,
+}
+
+impl From<RawMethod> for Method {
+    fn from(m: RawMethod) -> Self {
+        match m {
+            RawMethod::Wilson => Method::Wilson,
+            RawMethod::ClopperPearson => Method::ClopperPearson,
+            RawMethod::Jeffreys => Method::Jeffreys,
+        }
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawEstimator {
+    pub seed: S<i64>,
+    pub trials: S<i64>,
+    pub interval: Option<S<RawMethod>>,
+    pub level: Option<S<f64>>,
+    pub required: Option<S<f64>>,
+    pub cache_mb: Option<S<f64>>,
+    pub stopping: Option<RawStopping>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawStopping {
+    pub batch: S<i64>,
+    pub half_width: S<f64>,
+    pub max_trials: S<i64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawCases {
+    pub terrains: Vec<S<String>>,
+    pub presets: Vec<S<Preset>>,
+    pub joints: Vec<S<Joint>>,
+    pub reading: Option<RawReading>,
+    pub other_reading: Option<RawReading>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawReading {
+    pub label: String,
+    pub sigma_scale: S<f64>,
+    pub why: String,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawRobustness {
+    pub factors: Option<S<Vec<f64>>>,
+    pub hurst_delta: Option<S<f64>>,
+    pub trials: Option<S<i64>>,
+    pub terrain: Option<S<String>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawOutput {
+    pub dir: Option<S<String>>,
+}
