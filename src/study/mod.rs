@@ -253,6 +253,9 @@ pub fn parse(path: &Path, text: &str) -> Result<Study, StudyError> {
     v.study(raw)
 }
 
+/// A protocol key: its value, name, target field, allowed range and unit factor to SI.
+type ProtocolField<'a> = (&'a Option<S<f64>>, &'a str, &'a mut f64, f64, f64, f64);
+
 /// Validation context: the file and its text, to turn spans into lines.
 struct Validator<'a> {
     path: &'a Path,
@@ -700,7 +703,8 @@ impl Validator<'_> {
 
     fn protocol(&self, raw: schema::RawProtocol) -> Result<Protocol, StudyError> {
         let mut p = Protocol::default();
-        let fields: [(&Option<S<f64>>, &str, &mut f64, f64, f64, f64); 9] = [
+        // (value, key, field, lowest, highest, unit factor to SI)
+        let fields: [ProtocolField; 9] = [
             (&raw.start_x, "start_x", &mut p.start_x, 0.0, 1.0, 1.0),
             (
                 &raw.start_half_width,
