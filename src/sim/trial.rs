@@ -288,7 +288,9 @@ fn place(model: &RoverModel, ground: &Ground, start: StartPose) -> State {
         * p.body_length
             .max(p.wheelbase + 2.0 * model.radius)
             .hypot(p.track + model.radius);
-    let top = ground.max_in(
+    // The exact maximum, not the culling bound: the start must not depend on how the
+    // ground is indexed.
+    let top = ground.map().max_over(
         start.x - reach,
         start.x + reach,
         start.y - reach,

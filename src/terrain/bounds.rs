@@ -2,7 +2,8 @@
 //!
 //! The bilinear surface over a cell never exceeds its four corner samples, so the maximum of the
 //! samples of a block of cells bounds the surface over that block. Blocks of 4 × 4 cells make
-//! a query over a wheel element's footprint one to four lookups.
+//! a query over a wheel element's footprint one to four lookups; a second level of 4 × 4
+//! blocks keeps queries over a whole body's footprint to a few dozen.
 
 use super::Heightmap;
 
@@ -16,6 +17,9 @@ pub struct Ground<'a> {
     /// Blocks along x and y.
     blocks: (usize, usize),
     max: Vec<f64>,
+    /// Superblocks (BLOCK × BLOCK blocks) along x and y, and their maxima.
+    supers: (usize, usize),
+    super_max: Vec<f64>,
 }
 
 impl<'a> Ground<'a> {
@@ -36,7 +40,21 @@ impl<'a> Ground<'a> {
                 }
             }
         }
-        Self { map, blocks, max }
+        let supers = (blocks.0.div_ceil(BLOCK), blocks.1.div_ceil(BLOCK));
+        let mut super_max = vec![f64::NEG_INFINITY; supers.0 * supers.1];
+        for bj in 0..blocks.1 {
+            for bi in 0..blocks.0 {
+                let m = &mut super_max[(bj / BLOCK) * supers.0 + bi / BLOCK];
+                *m = m.max(max[bj * blocks.0 + bi]);
+            }
+        }
+        Self {
+            map,
+            blocks,
+            max,
+            supers,
+            super_max,
+        }
     }
 
     /// The height map.
@@ -62,6 +80,15 @@ impl<'a> Ground<'a> {
             cell(y1, oy, m.dy(), cy) / BLOCK,
         );
         let mut top = f64::NEG_INFINITY;
+        if (i1 - i0 + 1) * (j1 - j0 + 1) > 4 * BLOCK * BLOCK {
+            // A wide query: superblocks bound it in far fewer lookups, a little more loosely.
+            for sj in j0 / BLOCK..=j1 / BLOCK {
+                for si in i0 / BLOCK..=i1 / BLOCK {
+                    top = top.max(self.super_max[sj * self.supers.0 + si]);
+                }
+            }
+            return top;
+        }
         for bj in j0..=j1 {
             for bi in i0..=i1 {
                 top = top.max(self.max[bj * self.blocks.0 + bi]);
@@ -95,6 +122,15 @@ mod tests {
                     m.height(px, py) <= b + 1e-15,
                     "surface above its bound at ({px}, {py})"
                 );
+            }
+        }
+        // Wide queries go through the superblocks: still a bound.
+        for k in 0..100 {
+            let (x, y) = ((k * 37 % 150) as f64 * 1e-3, (k * 53 % 150) as f64 * 1e-3);
+            let b = g.max_in(x, x + 0.25, y, y + 0.2);
+            for s in 0..200 {
+                let (px, py) = (x + 0.25 * (s % 20) as f64 / 19.0, y + 0.2 * (s / 20) as f64 / 9.0);
+                assert!(m.height(px, py) <= b + 1e-15, "wide bound at ({px}, {py})");
             }
         }
         let ramp = Heightmap::new(

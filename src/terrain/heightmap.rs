@@ -173,6 +173,17 @@ impl Heightmap {
         [-gx * inv, -gy * inv, inv]
     }
 
+    /// Highest sample of the cells that meet [x0, x1] × [y0, y1]: the exact maximum of the
+    /// bilinear surface over those cells (queries beyond the map see its clamped edge).
+    pub fn max_over(&self, x0: f64, x1: f64, y0: f64, y1: f64) -> f64 {
+        let (i0, j0, _, _) = self.locate(x0, y0);
+        let (i1, j1, _, _) = self.locate(x1, y1);
+        (j0..=j1 + 1)
+            .flat_map(|j| (i0..=i1 + 1).map(move |i| (i, j)))
+            .map(|(i, j)| self.z[j * self.nx + i])
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
     fn corners(&self, i: usize, j: usize) -> [f64; 4] {
         let k = j * self.nx + i;
         [
