@@ -3,12 +3,14 @@
 mod util;
 
 mod estimate_intervals;
+mod estimate_trials;
 
 mod sim_cli;
 mod sim_convergence;
 mod sim_flat_ground;
 mod sim_mobility;
 mod sim_protocol;
+mod study_cases;
 mod terrain_cli;
 mod terrain_fit;
 mod terrain_io;

@@ -219,6 +219,11 @@ pub struct Study {
 }
 
 impl Study {
+    /// The σ scale of the reading the study argues for (1 without a case table).
+    pub fn sigma_scale(&self) -> f64 {
+        self.cases.as_ref().map_or(1.0, |c| c.reading.sigma_scale)
+    }
+
     /// A terrain bank of terrain kind `i`, its σ scaled by `sigma_scale` (H shifted by
     /// `hurst_delta`).
     pub fn bank(&self, i: usize, sigma_scale: f64, hurst_delta: f64) -> TerrainBank {
@@ -298,7 +303,12 @@ impl Validator<'_> {
             path: self.path.to_owned(),
             line,
             key,
-            message: e.message().trim().replace('\n', " "),
+            message: e
+                .message()
+                .trim()
+                .replace('\n', " ")
+                .replace("expected i64", "expected an integer")
+                .replace("expected f64", "expected a number"),
         }
     }
 

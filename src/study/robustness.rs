@@ -31,7 +31,7 @@ pub struct RobustnessRow {
 pub struct RobustnessResult {
     /// The terrain swept.
     pub terrain: String,
-    /// Its σ at factor 1.
+    /// Its σ at factor 1 (the file's σ × the argued reading's scale).
     pub sigma: f64,
     /// The required success rate the margin is judged against.
     pub required: f64,
@@ -46,9 +46,11 @@ pub fn run_robustness(
     progress: &dyn Progress,
 ) -> Result<RobustnessResult, StudyError> {
     let spec = &study.robustness;
-    let bank = study.bank(spec.terrain, 1.0, 0.0);
+    // Factor 1 is the ground of the reading the study argues for.
+    let scale = study.sigma_scale();
+    let bank = study.bank(spec.terrain, scale, 0.0);
     let rough_bank =
-        (spec.hurst_delta > 0.0).then(|| study.bank(spec.terrain, 1.0, spec.hurst_delta));
+        (spec.hurst_delta > 0.0).then(|| study.bank(spec.terrain, scale, spec.hurst_delta));
     let mut rows = Vec::new();
     for (label, design, params) in designs {
         let model = RoverModel::new(design, params);
@@ -78,7 +80,7 @@ pub fn run_robustness(
     }
     Ok(RobustnessResult {
         terrain: study.terrains[spec.terrain].name.clone(),
-        sigma: study.terrains[spec.terrain].params.sigma,
+        sigma: study.terrains[spec.terrain].params.sigma * scale,
         required: study.estimator.required,
         rows,
     })

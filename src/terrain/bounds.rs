@@ -129,7 +129,10 @@ mod tests {
             let (x, y) = ((k * 37 % 150) as f64 * 1e-3, (k * 53 % 150) as f64 * 1e-3);
             let b = g.max_in(x, x + 0.25, y, y + 0.2);
             for s in 0..200 {
-                let (px, py) = (x + 0.25 * (s % 20) as f64 / 19.0, y + 0.2 * (s / 20) as f64 / 9.0);
+                let (px, py) = (
+                    x + 0.25 * (s % 20) as f64 / 19.0,
+                    y + 0.2 * (s / 20) as f64 / 9.0,
+                );
                 assert!(m.height(px, py) <= b + 1e-15, "wide bound at ({px}, {py})");
             }
         }

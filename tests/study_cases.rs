@@ -1,0 +1,282 @@
+//! Study files and `rover-opt study` / `rover-opt robustness`: schema errors, results, threads.
+
+use std::path::Path;
+
+use rover_opt::estimate::Silent;
+use rover_opt::study;
+
+use crate::util::{Dir, stderr, stdout};
+
+const SMALL: &str = r#"
+name = "small"
+[[terrain]]
+name = "gravel"
+hurst = 0.33
+sigma = 0.0035
+size_m = 1.0
+samples = 128
+
+[estimator]
+seed = 4
+trials = 3
+
+[cases]
+terrains = ["gravel"]
+presets = ["paper-d90"]
+joints = ["free", "fixed"]
+[cases.reading]
+label = "half"
+sigma_scale = 0.5
+why = "for the test"
+[cases.other_reading]
+label = "full"
+sigma_scale = 1.0
+why = "the other"
+
+[robustness]
+factors = [1.0, 2.0]
+trials = 3
+"#;
+
+/// The paper study with fewer trials per cell (the same terrains, cases and code path).
+fn paper_lab(trials: u64) -> study::Study {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/paper_lab.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(
+        text.contains("\ntrials = 30\n"),
+        "paper_lab runs 30 trials per cell"
+    );
+    study::parse(
+        &path,
+        &text.replace("\ntrials = 30\n", &format!("\ntrials = {trials}\n")),
+    )
+    .unwrap()
+}
+
+#[test]
+fn the_paper_study_is_bit_identical_on_one_and_two_threads() {
+    let s = paper_lab(3);
+    let run = |threads| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let r = pool
+            .install(|| study::run_cases(&s, &Silent))
+            .unwrap()
+            .unwrap();
+        (study::summary_json(&s, &r), r)
+    };
+    let (one, r1) = run(1);
+    let (two, r2) = run(2);
+    assert_eq!(one, two);
+    assert_eq!(r1, r2);
+    assert_eq!(r1.reading.cases.len(), 8);
+    assert_eq!(r1.other_reading.as_ref().unwrap().cases.len(), 8);
+}
+
+#[test]
+fn the_shipped_paper_study_validates_with_its_two_readings() {
+    let s = paper_lab(30);
+    let c = s.cases.as_ref().unwrap();
+    assert_eq!(
+        (c.terrains.len(), c.presets.len(), c.joints.len()),
+        (2, 2, 2)
+    );
+    assert_eq!(s.estimator.trials, 30);
+    assert_eq!(c.reading.sigma_scale, 0.5);
+    assert_eq!(c.other_reading.as_ref().unwrap().sigma_scale, 1.0);
+    assert!(s.out_dir.ends_with("results/paper_lab"), "{:?}", s.out_dir);
+    assert!(!s.out_dir.to_string_lossy().contains(".."));
+}
+
+#[test]
+fn study_writes_its_results_and_out_overrides_the_folder() {
+    let d = Dir::new();
+    d.write("small.toml", SMALL);
+    let o = d.run(&["study", "small.toml", "--out", "res"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert!(
+        text.contains("gravel") && text.contains("paper-d90"),
+        "{text}"
+    );
+    for f in [
+        "cases.csv",
+        "summary.json",
+        "cases.svg",
+        "report.md",
+        "study.toml",
+    ] {
+        assert!(d.path("res").join(f).exists(), "{f} missing");
+    }
+    assert!(
+        !d.path("results").exists(),
+        "--out must override the default folder"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.path("res/summary.json")).unwrap())
+            .unwrap();
+    let cases = json["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 2);
+    for c in cases {
+        for key in [
+            "terrain",
+            "preset",
+            "joint",
+            "successes",
+            "trials",
+            "ci",
+            "failures",
+        ] {
+            assert!(!c[key].is_null(), "{key} missing in {c}");
+        }
+        assert_eq!(c["trials"], 3);
+        let ci = c["ci"].as_array().unwrap();
+        assert!(ci[0].as_f64().unwrap() <= ci[1].as_f64().unwrap());
+        assert!((c["sigma"].as_f64().unwrap() - 0.00175).abs() < 1e-12);
+    }
+    assert_eq!(json["other_reading"]["cases"].as_array().unwrap().len(), 2);
+    let csv = std::fs::read_to_string(d.path("res/cases.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 4);
+    let report = std::fs::read_to_string(d.path("res/report.md")).unwrap();
+    assert!(report.contains("for the test") && report.contains("the other"));
+    assert_eq!(
+        std::fs::read_to_string(d.path("res/study.toml")).unwrap(),
+        SMALL
+    );
+    // No temporary files left behind.
+    let left: Vec<_> = std::fs::read_dir(d.path("res"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains("tmp"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+}
+
+#[test]
+fn robustness_reports_each_design_with_its_margin() {
+    let d = Dir::new();
+    d.write("small.toml", SMALL);
+    let o = d.run(&[
+        "robustness",
+        "--study",
+        "small.toml",
+        "--design",
+        "paper-d90:fixed,gear_offset=0.02",
+        "--out",
+        "rob",
+        "--threads",
+        "2",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("σ margin"), "{}", stdout(&o));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.path("rob/robustness.json")).unwrap())
+            .unwrap();
+    let row = &json["designs"][0];
+    assert_eq!(row["joint"], "fixed");
+    assert!((row["clearance_m"].as_f64().unwrap() - 0.065).abs() < 1e-12);
+    assert_eq!(row["points"].as_array().unwrap().len(), 2);
+    assert!(d.path("rob/robustness.svg").exists());
+    let bad = d.run(&[
+        "robustness",
+        "--study",
+        "small.toml",
+        "--design",
+        "paper-d75",
+    ]);
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(stderr(&bad).contains("paper-d75"), "{}", stderr(&bad));
+}
+
+#[test]
+fn a_scan_path_resolves_against_the_study_file() {
+    let d = Dir::new();
+    std::fs::create_dir(d.path("studies")).unwrap();
+    let scan = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/scans/gravel_scan.asc");
+    std::fs::copy(&scan, d.path("studies/scan.asc")).unwrap();
+    let text = SMALL.replace(
+        "hurst = 0.33\nsigma = 0.0035\nsize_m = 1.0\nsamples = 128",
+        "scan = \"scan.asc\"\nsamples = 128",
+    );
+    let p = d.write("studies/fit.toml", &text);
+    let s = study::load(&p).unwrap();
+    match &s.terrains[0].source {
+        study::TerrainSource::Fitted { hurst_ci, .. } => {
+            let h = s.terrains[0].params.hurst;
+            assert!(hurst_ci[0] <= h && h <= hurst_ci[1]);
+        }
+        other => panic!("not fitted: {other:?}"),
+    }
+}
+
+/// Runs `study` on `text` and checks for a one-line error naming the line and key, exit 1, and
+/// no results folder.
+fn rejects(text: &str, line: usize, key: &str, also: &str) {
+    let d = Dir::new();
+    d.write("bad.toml", text);
+    let o = d.run(&["study", "bad.toml", "--out", "out"]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
+    assert!(
+        err.contains(&format!("bad.toml:{line}:")),
+        "no line {line}: {err}"
+    );
+    assert!(err.contains(key), "no key {key}: {err}");
+    assert!(err.contains(also), "no `{also}`: {err}");
+    assert!(!d.path("out").exists(), "wrote results for a bad study");
+}
+
+fn line_of(text: &str, needle: &str) -> usize {
+    text.lines().position(|l| l.contains(needle)).unwrap() + 1
+}
+
+#[test]
+fn bad_study_files_are_one_line_errors_with_file_line_and_key() {
+    // Unknown key.
+    let t = SMALL.replace("trials = 3\n\n[cases]", "trials = 3\ntrails = 5\n\n[cases]");
+    rejects(&t, line_of(&t, "trails"), "trails", "unknown field");
+    // Wrong type.
+    let t = SMALL.replace("seed = 4", "seed = \"four\"");
+    rejects(&t, line_of(&t, "seed ="), "estimator.seed", "integer");
+    // Out of range, with what is allowed.
+    let t = SMALL.replace("hurst = 0.33", "hurst = 1.3");
+    rejects(&t, line_of(&t, "hurst ="), "terrain[0].hurst", "(0, 1)");
+    let t = SMALL.replace("sigma = 0.0035", "sigma = nan");
+    rejects(&t, line_of(&t, "sigma = nan"), "terrain[0].sigma", "NaN");
+    let t = SMALL.replace("sigma_scale = 0.5", "sigma_scale = -0.5");
+    rejects(&t, line_of(&t, "-0.5"), "cases.reading.sigma_scale", "-0.5");
+    // A rover override out of range names the key and the rule.
+    let t = SMALL.replace(
+        "[estimator]",
+        "[rover]\npreset = \"paper-d90\"\n[rover.set]\nwheel_diameter = -0.1\n\n[estimator]",
+    );
+    rejects(
+        &t,
+        line_of(&t, "wheel_diameter"),
+        "rover.set.wheel_diameter",
+        "-0.1",
+    );
+    // An unknown preset lists the allowed ones.
+    let t = SMALL.replace("presets = [\"paper-d90\"]", "presets = [\"paper-d75\"]");
+    rejects(&t, line_of(&t, "paper-d75"), "cases.presets", "paper-d60");
+    // A case naming a terrain that is not defined.
+    let t = SMALL.replace("terrains = [\"gravel\"]", "terrains = [\"sand\"]");
+    rejects(&t, line_of(&t, "\"sand\""), "cases.terrains", "gravel");
+    // A missing scan file.
+    let t = SMALL.replace(
+        "hurst = 0.33\nsigma = 0.0035",
+        "scan = \"scans/missing.asc\"",
+    );
+    rejects(
+        &t,
+        line_of(&t, "missing.asc"),
+        "terrain[0].scan",
+        "missing.asc",
+    );
+    // Broken TOML.
+    let t = SMALL.replace("trials = 3\n\n[cases]", "trials = 3\n[cases\n");
+    rejects(&t, line_of(&t, "[cases"), "", "");
+}
