@@ -38,7 +38,7 @@ pub fn cases_svg(
             .margin(16)
             .x_label_area_size(90)
             .y_label_area_size(60)
-            .build_cartesian_2d(-0.5..(n as f64 - 0.5), 0.0..1.05)
+            .build_cartesian_2d(-0.5..(n as f64 - 0.5), 0.0..1.3)
             .map_err(msg)?;
         let labels: Vec<String> = groups.iter().map(|g| g.label.clone()).collect();
         chart
@@ -56,6 +56,14 @@ pub fn cases_svg(
             .label_style(("sans-serif", 13))
             .axis_desc_style(("sans-serif", 16))
             .y_desc("success rate (95% interval)")
+            .y_labels(7)
+            .y_label_formatter(&|y| {
+                if *y <= 1.0 + 1e-9 {
+                    format!("{y:.1}")
+                } else {
+                    String::new()
+                }
+            })
             .draw()
             .map_err(msg)?;
         let ns = series.len().max(1);
@@ -91,7 +99,7 @@ pub fn cases_svg(
         }
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
+            .position(SeriesLabelPosition::UpperMiddle)
             .background_style(WHITE.mix(0.9))
             .border_style(BLACK)
             .label_font(("sans-serif", 14))
@@ -141,7 +149,7 @@ pub fn robustness_svg(
             .configure_mesh()
             .label_style(("sans-serif", 14))
             .axis_desc_style(("sans-serif", 16))
-            .x_desc("roughness: σ / σ fitted")
+            .x_desc("roughness: σ / the study's σ")
             .y_desc("success rate (95% interval)")
             .draw()
             .map_err(msg)?;

@@ -27,6 +27,8 @@ pub struct CaseResult {
     pub estimate: Estimate,
     /// Why the estimate stopped, when sequential stopping is on.
     pub stopped: Option<StopReason>,
+    /// Success of each trial, in terrain order (for paired comparisons).
+    pub success: Vec<bool>,
 }
 
 /// One reading's table.
@@ -111,16 +113,15 @@ fn case(
     let (design, params) = study.rover.build_with(preset, joint);
     let model = RoverModel::new(&design, &params);
     let spec = study.estimator.interval;
-    let (estimate, stopped) = match &study.estimator.stopping {
+    let (estimate, records, stopped) = match &study.estimator.stopping {
         Some(rule) => {
             let s = ev.sequential(&model, rule, spec, progress)?;
-            (s.estimate, Some(s.reason))
+            (s.estimate, s.records, Some(s.reason))
         }
-        None => (
-            ev.estimate(&model, study.estimator.trials, spec, progress)?
-                .0,
-            None,
-        ),
+        None => {
+            let (e, r) = ev.estimate(&model, study.estimator.trials, spec, progress)?;
+            (e, r, None)
+        }
     };
     Ok(CaseResult {
         terrain: study.terrains[terrain].name.clone(),
@@ -131,6 +132,10 @@ fn case(
         mass: model.mass(),
         estimate,
         stopped,
+        success: records
+            .iter()
+            .map(|r| r.outcome.outcome == crate::sim::Outcome::Success)
+            .collect(),
     })
 }
 

@@ -4,7 +4,9 @@ use std::fmt::Write;
 
 use super::cases::{CaseResult, CasesResult, joint_name, preset_name};
 use super::{Study, TerrainSource};
+use crate::estimate::paired;
 use crate::plot::BarGroup;
+use crate::rover::Joint;
 
 /// One bar group per cell, one bar per reading.
 pub(super) fn bar_groups(r: &CasesResult) -> Vec<BarGroup> {
@@ -137,5 +139,60 @@ pub(super) fn cases_report(study: &Study, r: &CasesResult) -> String {
         table(&mut s, &o.cases);
     }
     s.push_str("\n![success rates with 95% intervals](cases.svg)\n");
+    paired_section(&mut s, study, r);
     s
+}
+
+/// FREE against FIXED on the same terrains, per terrain and rover: what common random numbers
+/// buy is the narrower paired interval.
+fn paired_section(out: &mut String, study: &Study, r: &CasesResult) {
+    let level = study.estimator.interval.level;
+    let mut rows = Vec::new();
+    for reading in std::iter::once(&r.reading).chain(&r.other_reading) {
+        for a in reading.cases.iter().filter(|c| c.joint == Joint::Free) {
+            let Some(b) = reading.cases.iter().find(|c| {
+                c.joint == Joint::Fixed && c.terrain == a.terrain && c.preset == a.preset
+            }) else {
+                continue;
+            };
+            let n = a.success.len().min(b.success.len());
+            if n == 0 {
+                continue;
+            }
+            let p = paired(&a.success[..n], &b.success[..n], level);
+            rows.push(format!(
+                "| σ × {} | {} | {} | {}/{}/{}/{} | {:+.2} | [{:+.2}, {:+.2}] | [{:+.2}, {:+.2}] | {:.3} |",
+                reading.sigma_scale,
+                a.terrain,
+                preset_name(a.preset),
+                p.both,
+                p.only_a,
+                p.only_b,
+                p.neither,
+                p.difference,
+                p.ci[0],
+                p.ci[1],
+                p.unpaired_ci[0],
+                p.unpaired_ci[1],
+                p.mcnemar_p
+            ));
+        }
+    }
+    if rows.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        out,
+        "\n## FREE against FIXED, paired on the same terrains\n\n\
+         Each pair of cells met the same terrains from the same starts, so the difference in \
+         success rate is judged on the 2 × 2 table of trials (both / only FREE / only FIXED / \
+         neither): Newcombe's paired interval, the interval the same counts would give from \
+         independent samples, and the exact McNemar p-value of no difference.\n\n\
+         | reading | terrain | rover | both/free only/fixed only/neither | p̂ free − p̂ fixed | paired {pct}% | unpaired {pct}% | McNemar p |\n\
+         | --- | --- | --- | --- | --- | --- | --- | --- |",
+        pct = 100.0 * level
+    );
+    for row in rows {
+        let _ = writeln!(out, "{row}");
+    }
 }
