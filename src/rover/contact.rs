@@ -116,17 +116,23 @@ impl WheelContactModel {
 
     /// Contact sections of the wheel at `pose` on `terrain`, appended to `out` (cleared first).
     pub fn sections(&self, ground: &Ground, pose: &WheelPose, out: &mut Vec<Section>) {
-        let terrain = ground.map();
         out.clear();
         let a = pose.axle;
         let forward = a.cross(&Vector3::z()).normalize();
         let up = forward.cross(&a);
         let slice = self.width / self.disks as f64;
+        // Sector rays are the same for every disk of the wheel: compute them once.
+        let rays: Vec<Vector3<f64>> = self
+            .rays
+            .iter()
+            .map(|&(cos, sin)| -up * cos + forward * sin)
+            .collect();
         let mut elements = Vec::with_capacity(self.rays.len());
         for disk in 0..self.disks {
             let offset = (disk as f64 + 0.5) * slice - self.width / 2.0;
             let centre = pose.centre + a * offset;
-            // Cheap cull: no rim point of a disk lies below the highest ground under it.
+            // Cheap cull: no rim point of a disk lies below the highest ground under it (each
+            // element then checks the tighter bound at its own rim point).
             let r = self.radius;
             let top = ground.max_in(centre.x - r, centre.x + r, centre.y - r, centre.y + r);
             if centre.z - r >= top {
@@ -134,9 +140,8 @@ impl WheelContactModel {
             }
             elements.clear();
             elements.extend(
-                self.rays
-                    .iter()
-                    .map(|&ray| self.element(terrain, top, pose, centre, up, forward, ray)),
+                rays.iter()
+                    .map(|&e| self.element(ground, top, pose, centre, e)),
             );
             // Walk the rim once from a sector out of contact, so a run through sector 0 is
             // one section, not two.
@@ -162,27 +167,29 @@ impl WheelContactModel {
     }
 
     /// Force on the wheel from one element and its contact point, if it penetrates.
-    #[allow(clippy::too_many_arguments)]
     fn element(
         &self,
-        terrain: &Heightmap,
+        ground: &Ground,
         top: f64,
         pose: &WheelPose,
         centre: Vector3<f64>,
-        up: Vector3<f64>,
-        forward: Vector3<f64>,
-        (cos, sin): (f64, f64),
+        e: Vector3<f64>,
     ) -> Option<Element> {
-        let e = -up * cos + forward * sin;
         if e.z > 0.3 {
             // Pointing well above horizontal: ground there would have buried the axle.
             return None;
         }
-        // A rim point above the highest ground under the disk cannot touch it.
-        let rim = centre + e * self.radius;
-        if rim.z >= top {
+        // A rim point above the highest ground under the disk, or above the local bound at
+        // its own position, cannot touch it (penetration is judged at the rim point).
+        let rim_z = centre.z + e.z * self.radius;
+        if rim_z >= top {
             return None;
         }
+        let rim = centre + e * self.radius;
+        if rim_z >= ground.max_at(rim.x, rim.y) {
+            return None;
+        }
+        let terrain = ground.map();
         let h = self.deformation(surface_distance(terrain, centre, e, self.radius));
         if h <= 0.0 {
             return None;

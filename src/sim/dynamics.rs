@@ -304,6 +304,9 @@ fn body_contact(
         let k = c.half as usize;
         let f = &frames[k];
         let x = state.position + f.rot * c.at;
+        if x.z >= ground.max_at(x.x, x.y) {
+            continue; // above the local bound: no contact, no height query
+        }
         let ground = terrain.height(x.x, x.y);
         let depth = ground - x.z;
         if depth <= 0.0 {

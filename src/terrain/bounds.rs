@@ -17,6 +17,11 @@ pub struct Ground<'a> {
     /// Blocks along x and y.
     blocks: (usize, usize),
     max: Vec<f64>,
+    /// Maxima of 2 × 2-cell tiles (for point queries) and the tiles along x.
+    fine: Vec<f64>,
+    fine_nx: usize,
+    /// 1/dx and 1/dy.
+    inv: (f64, f64),
     /// Superblocks (BLOCK × BLOCK blocks) along x and y, and their maxima.
     supers: (usize, usize),
     super_max: Vec<f64>,
@@ -40,6 +45,19 @@ impl<'a> Ground<'a> {
                 }
             }
         }
+        let (fine_nx, fine_ny) = (cx.div_ceil(2), cy.div_ceil(2));
+        let mut fine = vec![f64::NEG_INFINITY; fine_nx * fine_ny];
+        for j in 0..map.ny() {
+            for i in 0..map.nx() {
+                let z = map.at(i, j);
+                for fj in [j.saturating_sub(1) / 2, j.min(cy - 1) / 2] {
+                    for fi in [i.saturating_sub(1) / 2, i.min(cx - 1) / 2] {
+                        let m = &mut fine[fj * fine_nx + fi];
+                        *m = m.max(z);
+                    }
+                }
+            }
+        }
         let supers = (blocks.0.div_ceil(BLOCK), blocks.1.div_ceil(BLOCK));
         let mut super_max = vec![f64::NEG_INFINITY; supers.0 * supers.1];
         for bj in 0..blocks.1 {
@@ -52,9 +70,22 @@ impl<'a> Ground<'a> {
             map,
             blocks,
             max,
+            fine,
+            fine_nx,
+            inv: (1.0 / map.dx(), 1.0 / map.dy()),
             supers,
             super_max,
         }
+    }
+
+    /// The cell (i, j) holding (x, y), clamped to the map. (Truncation is the floor here: the
+    /// offset is clamped at zero first, and NaN maps to 0.)
+    fn cell(&self, x: f64, y: f64) -> (usize, usize) {
+        let m = self.map;
+        let (ox, oy) = m.origin();
+        let i = (((x - ox) * self.inv.0).max(0.0) as usize).min(m.nx() - 2);
+        let j = (((y - oy) * self.inv.1).max(0.0) as usize).min(m.ny() - 2);
+        (i, j)
     }
 
     /// The height map.
@@ -62,23 +93,20 @@ impl<'a> Ground<'a> {
         self.map
     }
 
+    /// An upper bound of the surface height at (x, y): the maximum of the 2 × 2-cell tile
+    /// holding it (one lookup, where the bilinear height needs four).
+    pub fn max_at(&self, x: f64, y: f64) -> f64 {
+        let (i, j) = self.cell(x, y);
+        let (fi, fj) = (i / 2, j / 2);
+        self.fine[fj * self.fine_nx + fi]
+    }
+
     /// An upper bound of the surface height over [x0, x1] × [y0, y1], m (queries beyond the
     /// map see its clamped edge, as [`Heightmap::height`] does).
     pub fn max_in(&self, x0: f64, x1: f64, y0: f64, y1: f64) -> f64 {
-        let m = self.map;
-        let (ox, oy) = m.origin();
-        let cell = |v: f64, o: f64, d: f64, cells: usize| {
-            (((v - o) / d).floor().max(0.0) as usize).min(cells - 1)
-        };
-        let (cx, cy) = (m.nx() - 1, m.ny() - 1);
-        let (i0, i1) = (
-            cell(x0, ox, m.dx(), cx) / BLOCK,
-            cell(x1, ox, m.dx(), cx) / BLOCK,
-        );
-        let (j0, j1) = (
-            cell(y0, oy, m.dy(), cy) / BLOCK,
-            cell(y1, oy, m.dy(), cy) / BLOCK,
-        );
+        let (i0, j0) = self.cell(x0, y0);
+        let (i1, j1) = self.cell(x1, y1);
+        let (i0, i1, j0, j1) = (i0 / BLOCK, i1 / BLOCK, j0 / BLOCK, j1 / BLOCK);
         let mut top = f64::NEG_INFINITY;
         if (i1 - i0 + 1) * (j1 - j0 + 1) > 4 * BLOCK * BLOCK {
             // A wide query: superblocks bound it in far fewer lookups, a little more loosely.
