@@ -11,6 +11,7 @@
 pub mod cli;
 pub mod estimate;
 mod fsutil;
+pub mod optimize;
 pub mod plot;
 pub mod rover;
 pub mod sim;

@@ -4,6 +4,7 @@ mod util;
 
 mod estimate_intervals;
 mod estimate_trials;
+mod optimize_constraints;
 
 mod sim_cli;
 mod sim_convergence;
