@@ -155,3 +155,38 @@ fn band_limits_remove_all_power_outside_the_band() {
         "{outside} of {total} outside the band"
     );
 }
+
+#[test]
+fn height_increments_match_the_structure_function_of_the_spectrum() {
+    // E[(z(x + l) − z(x))²] = Σ 2 S(f)(1 − cos 2πu l): the relief a wheel of radius l meets.
+    let p = FbmParams::new(0.33, 0.007, Band::ALL).unwrap();
+    let g = GridSpec::new(128, 128, 1.0, 1.0).unwrap();
+    for cells in [2usize, 8, 32] {
+        let lag = cells as f64 / 128.0;
+        let expect = p.increment_rms(&g, lag);
+        let mut sum = 0.0;
+        let mut count = 0.0;
+        for seed in 0..20 {
+            let m = generate(&p, &g, seed);
+            for j in 0..128 {
+                for i in 0..128 {
+                    // The field is periodic: wrap the lag.
+                    let d = m.at((i + cells) % 128, j) - m.at(i, j);
+                    sum += d * d;
+                    count += 1.0;
+                }
+            }
+        }
+        let rms = (sum / count).sqrt();
+        assert!(
+            (rms / expect - 1.0).abs() < 0.05,
+            "lag {lag} m: {rms} vs {expect}"
+        );
+    }
+    // Increments grow as lag^H at small lags.
+    let (a, b) = (
+        p.increment_rms(&g, 2.0 / 128.0),
+        p.increment_rms(&g, 4.0 / 128.0),
+    );
+    assert!((b / a).ln() / 2f64.ln() > 0.2 && (b / a).ln() / 2f64.ln() < 0.5);
+}

@@ -12,6 +12,7 @@ mod sim_flat_ground;
 mod sim_mobility;
 mod sim_protocol;
 mod study_cases;
+mod study_search;
 mod terrain_cli;
 mod terrain_fit;
 mod terrain_io;

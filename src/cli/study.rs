@@ -25,6 +25,12 @@ pub(super) struct StudyArgs {
     /// Print the summary as JSON instead of a table.
     #[arg(long)]
     json: bool,
+    /// A design search's smoke run: the study's `[search.quick]` effort.
+    #[arg(long)]
+    quick: bool,
+    /// Continue an interrupted design search from its journal, redoing no finished trial.
+    #[arg(long)]
+    resume: bool,
 }
 
 #[derive(Debug, Args)]
@@ -116,6 +122,9 @@ fn load(path: &Path, out: &Option<PathBuf>) -> Result<Study, CliError> {
 
 pub(super) fn run_study(a: StudyArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let study = load(&a.file, &a.out)?;
+    if study.search.is_some() {
+        return run_search(&study, &a, out);
+    }
     if study.cases.is_none() {
         return Err(CliError::Study(study::StudyError::Value {
             path: study.path.clone(),
@@ -162,6 +171,76 @@ pub(super) fn run_study(a: StudyArgs, out: &mut dyn Write) -> Result<(), CliErro
         }
         writeln!(out, "wrote {}", list(&written))?;
     }
+    Ok(())
+}
+
+fn run_search(study: &Study, a: &StudyArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    let bar = Bar::new(None, &format!("{} search", study.name));
+    let journal = study.out_dir.join("journal.jsonl");
+    let sim = study::Simulator {
+        study,
+        progress: &bar,
+    };
+    let r = with_threads(a.threads, || {
+        study::run_search(study, a.quick, &sim, Some(&journal), a.resume)
+    })??;
+    drop(bar);
+    let written = study::write_search(study, &r, &study.out_dir, a.quick)?;
+    if a.json {
+        out.write_all(std::fs::read(study.out_dir.join("summary.json"))?.as_slice())?;
+        return Ok(());
+    }
+    writeln!(
+        out,
+        "{} designs evaluated ({} simulated); Pareto front (fresh terrains):",
+        r.designs.len(),
+        r.designs.iter().filter(|d| d.estimate.is_some()).count()
+    )?;
+    writeln!(
+        out,
+        "  {:<9} {:<6} {:>6} {:>6} {:>6} {:>6} {:>7} {:>7} {:>15} {:>7}",
+        "design",
+        "joint",
+        "D mm",
+        "w mm",
+        "c mm",
+        "K N/m",
+        "mass kg",
+        "k/n",
+        "95% interval",
+        "σ margin"
+    )?;
+    let rows = r
+        .front
+        .iter()
+        .enumerate()
+        .map(|(i, f)| (format!("F{}", i + 1), f))
+        .chain(r.baseline.iter().map(|b| ("baseline".to_owned(), b)));
+    for (label, f) in rows {
+        let d = &f.evaluated.design;
+        let e = &f.fresh;
+        writeln!(
+            out,
+            "  {:<9} {:<6} {:>6.1} {:>6.1} {:>6.1} {:>6.0} {:>7.3} {:>7} {:>15} {:>7}",
+            label,
+            study::joint_name(d.joint),
+            1000.0 * d.wheel_diameter,
+            1000.0 * d.wheel_width,
+            1000.0 * d.clearance(),
+            d.radial_stiffness,
+            f.evaluated.derived.mass,
+            format!("{}/{}", e.successes, e.trials),
+            format!("[{:.2}, {:.2}]", e.ci[0], e.ci[1]),
+            study::margin_text(f.margin, &study.robustness.factors)
+        )?;
+    }
+    if r.baseline.is_none() {
+        writeln!(
+            out,
+            "  (the baseline does not meet the constraints: not simulated)"
+        )?;
+    }
+    writeln!(out, "wrote {}", list(&written))?;
     Ok(())
 }
 

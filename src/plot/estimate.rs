@@ -7,11 +7,15 @@ use plotters::prelude::*;
 use super::{PlotError, msg, render};
 
 /// Series colours, in order.
-const COLOURS: [RGBColor; 4] = [
+const COLOURS: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
     RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(23, 190, 207),
+    RGBColor(188, 189, 34),
 ];
 
 /// One group of bars (one case), one bar per series (e.g. per σ reading).

@@ -11,11 +11,13 @@ use crate::fsutil::write_atomic;
 mod estimate;
 mod psd;
 mod run;
+mod search;
 mod terrain;
 
 pub use estimate::{Band, BarGroup, cases_svg, robustness_svg};
 pub use psd::psd_svg;
 pub use run::run_svg;
+pub use search::{ParetoDot, convergence_svg, pareto_svg};
 pub use terrain::heightmap_svg;
 
 /// A figure that could not be drawn or written.

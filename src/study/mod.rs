@@ -8,6 +8,8 @@ mod cases;
 mod report;
 mod robustness;
 mod schema;
+mod search;
+mod search_out;
 
 use std::ops::Range;
 use std::path::{Path, PathBuf};
@@ -24,6 +26,11 @@ pub use cases::{joint_name, preset_name, summary_json};
 pub use robustness::{
     RobustnessResult, RobustnessRow, margin_text, run_robustness, write_robustness,
 };
+pub use search::{
+    Evaluated, FrontDesign, SearchResult, Simulator, Status, TrialRunner, fresh_seed, run_search,
+    search_params,
+};
+pub use search_out::{designs_csv, pareto_csv, write_search};
 
 /// A study that cannot be read, validated, run or written.
 #[derive(Debug, thiserror::Error)]
@@ -65,6 +72,12 @@ pub enum StudyError {
     /// A trial failed.
     #[error(transparent)]
     Estimate(#[from] crate::estimate::EstimateError),
+    /// A climb figure could not be computed.
+    #[error(transparent)]
+    Climb(#[from] crate::optimize::ClimbError),
+    /// The optimiser failed.
+    #[error("design search: {0}")]
+    Search(String),
     /// A figure could not be drawn.
     #[error(transparent)]
     Plot(#[from] crate::plot::PlotError),
@@ -191,6 +204,44 @@ pub struct RobustnessSpec {
     pub terrain: usize,
 }
 
+/// How hard the search works (the file's values, or its `[search.quick]` ones).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SearchEffort {
+    /// Mass budgets of the ε-constraint sweep.
+    pub budgets: usize,
+    /// Particles of the global swarm pass.
+    pub swarm_particles: usize,
+    /// Iterations of the swarm pass.
+    pub swarm_iterations: u64,
+    /// Nelder–Mead iterations per budget.
+    pub nelder_mead_iterations: u64,
+    /// Trials every candidate gets first.
+    pub first_trials: u64,
+    /// Trials a candidate gets if it may beat the incumbent.
+    pub full_trials: u64,
+    /// Fresh trials of each front design (and the baseline).
+    pub final_trials: u64,
+    /// Trials per robustness point.
+    pub robustness_trials: u64,
+}
+
+/// The design search.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SearchSpec {
+    /// Joint modes, each searched.
+    pub joints: Vec<Joint>,
+    /// Bounds of the continuous variables.
+    pub space: crate::optimize::DesignSpace,
+    /// Wheel mass law ρ_A, kg/m² (m = ρ_A D w; DESIGN.md's fit of Table 2 is 20).
+    pub wheel_areal_density: f64,
+    /// Mass budget and envelope.
+    pub constraints: crate::optimize::Constraints,
+    /// Default effort.
+    pub effort: SearchEffort,
+    /// `--quick` effort.
+    pub quick: Option<SearchEffort>,
+}
+
 /// A validated study.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Study {
@@ -214,6 +265,8 @@ pub struct Study {
     pub cases: Option<CasesSpec>,
     /// The robustness sweep (defaults when the file has none).
     pub robustness: RobustnessSpec,
+    /// The design search, if any.
+    pub search: Option<SearchSpec>,
     /// Results folder.
     pub out_dir: PathBuf,
 }
@@ -567,9 +620,131 @@ impl Validator<'_> {
             rover,
             protocol,
             estimator,
+            search: match &raw.search {
+                Some(r) => Some(self.search(r, &robustness)?),
+                None => None,
+            },
             cases,
             robustness,
             out_dir,
+        })
+    }
+
+    fn range(&self, v: &S<[f64; 2]>, key: &str, lo: f64, hi: f64) -> Result<[f64; 2], StudyError> {
+        let [a, b] = *v.get_ref();
+        if a.is_finite() && b.is_finite() && lo <= a && a < b && b <= hi {
+            Ok([a, b])
+        } else {
+            Err(self.bad(
+                v.span(),
+                key,
+                format!("[{a}, {b}]"),
+                format!("[min, max] with {lo} ≤ min < max ≤ {hi}"),
+            ))
+        }
+    }
+
+    fn search(
+        &self,
+        r: &schema::RawSearch,
+        robustness: &RobustnessSpec,
+    ) -> Result<SearchSpec, StudyError> {
+        use crate::optimize::{Constraints, DesignSpace};
+        if r.joints.is_empty() {
+            return Err(self.bad(0..0, "search.joints", "[]", "a non-empty list"));
+        }
+        let space = DesignSpace {
+            diameter: self.range(&r.diameter_m, "search.diameter_m", 0.02, 0.5)?,
+            width: self.range(&r.width_m, "search.width_m", 0.005, 0.3)?,
+            clearance: self.range(&r.clearance_m, "search.clearance_m", 0.01, 0.7)?,
+            stiffness: self.range(&r.stiffness_n_per_m, "search.stiffness_n_per_m", 100.0, 1e6)?,
+        };
+        if space.clearance[1] < space.diameter[0] / 2.0 {
+            return Err(self.bad(
+                r.clearance_m.span(),
+                "search.clearance_m",
+                format!("{:?}", space.clearance),
+                "a range reaching at least half the smallest diameter (gear units above the hub)",
+            ));
+        }
+        let env = *r.envelope_m.get_ref();
+        if !env.iter().all(|v| v.is_finite() && *v > 0.0 && *v <= 10.0) {
+            return Err(self.bad(
+                r.envelope_m.span(),
+                "search.envelope_m",
+                format!("{env:?}"),
+                "[length, width, height] in (0, 10] m",
+            ));
+        }
+        let effort = |b: &S<i64>,
+                      p: &S<i64>,
+                      si: &S<i64>,
+                      nm: &S<i64>,
+                      f: &S<i64>,
+                      full: &S<i64>,
+                      fin: &S<i64>,
+                      rob: u64,
+                      prefix: &str|
+         -> Result<SearchEffort, StudyError> {
+            let k = |name: &str| format!("{prefix}.{name}");
+            let first_trials = self.count(f, &k("first_trials"), 1, 100_000)?;
+            Ok(SearchEffort {
+                budgets: self.count(b, &k("budgets"), 1, 50)? as usize,
+                swarm_particles: self.count(p, &k("swarm_particles"), 2, 200)? as usize,
+                swarm_iterations: self.count(si, &k("swarm_iterations"), 0, 1000)?,
+                nelder_mead_iterations: self.count(nm, &k("nelder_mead_iterations"), 0, 10_000)?,
+                first_trials,
+                full_trials: self.count(full, &k("full_trials"), first_trials as i64, 100_000)?,
+                final_trials: self.count(fin, &k("final_trials"), 1, 100_000)?,
+                robustness_trials: rob,
+            })
+        };
+        let main = effort(
+            &r.budgets,
+            &r.swarm_particles,
+            &r.swarm_iterations,
+            &r.nelder_mead_iterations,
+            &r.first_trials,
+            &r.full_trials,
+            &r.final_trials,
+            robustness.trials,
+            "search",
+        )?;
+        let quick = match &r.quick {
+            None => None,
+            Some(q) => Some(effort(
+                &q.budgets,
+                &q.swarm_particles,
+                &q.swarm_iterations,
+                &q.nelder_mead_iterations,
+                &q.first_trials,
+                &q.full_trials,
+                &q.final_trials,
+                self.count(
+                    &q.robustness_trials,
+                    "search.quick.robustness_trials",
+                    1,
+                    100_000,
+                )?,
+                "search.quick",
+            )?),
+        };
+        Ok(SearchSpec {
+            joints: r.joints.iter().map(|j| *j.get_ref()).collect(),
+            space,
+            wheel_areal_density: self.real(
+                &r.wheel_areal_density_kg_per_m2,
+                "search.wheel_areal_density_kg_per_m2",
+                0.0,
+                1e4,
+                true,
+            )?,
+            constraints: Constraints {
+                mass: self.real(&r.mass_budget_kg, "search.mass_budget_kg", 0.0, 1e4, true)?,
+                envelope: env,
+            },
+            effort: main,
+            quick,
         })
     }
 

@@ -25,7 +25,42 @@ pub(super) struct RawStudy {
     pub estimator: RawEstimator,
     pub cases: Option<RawCases>,
     pub robustness: Option<RawRobustness>,
+    pub search: Option<RawSearch>,
     pub output: Option<RawOutput>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawSearch {
+    pub joints: Vec<S<Joint>>,
+    pub diameter_m: S<[f64; 2]>,
+    pub width_m: S<[f64; 2]>,
+    pub clearance_m: S<[f64; 2]>,
+    pub stiffness_n_per_m: S<[f64; 2]>,
+    pub wheel_areal_density_kg_per_m2: S<f64>,
+    pub mass_budget_kg: S<f64>,
+    pub envelope_m: S<[f64; 3]>,
+    pub budgets: S<i64>,
+    pub swarm_particles: S<i64>,
+    pub swarm_iterations: S<i64>,
+    pub nelder_mead_iterations: S<i64>,
+    pub first_trials: S<i64>,
+    pub full_trials: S<i64>,
+    pub final_trials: S<i64>,
+    pub quick: Option<RawQuick>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawQuick {
+    pub budgets: S<i64>,
+    pub swarm_particles: S<i64>,
+    pub swarm_iterations: S<i64>,
+    pub nelder_mead_iterations: S<i64>,
+    pub first_trials: S<i64>,
+    pub full_trials: S<i64>,
+    pub final_trials: S<i64>,
+    pub robustness_trials: S<i64>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -61,6 +61,23 @@ impl FbmParams {
         }
         total
     }
+
+    /// Expected RMS height difference between two points `lag` m apart along x on `grid`, m:
+    /// √(Σ 2 S(f) (1 − cos 2π u·lag)) over the DFT bins (the structure function of the
+    /// generated field). The relief a wheel of radius ~`lag` meets.
+    pub fn increment_rms(&self, grid: &GridSpec, lag: f64) -> f64 {
+        let area = grid.lx * grid.ly;
+        let mut total = 0.0;
+        for m in 0..grid.ny {
+            let v = signed_frequency(m, grid.ny, grid.ly);
+            for l in 0..grid.nx {
+                let u = signed_frequency(l, grid.nx, grid.lx);
+                let p = self.bin_power((u * u + v * v).sqrt(), area);
+                total += 2.0 * p * (1.0 - (std::f64::consts::TAU * u * lag).cos());
+            }
+        }
+        total.sqrt()
+    }
 }
 
 /// The grid a terrain is generated on: `nx × ny` samples over `lx × ly` metres.

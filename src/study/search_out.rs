@@ -1,0 +1,417 @@
+//! Result files of a design search.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use super::cases::joint_name;
+use super::robustness::margin_text;
+use super::search::{Evaluated, FrontDesign, SearchResult, Status};
+use super::{Study, StudyError};
+use crate::fsutil::write_atomic;
+use crate::plot::{Band, ParetoDot, convergence_svg, pareto_svg, robustness_svg};
+use crate::rover::Joint;
+
+fn design_columns(e: &Evaluated) -> String {
+    let d = &e.design;
+    let x = &e.derived;
+    format!(
+        "{},{:.6},{:.6},{:.6},{:.6},{:.1},{:.4},{:.4},{:.4},{:.4},{:.3},{:.5}",
+        joint_name(d.joint),
+        d.wheel_diameter,
+        d.wheel_width,
+        d.clearance(),
+        d.gear_offset,
+        d.radial_stiffness,
+        x.mass,
+        x.size[0],
+        x.size[1],
+        x.size[2],
+        e.climb.slope.to_degrees(),
+        e.climb.step
+    )
+}
+
+const DESIGN_HEADER: &str = "joint,wheel_diameter_m,wheel_width_m,clearance_m,gear_offset_m,radial_stiffness_n_per_m,mass_kg,length_m,width_m,height_m,slope_limit_deg,step_limit_m";
+
+fn status_name(s: Status) -> &'static str {
+    match s {
+        Status::Full => "full",
+        Status::RacedOut => "raced_out",
+        Status::Screened => "screened",
+    }
+}
+
+/// `designs.csv`: every evaluated design.
+pub fn designs_csv(r: &SearchResult) -> String {
+    let mut s = format!(
+        "id,{DESIGN_HEADER},status,budget_kg,successes,trials,p_hat,ci_lo,ci_hi,lower_bound,mean_progress_m,energy_per_m_j\n"
+    );
+    for e in &r.designs {
+        let stats = match &e.estimate {
+            Some(x) => format!(
+                "{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4}",
+                x.successes,
+                x.trials,
+                x.p_hat,
+                x.ci[0],
+                x.ci[1],
+                x.lower_bound,
+                x.mean_progress,
+                x.energy_per_metre
+            ),
+            None => ",,,,,,,".to_owned(),
+        };
+        let _ = writeln!(
+            s,
+            "{},{},{},{:.4},{}",
+            e.id,
+            design_columns(e),
+            status_name(e.status),
+            e.budget,
+            stats
+        );
+    }
+    s
+}
+
+/// `pareto.csv`: the front with search and fresh estimates and the σ margin.
+pub fn pareto_csv(r: &SearchResult, factors: &[f64]) -> String {
+    let mut s = format!(
+        "label,id,{DESIGN_HEADER},search_successes,search_trials,search_lower_bound,fresh_successes,fresh_trials,fresh_p_hat,fresh_ci_lo,fresh_ci_hi,fresh_lower_bound,energy_per_m_j,sigma_margin\n"
+    );
+    for (label, f) in labelled(r) {
+        let e = &f.evaluated;
+        let se = e.estimate.expect("front designs were simulated");
+        let x = &f.fresh;
+        let _ = writeln!(
+            s,
+            "{label},{},{},{},{},{:.4},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{}",
+            if e.id == usize::MAX {
+                "baseline".to_owned()
+            } else {
+                e.id.to_string()
+            },
+            design_columns(e),
+            se.successes,
+            se.trials,
+            se.lower_bound,
+            x.successes,
+            x.trials,
+            x.p_hat,
+            x.ci[0],
+            x.ci[1],
+            x.lower_bound,
+            x.energy_per_metre,
+            margin_text(f.margin, factors)
+        );
+    }
+    s
+}
+
+/// Front designs labelled F1… by mass, then the baseline.
+fn labelled(r: &SearchResult) -> Vec<(String, &FrontDesign)> {
+    r.front
+        .iter()
+        .enumerate()
+        .map(|(i, f)| (format!("F{}", i + 1), f))
+        .chain(r.baseline.iter().map(|b| ("baseline".to_owned(), b)))
+        .collect()
+}
+
+#[derive(Serialize)]
+struct DesignJson {
+    label: String,
+    joint: &'static str,
+    wheel_diameter_m: f64,
+    wheel_width_m: f64,
+    clearance_m: f64,
+    radial_stiffness_n_per_m: f64,
+    mass_kg: f64,
+    size_m: [f64; 3],
+    slope_limit_deg: f64,
+    step_limit_m: f64,
+    search: EstimateJson,
+    fresh: EstimateJson,
+    sigma_margin: Option<f64>,
+    robustness: Vec<(f64, EstimateJson)>,
+}
+
+#[derive(Serialize)]
+struct EstimateJson {
+    successes: u64,
+    trials: u64,
+    p_hat: f64,
+    ci: [f64; 2],
+    lower_bound: f64,
+    energy_per_m_j: f64,
+}
+
+impl From<&crate::estimate::Estimate> for EstimateJson {
+    fn from(e: &crate::estimate::Estimate) -> Self {
+        Self {
+            successes: e.successes,
+            trials: e.trials,
+            p_hat: e.p_hat,
+            ci: e.ci,
+            lower_bound: e.lower_bound,
+            energy_per_m_j: e.energy_per_metre,
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct SummaryJson {
+    study: String,
+    seed: u64,
+    fresh_seed: u64,
+    evaluated: usize,
+    simulated: usize,
+    budgets_kg: Vec<f64>,
+    rms_height_m: f64,
+    front: Vec<DesignJson>,
+    baseline: Option<DesignJson>,
+    hypervolume: Vec<f64>,
+}
+
+fn design_json(label: String, f: &FrontDesign) -> DesignJson {
+    let e = &f.evaluated;
+    let d = &e.design;
+    DesignJson {
+        label,
+        joint: joint_name(d.joint),
+        wheel_diameter_m: d.wheel_diameter,
+        wheel_width_m: d.wheel_width,
+        clearance_m: d.clearance(),
+        radial_stiffness_n_per_m: d.radial_stiffness,
+        mass_kg: e.derived.mass,
+        size_m: e.derived.size,
+        slope_limit_deg: e.climb.slope.to_degrees(),
+        step_limit_m: e.climb.step,
+        search: e.estimate.as_ref().expect("simulated").into(),
+        fresh: (&f.fresh).into(),
+        sigma_margin: f.margin,
+        robustness: f.robustness.iter().map(|(k, e)| (*k, e.into())).collect(),
+    }
+}
+
+/// `summary.json`.
+pub fn summary_json(study: &Study, r: &SearchResult) -> String {
+    let mut front = labelled(r);
+    let baseline = r.baseline.as_ref().map(|_| {
+        let (bl, b) = front.pop().expect("baseline is last");
+        design_json(bl, b)
+    });
+    let s = SummaryJson {
+        study: study.name.clone(),
+        seed: study.estimator.seed,
+        fresh_seed: r.fresh_seed,
+        evaluated: r.designs.len(),
+        simulated: r.designs.iter().filter(|d| d.estimate.is_some()).count(),
+        budgets_kg: r.budgets.clone(),
+        rms_height_m: r.rms_height,
+        front: front.into_iter().map(|(l, f)| design_json(l, f)).collect(),
+        baseline,
+        hypervolume: r.hypervolume.clone(),
+    };
+    serde_json::to_string_pretty(&s).expect("plain data") + "\n"
+}
+
+fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
+    let mut s = String::new();
+    let spec = study.search.as_ref().expect("a search study");
+    let e = &r.effort;
+    let _ = writeln!(s, "# {}\n", study.name);
+    if !study.description.is_empty() {
+        let _ = writeln!(s, "{}\n", study.description.trim());
+    }
+    let t = &study.terrains[study.robustness.terrain];
+    let _ = writeln!(
+        s,
+        "Generated by `rover-opt study {}{}`. Terrain **{}**: H = {}, σ = {:.5} (file σ × {}), \
+         {} × {} samples over {} m. Mass model: body {:.2} kg + 4 wheels of ρ_A·D·w with \
+         ρ_A = {} kg/m²; tyre parameters interpolated in D between Table 2's wheels. Budget \
+         {} kg, envelope {:?} m (length, width, height).\n",
+        study.path.display(),
+        if quick { " --quick" } else { "" },
+        t.name,
+        t.params.hurst,
+        t.params.sigma * study.sigma_scale(),
+        study.sigma_scale(),
+        t.grid.nx,
+        t.grid.ny,
+        t.grid.lx,
+        {
+            let p = super::search::search_params(study, spec);
+            2.0 * p.half_mass + p.link_mass
+        },
+        spec.wheel_areal_density,
+        spec.constraints.mass,
+        spec.constraints.envelope
+    );
+    let _ = writeln!(
+        s,
+        "Search: for each joint mode a seeded particle swarm ({} particles, {} iterations) at the \
+         full budget, then Nelder–Mead ({} iterations) at each of {} mass budgets (ε-constraint: \
+         best traversability under each budget). Objective: −(k + t)/n with t the mean \
+         progress of failed trials. Racing: {} trials first, {} if the interval can reach the \
+         budget's incumbent. Designs that cannot hold themselves, by the quasi-static SOCP, on a \
+         step of the relief their wheels meet (the terrain's RMS height difference over one wheel \
+         radius; the terrain's RMS height is {:.1} mm) are screened out unsimulated. {} designs evaluated, {} simulated. Front designs are re-estimated on {} \
+         fresh terrains (seed {}, none used in the search) — the rates below carry no winner's \
+         curse.\n",
+        e.swarm_particles,
+        e.swarm_iterations,
+        e.nelder_mead_iterations,
+        e.budgets,
+        e.first_trials,
+        e.full_trials,
+        1000.0 * r.rms_height,
+        r.designs.len(),
+        r.designs.iter().filter(|d| d.estimate.is_some()).count(),
+        e.final_trials,
+        r.fresh_seed
+    );
+    s.push_str("## Pareto front (success lower bound ↑, mass ↓)\n\n");
+    s.push_str("| design | joint | D [mm] | w [mm] | clearance [mm] | K_v [N/m] | mass [kg] | size L×W×H [mm] | slope limit [°] | step limit [mm] | search k/n | fresh k/n | fresh p̂ [95%] | σ margin | energy [J/m] |\n");
+    s.push_str("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+    for (label, f) in labelled(r) {
+        let ev = &f.evaluated;
+        let d = &ev.design;
+        let se = ev.estimate.expect("simulated");
+        let x = &f.fresh;
+        let _ = writeln!(
+            s,
+            "| {label} | {} | {:.1} | {:.1} | {:.1} | {:.0} | {:.3} | {:.0}×{:.0}×{:.0} | {:.1} | {:.1} | {}/{} | {}/{} | {:.2} [{:.2}, {:.2}] | {} | {:.2} |",
+            joint_name(d.joint),
+            1000.0 * d.wheel_diameter,
+            1000.0 * d.wheel_width,
+            1000.0 * d.clearance(),
+            d.radial_stiffness,
+            ev.derived.mass,
+            1000.0 * ev.derived.size[0],
+            1000.0 * ev.derived.size[1],
+            1000.0 * ev.derived.size[2],
+            ev.climb.slope.to_degrees(),
+            1000.0 * ev.climb.step,
+            se.successes,
+            se.trials,
+            x.successes,
+            x.trials,
+            x.p_hat,
+            x.ci[0],
+            x.ci[1],
+            margin_text(f.margin, &study.robustness.factors),
+            x.energy_per_metre
+        );
+    }
+    s.push_str(
+        "\n![Pareto front](pareto.svg)\n\n![robustness](robustness.svg)\n\n![convergence](convergence.svg)\n",
+    );
+    s
+}
+
+/// Writes every result file of a search into `dir`. Returns the paths.
+pub fn write_search(
+    study: &Study,
+    r: &SearchResult,
+    dir: &Path,
+    quick: bool,
+) -> Result<Vec<PathBuf>, StudyError> {
+    let factors = &study.robustness.factors;
+    let mut written = Vec::new();
+    let text = |name: &str, body: String, written: &mut Vec<PathBuf>| -> Result<(), StudyError> {
+        let path = dir.join(name);
+        write_atomic(&path, |w| w.write_all(body.as_bytes())).map_err(|source| {
+            StudyError::Write {
+                path: path.clone(),
+                source,
+            }
+        })?;
+        written.push(path);
+        Ok(())
+    };
+    text("designs.csv", designs_csv(r), &mut written)?;
+    text("pareto.csv", pareto_csv(r, factors), &mut written)?;
+    text("summary.json", summary_json(study, r), &mut written)?;
+    let front_ids: Vec<usize> = r.front.iter().map(|f| f.evaluated.id).collect();
+    let label_of = |id: usize| {
+        front_ids
+            .iter()
+            .position(|&f| f == id)
+            .map(|i| format!("F{}", i + 1))
+    };
+    let all: Vec<ParetoDot> = r
+        .designs
+        .iter()
+        .filter_map(|e| {
+            let x = e.estimate?;
+            Some(ParetoDot {
+                mass: e.derived.mass,
+                p: x.p_hat,
+                ci: x.ci,
+                lower: x.lower_bound,
+                free: e.design.joint == Joint::Free,
+                label: label_of(e.id),
+            })
+        })
+        .collect();
+    let dot = |label: String, f: &FrontDesign| ParetoDot {
+        mass: f.evaluated.derived.mass,
+        p: f.fresh.p_hat,
+        ci: f.fresh.ci,
+        lower: f.fresh.lower_bound,
+        free: f.evaluated.design.joint == Joint::Free,
+        label: Some(label),
+    };
+    let fresh: Vec<ParetoDot> = r
+        .front
+        .iter()
+        .enumerate()
+        .map(|(i, f)| dot(format!("F{}", i + 1), f))
+        .collect();
+    let base = r.baseline.as_ref().map(|b| dot("baseline".into(), b));
+    let svg = dir.join("pareto.svg");
+    pareto_svg(
+        &svg,
+        &all,
+        &fresh,
+        base.as_ref(),
+        &format!("{}: traversability against mass", study.name),
+    )?;
+    written.push(svg);
+    let bands: Vec<Band> = labelled(r)
+        .into_iter()
+        .map(|(label, f)| Band {
+            label: format!("{label} (margin {})", margin_text(f.margin, factors)),
+            points: f
+                .robustness
+                .iter()
+                .map(|(k, e)| (*k, e.p_hat, e.ci))
+                .collect(),
+            dashed: label == "baseline",
+        })
+        .collect();
+    let svg = dir.join("robustness.svg");
+    robustness_svg(
+        &svg,
+        &bands,
+        study.estimator.required,
+        &format!(
+            "{}: front designs on rougher ground (fresh terrains)",
+            study.name
+        ),
+    )?;
+    written.push(svg);
+    let svg = dir.join("convergence.svg");
+    convergence_svg(
+        &svg,
+        &r.hypervolume,
+        &format!("{}: hypervolume of the front", study.name),
+    )?;
+    written.push(svg);
+    text("report.md", report(study, r, quick), &mut written)?;
+    text("study.toml", study.text.clone(), &mut written)?;
+    Ok(written)
+}

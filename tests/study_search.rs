@@ -1,0 +1,362 @@
+//! The design search: constraints never violated, resume after a crash gives identical
+//! results, fresh terrains for the front, thread-count invariance.
+
+use std::ops::Range;
+use std::path::Path;
+use std::sync::Mutex;
+
+use proptest::prelude::*;
+use rover_opt::estimate::{EstimateError, TerrainBank, terrain_seed};
+use rover_opt::optimize::feasible;
+use rover_opt::rover::{Design, RoverParams};
+use rover_opt::sim::{Outcome, TrialOutcome};
+use rover_opt::study::{self, Simulator, Study, TrialRunner};
+
+use crate::util::{Dir, stderr};
+
+fn study_text(d: [f64; 2], w: [f64; 2], mass: f64, env: [f64; 3], samples: usize) -> String {
+    format!(
+        r#"
+name = "tiny"
+[[terrain]]
+name = "gravel"
+hurst = 0.33
+sigma = 0.007
+samples = {samples}
+[rover]
+preset = "paper-d90"
+[estimator]
+seed = 9
+trials = 4
+required = 0.5
+[search]
+joints = ["free", "fixed"]
+diameter_m = [{}, {}]
+width_m = [{}, {}]
+clearance_m = [0.02, 0.09]
+stiffness_n_per_m = [1500.0, 8000.0]
+wheel_areal_density_kg_per_m2 = 20.0
+mass_budget_kg = {mass}
+envelope_m = [{}, {}, {}]
+budgets = 3
+swarm_particles = 3
+swarm_iterations = 1
+nelder_mead_iterations = 3
+first_trials = 3
+full_trials = 5
+final_trials = 4
+[search.quick]
+budgets = 2
+swarm_particles = 2
+swarm_iterations = 0
+nelder_mead_iterations = 2
+first_trials = 2
+full_trials = 3
+final_trials = 3
+robustness_trials = 2
+[robustness]
+factors = [1.0, 2.0]
+trials = 3
+"#,
+        d[0], d[1], w[0], w[1], env[0], env[1], env[2]
+    )
+}
+
+fn parse(text: &str) -> Study {
+    study::parse(Path::new("tiny.toml"), text).unwrap()
+}
+
+/// A stand-in for the simulator: success with a probability that grows with the wheel
+/// diameter, drawn from (bank seed, k) alone; it records every request.
+/// One request: the design, the bank seed, the σ scale's bits and the trials.
+type Call = (Design, u64, u64, Range<u64>);
+
+struct Surrogate {
+    calls: Mutex<Vec<Call>>,
+    /// Fail (as a crash would) once this many trials have been run.
+    crash_after: Option<u64>,
+}
+
+impl Surrogate {
+    fn new(crash_after: Option<u64>) -> Self {
+        Self {
+            calls: Mutex::new(Vec::new()),
+            crash_after,
+        }
+    }
+}
+
+impl TrialRunner for Surrogate {
+    fn run(
+        &self,
+        design: &Design,
+        _params: &RoverParams,
+        bank: &TerrainBank,
+        scale: f64,
+        ks: Range<u64>,
+    ) -> Result<Vec<TrialOutcome>, EstimateError> {
+        let mut calls = self.calls.lock().unwrap();
+        let done: u64 = calls.iter().map(|c| c.3.end - c.3.start).sum();
+        if let Some(limit) = self.crash_after
+            && done + (ks.end - ks.start) > limit
+        {
+            return Err(EstimateError::Diverged {
+                k: ks.start,
+                source: rover_opt::sim::Diverged { time: 0.0 },
+            });
+        }
+        calls.push((*design, bank.seed(), scale.to_bits(), ks.clone()));
+        let p = ((design.wheel_diameter - 0.03) / 0.07 / scale).clamp(0.0, 1.0);
+        Ok(ks
+            .map(|k| {
+                let u = (terrain_seed(bank.seed(), k) >> 11) as f64 / (1u64 << 53) as f64;
+                let ok = u < p;
+                TrialOutcome {
+                    outcome: if ok { Outcome::Success } else { Outcome::Stuck },
+                    distance: if ok { 0.6 } else { 0.6 * p * u },
+                    time: 1.0,
+                    energy: 1.0 + design.wheel_width,
+                    peak_pitch: 0.0,
+                    peak_roll: 0.0,
+                    wheel_lift: 0.0,
+                    body_contact_time: 0.0,
+                }
+            })
+            .collect())
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(12))]
+
+    /// Random spaces, budgets and envelopes: every design the search asks to simulate, and
+    /// every design it reports, meets the bounds, the mass budget and the envelope.
+    #[test]
+    fn no_evaluated_or_reported_design_violates_a_constraint(
+        d_lo in 0.03f64..0.06, d_span in 0.02f64..0.08,
+        w_lo in 0.01f64..0.03, w_span in 0.01f64..0.05,
+        mass in 3.90f64..4.6,
+        l in 0.27f64..0.36, w in 0.27f64..0.34, h in 0.09f64..0.2,
+    ) {
+        let text = study_text([d_lo, d_lo + d_span], [w_lo, w_lo + w_span], mass, [l, w, h], 32);
+        let s = parse(&text);
+        let spec = s.search.clone().unwrap();
+        let runner = Surrogate::new(None);
+        let r = study::run_search(&s, false, &runner, None, false).unwrap();
+        let params = study::search_params(&s, &spec);
+        for e in &r.designs {
+            prop_assert!(spec.space.contains(&e.design), "{:?}", e.design);
+            prop_assert!(feasible(&e.design, &params, &spec.constraints), "{:?} {:?}", e.derived, spec.constraints);
+        }
+        for (d, seed, _, _) in runner.calls.lock().unwrap().iter() {
+            // The baseline is a reference, simulated only when it is itself feasible.
+            prop_assert!(feasible(d, &params, &spec.constraints), "simulated an infeasible design {d:?}");
+            let _ = seed;
+        }
+        for f in &r.front {
+            prop_assert!(feasible(&f.evaluated.design, &params, &spec.constraints));
+        }
+    }
+}
+
+fn feasible_text() -> String {
+    study_text([0.03, 0.11], [0.01, 0.07], 4.40, [0.34, 0.33, 0.16], 32)
+}
+
+#[test]
+fn the_front_is_judged_on_fresh_terrains_never_used_in_the_search() {
+    let s = parse(&feasible_text());
+    let runner = Surrogate::new(None);
+    let r = study::run_search(&s, false, &runner, None, false).unwrap();
+    assert!(!r.front.is_empty());
+    let calls = runner.calls.lock().unwrap();
+    let search_seed = s.estimator.seed;
+    assert_ne!(r.fresh_seed, search_seed);
+    let search_terrains: std::collections::HashSet<u64> = calls
+        .iter()
+        .filter(|c| c.1 == search_seed)
+        .flat_map(|c| c.3.clone().map(|k| terrain_seed(search_seed, k)))
+        .collect();
+    let fresh_terrains: std::collections::HashSet<u64> = calls
+        .iter()
+        .filter(|c| c.1 == r.fresh_seed)
+        .flat_map(|c| c.3.clone().map(|k| terrain_seed(r.fresh_seed, k)))
+        .collect();
+    assert!(!fresh_terrains.is_empty());
+    assert!(search_terrains.is_disjoint(&fresh_terrains));
+    // Every front design's fresh estimate has exactly the final trials, from fresh calls only.
+    for f in &r.front {
+        assert_eq!(f.fresh.trials, r.effort.final_trials);
+        let fresh_calls: u64 = calls
+            .iter()
+            .filter(|c| c.0 == f.evaluated.design && c.1 == r.fresh_seed && c.2 == 1f64.to_bits())
+            .map(|c| c.3.end - c.3.start)
+            .sum();
+        assert_eq!(
+            fresh_calls,
+            r.effort.final_trials.max(r.effort.robustness_trials)
+        );
+    }
+    // No design was simulated twice on the same trial (the journal/cache reuses results).
+    let mut seen = std::collections::HashSet::new();
+    for c in calls.iter() {
+        for k in c.3.clone() {
+            let key = (format!("{:?}", c.0), c.1, c.2, k);
+            assert!(seen.insert(key), "trial simulated twice: {c:?}");
+        }
+    }
+}
+
+#[test]
+fn a_search_interrupted_anywhere_resumes_to_identical_results() {
+    let s = parse(&feasible_text());
+    let d = Dir::new();
+    let reference = {
+        let journal = d.path("ref.jsonl");
+        let r = study::run_search(&s, false, &Surrogate::new(None), Some(&journal), false).unwrap();
+        (
+            study::designs_csv(&r),
+            study::pareto_csv(&r, &s.robustness.factors),
+        )
+    };
+    let total: u64 = {
+        let runner = Surrogate::new(None);
+        study::run_search(&s, false, &runner, None, false).unwrap();
+        runner
+            .calls
+            .lock()
+            .unwrap()
+            .iter()
+            .map(|c| c.3.end - c.3.start)
+            .sum()
+    };
+    for (i, cut) in [3, total / 5, total / 2, total - 2].into_iter().enumerate() {
+        let journal = d.path(&format!("j{i}.jsonl"));
+        let crashed =
+            study::run_search(&s, false, &Surrogate::new(Some(cut)), Some(&journal), false);
+        assert!(
+            crashed.is_err(),
+            "the stand-in crash at {cut} did not happen"
+        );
+        if i % 2 == 1 {
+            // A kill -9 in the middle of a write leaves a torn last line.
+            let mut text = std::fs::read_to_string(&journal).unwrap();
+            if text.len() > 10 {
+                text.truncate(text.len() - 7);
+                std::fs::write(&journal, text).unwrap();
+            }
+        }
+        let runner = Surrogate::new(None);
+        let r = study::run_search(&s, false, &runner, Some(&journal), true).unwrap();
+        assert_eq!(study::designs_csv(&r), reference.0, "cut at {cut}");
+        assert_eq!(
+            study::pareto_csv(&r, &s.robustness.factors),
+            reference.1,
+            "cut at {cut}"
+        );
+        let redone: u64 = runner
+            .calls
+            .lock()
+            .unwrap()
+            .iter()
+            .map(|c| c.3.end - c.3.start)
+            .sum();
+        assert!(
+            redone < total,
+            "resume redid everything ({redone} of {total})"
+        );
+    }
+}
+
+#[test]
+fn the_real_search_is_bit_identical_on_one_and_two_threads() {
+    let s = parse(&feasible_text());
+    let run = |threads| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let sim = Simulator {
+                study: &s,
+                progress: &rover_opt::estimate::Silent,
+            };
+            let r = study::run_search(&s, true, &sim, None, false).unwrap();
+            (
+                study::designs_csv(&r),
+                study::pareto_csv(&r, &s.robustness.factors),
+            )
+        })
+    };
+    let one = run(1);
+    assert_eq!(one, run(2));
+    assert!(one.0.lines().count() > 3, "{}", one.0);
+}
+
+#[test]
+fn a_killed_study_resumes_from_its_journal_to_the_same_files() {
+    let d = Dir::new();
+    d.write("tiny.toml", &feasible_text());
+    let full = d.run(&["study", "tiny.toml", "--quick", "--out", "a"]);
+    assert!(full.status.success(), "{}", stderr(&full));
+    // Start, kill -9 part-way, resume.
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_rover-opt"))
+        .args(["study", "tiny.toml", "--quick", "--out", "b"])
+        .current_dir(d.path(""))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Wait until the journal holds something, then kill.
+    let journal = d.path("b/journal.jsonl");
+    for _ in 0..600 {
+        if std::fs::metadata(&journal)
+            .map(|m| m.len() > 200)
+            .unwrap_or(false)
+        {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().unwrap();
+    let _ = child.wait();
+    assert!(!d.path("b/designs.csv").exists() || d.path("b/journal.jsonl").exists());
+    let resumed = d.run(&["study", "tiny.toml", "--quick", "--out", "b", "--resume"]);
+    assert!(resumed.status.success(), "{}", stderr(&resumed));
+    for f in ["designs.csv", "pareto.csv", "summary.json"] {
+        assert_eq!(
+            std::fs::read(d.path("a").join(f)).unwrap(),
+            std::fs::read(d.path("b").join(f)).unwrap(),
+            "{f} differs after resume"
+        );
+    }
+}
+
+#[test]
+fn bad_search_tables_are_one_line_errors() {
+    let d = Dir::new();
+    let text = feasible_text().replace("diameter_m = [0.03, 0.11]", "diameter_m = [0.11, 0.03]");
+    d.write("bad.toml", &text);
+    let o = d.run(&["study", "bad.toml", "--out", "out"]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    let line = text
+        .lines()
+        .position(|l| l.starts_with("diameter_m"))
+        .unwrap()
+        + 1;
+    assert!(
+        err.contains(&format!("bad.toml:{line}:")) && err.contains("search.diameter_m"),
+        "{err}"
+    );
+    assert!(!d.path("out").exists());
+    let text = feasible_text().replace("budgets = 3\n", "budgets = 3\nbudget = 4\n");
+    d.write("bad2.toml", &text);
+    let o = d.run(&["study", "bad2.toml", "--out", "out"]);
+    assert!(
+        stderr(&o).contains("unknown field `budget`"),
+        "{}",
+        stderr(&o)
+    );
+}
