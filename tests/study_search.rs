@@ -351,6 +351,28 @@ fn bad_search_tables_are_one_line_errors() {
         "{err}"
     );
     assert!(!d.path("out").exists());
+    // Nothing could be feasible: a budget below the lightest design, an envelope below the
+    // smallest.
+    for (from, to, key) in [
+        (
+            "mass_budget_kg = 4.4",
+            "mass_budget_kg = 3.8",
+            "search.mass_budget_kg",
+        ),
+        (
+            "envelope_m = [0.34, 0.33, 0.16]",
+            "envelope_m = [0.34, 0.33, 0.05]",
+            "search.envelope_m",
+        ),
+    ] {
+        let text = feasible_text().replace(from, to);
+        assert_ne!(text, feasible_text(), "{from}");
+        d.write("bad3.toml", &text);
+        let o = d.run(&["study", "bad3.toml", "--out", "out"]);
+        assert_eq!(o.status.code(), Some(1));
+        assert!(stderr(&o).contains(key), "{}", stderr(&o));
+        assert!(!d.path("out").exists());
+    }
     let text = feasible_text().replace("budgets = 3\n", "budgets = 3\nbudget = 4\n");
     d.write("bad2.toml", &text);
     let o = d.run(&["study", "bad2.toml", "--out", "out"]);

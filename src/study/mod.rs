@@ -611,6 +611,10 @@ impl Validator<'_> {
             Some(d) => self.resolve(d.get_ref()),
             None => PathBuf::from("results").join(&name),
         };
+        let search = match &raw.search {
+            Some(r) => Some(self.search(r, &robustness, &rover)?),
+            None => None,
+        };
         Ok(Study {
             path: self.path.to_owned(),
             text: self.text.to_owned(),
@@ -620,10 +624,7 @@ impl Validator<'_> {
             rover,
             protocol,
             estimator,
-            search: match &raw.search {
-                Some(r) => Some(self.search(r, &robustness)?),
-                None => None,
-            },
+            search,
             cases,
             robustness,
             out_dir,
@@ -648,6 +649,7 @@ impl Validator<'_> {
         &self,
         r: &schema::RawSearch,
         robustness: &RobustnessSpec,
+        rover: &RoverSpec,
     ) -> Result<SearchSpec, StudyError> {
         use crate::optimize::{Constraints, DesignSpace};
         if r.joints.is_empty() {
@@ -729,18 +731,48 @@ impl Validator<'_> {
                 "search.quick",
             )?),
         };
+        let density = self.real(
+            &r.wheel_areal_density_kg_per_m2,
+            "search.wheel_areal_density_kg_per_m2",
+            0.0,
+            1e4,
+            true,
+        )?;
+        let budget = self.real(&r.mass_budget_kg, "search.mass_budget_kg", 0.0, 1e4, true)?;
+        // Something must be feasible: the smallest design must fit the budget and envelope.
+        let (_, p) = rover.build();
+        let lightest =
+            2.0 * p.half_mass + p.link_mass + 4.0 * density * space.diameter[0] * space.width[0];
+        if budget <= lightest {
+            return Err(self.bad(
+                r.mass_budget_kg.span(),
+                "search.mass_budget_kg",
+                budget,
+                format!("more than the lightest design in the space, {lightest:.3} kg"),
+            ));
+        }
+        let smallest = [
+            p.body_length.max(p.wheelbase + space.diameter[0]),
+            p.body_width.max(p.track + space.width[0]),
+            space.diameter[0].max(space.clearance[0].max(space.diameter[0] / 2.0) + p.body_height),
+        ];
+        if (0..3).any(|i| smallest[i] > env[i]) {
+            return Err(self.bad(
+                r.envelope_m.span(),
+                "search.envelope_m",
+                format!("{env:?}"),
+                format!(
+                    "at least the smallest design's size, [{:.3}, {:.3}, {:.3}] m",
+                    smallest[0], smallest[1], smallest[2]
+                ),
+            ));
+        }
         Ok(SearchSpec {
             joints: r.joints.iter().map(|j| *j.get_ref()).collect(),
             space,
-            wheel_areal_density: self.real(
-                &r.wheel_areal_density_kg_per_m2,
-                "search.wheel_areal_density_kg_per_m2",
-                0.0,
-                1e4,
-                true,
-            )?,
+            wheel_areal_density: density,
             constraints: Constraints {
-                mass: self.real(&r.mass_budget_kg, "search.mass_budget_kg", 0.0, 1e4, true)?,
+                mass: budget,
                 envelope: env,
             },
             effort: main,
