@@ -125,6 +125,15 @@ pub(super) fn run_study(a: StudyArgs, out: &mut dyn Write) -> Result<(), CliErro
     if study.search.is_some() {
         return run_search(&study, &a, out);
     }
+    if a.quick || a.resume {
+        return Err(CliError::Flag {
+            flag: if a.quick { "--quick" } else { "--resume" },
+            message: format!(
+                "applies to design searches; {} has no [search] table",
+                study.path.display()
+            ),
+        });
+    }
     if study.cases.is_none() {
         return Err(CliError::Study(study::StudyError::Value {
             path: study.path.clone(),

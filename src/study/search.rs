@@ -35,10 +35,10 @@ use crate::optimize::{
 use crate::rover::{Design, Joint, MassLaw, RoverParams, TyreLaw};
 use crate::sim::{Outcome, RoverModel, TrialOutcome};
 
-/// Index offset of the fresh terrains (a separate bank seed, see [`fresh_seed`]).
+/// The seed of the bank of fresh terrains on which front designs are re-estimated: derived
+/// from the study seed at an index the search never reaches, so its terrains are not the
+/// search's.
 pub fn fresh_seed(study_seed: u64) -> u64 {
-    // A seed no search terrain uses: derived from the study seed at an index the search never
-    // reaches.
     terrain_seed(study_seed, u64::MAX)
 }
 
