@@ -47,36 +47,35 @@ impl FbmParams {
 }
 
 impl FbmParams {
-    /// Expected mean-square height of a terrain generated on `grid`, m²: the sum of the
-    /// spectrum over every DFT bin (Parseval).
-    pub fn expected_variance(&self, grid: &GridSpec) -> f64 {
+    /// Σ over the DFT bins of `grid` of `term(u, S)`, with u the bin's x frequency (cycles/m)
+    /// and S its expected power.
+    fn sum_bins(&self, grid: &GridSpec, term: impl Fn(f64, f64) -> f64) -> f64 {
         let area = grid.lx * grid.ly;
         let mut total = 0.0;
         for m in 0..grid.ny {
             let v = signed_frequency(m, grid.ny, grid.ly);
             for l in 0..grid.nx {
                 let u = signed_frequency(l, grid.nx, grid.lx);
-                total += self.bin_power((u * u + v * v).sqrt(), area);
+                total += term(u, self.bin_power((u * u + v * v).sqrt(), area));
             }
         }
         total
+    }
+
+    /// Expected mean-square height of a terrain generated on `grid`, m²: the sum of the
+    /// spectrum over every DFT bin (Parseval).
+    pub fn expected_variance(&self, grid: &GridSpec) -> f64 {
+        self.sum_bins(grid, |_, p| p)
     }
 
     /// Expected RMS height difference between two points `lag` m apart along x on `grid`, m:
     /// √(Σ 2 S(f) (1 − cos 2π u·lag)) over the DFT bins (the structure function of the
     /// generated field). The relief a wheel of radius ~`lag` meets.
     pub fn increment_rms(&self, grid: &GridSpec, lag: f64) -> f64 {
-        let area = grid.lx * grid.ly;
-        let mut total = 0.0;
-        for m in 0..grid.ny {
-            let v = signed_frequency(m, grid.ny, grid.ly);
-            for l in 0..grid.nx {
-                let u = signed_frequency(l, grid.nx, grid.lx);
-                let p = self.bin_power((u * u + v * v).sqrt(), area);
-                total += 2.0 * p * (1.0 - (std::f64::consts::TAU * u * lag).cos());
-            }
-        }
-        total.sqrt()
+        self.sum_bins(grid, |u, p| {
+            2.0 * p * (1.0 - (std::f64::consts::TAU * u * lag).cos())
+        })
+        .sqrt()
     }
 }
 
