@@ -181,7 +181,8 @@ fn outcome_from(name: &str) -> Option<Outcome> {
 /// Trials already run, by key, with an append-only journal file.
 struct Journal {
     done: HashMap<String, Vec<TrialOutcome>>,
-    file: Option<std::fs::File>,
+    /// The open journal and its path (none: keep results in memory only).
+    file: Option<(std::fs::File, std::path::PathBuf)>,
 }
 
 impl Journal {
@@ -239,14 +240,14 @@ impl Journal {
         file.seek(std::io::SeekFrom::End(0)).map_err(io)?;
         Ok(Self {
             done,
-            file: Some(file),
+            file: Some((file, path.to_owned())),
         })
     }
 
     fn record(&mut self, key: &str, from: u64, trials: &[TrialOutcome]) -> Result<(), StudyError> {
         let v = self.done.entry(key.to_owned()).or_default();
         v.extend_from_slice(trials);
-        if let Some(f) = &mut self.file {
+        if let Some((f, path)) = &mut self.file {
             let e = Entry {
                 key: key.to_owned(),
                 from,
@@ -259,7 +260,7 @@ impl Journal {
             f.write_all(line.as_bytes())
                 .and_then(|_| f.sync_data())
                 .map_err(|source| StudyError::Write {
-                    path: "journal.jsonl".into(),
+                    path: path.clone(),
                     source,
                 })?;
         }
