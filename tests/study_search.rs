@@ -139,7 +139,16 @@ proptest! {
         l in 0.27f64..0.36, w in 0.27f64..0.34, h in 0.09f64..0.2,
     ) {
         let text = study_text([d_lo, d_lo + d_span], [w_lo, w_lo + w_span], mass, [l, w, h], 32);
-        let s = parse(&text);
+        // A study in which no design could be feasible is refused at load, naming the key.
+        let s = match study::parse(Path::new("tiny.toml"), &text) {
+            Ok(s) => s,
+            Err(study::StudyError::Value { key, .. })
+                if key == "search.mass_budget_kg" || key == "search.envelope_m" =>
+            {
+                return Ok(());
+            }
+            Err(e) => panic!("{e}"),
+        };
         let spec = s.search.clone().unwrap();
         let runner = Surrogate::new(None);
         let r = study::run_search(&s, false, &runner, None, false).unwrap();
