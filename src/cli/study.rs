@@ -55,10 +55,7 @@ struct Bar(ProgressBar);
 
 impl Bar {
     fn new(total: Option<u64>, what: &str) -> Self {
-        let bar = match total {
-            Some(n) => ProgressBar::with_draw_target(Some(n), ProgressDrawTarget::stderr()),
-            None => ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr()),
-        };
+        let bar = ProgressBar::with_draw_target(total, ProgressDrawTarget::stderr());
         let template = if total.is_some() {
             "{msg} [{bar:30}] {pos}/{len} trials, {per_sec}, ETA {eta}"
         } else {
