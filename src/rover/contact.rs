@@ -18,6 +18,10 @@ use nalgebra::Vector3;
 
 use crate::terrain::{Ground, Heightmap};
 
+/// Sector rays pointing up by more than this (the sine of their elevation) never touch: ground
+/// there would have buried the axle first.
+const MAX_RAY_RISE: f64 = 0.3;
+
 /// Geometry and element laws of one wheel.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WheelContactModel {
@@ -28,6 +32,8 @@ pub struct WheelContactModel {
     /// two rays a sector converged more slowly in M: a gravel run's time to goal moved 1% from
     /// 72 to 144 sectors, against 0.1% for the centre ray.)
     rays: Vec<(f64, f64)>,
+    /// Angle between neighbouring sectors' rays, rad.
+    sector_angle: f64,
     /// Element stiffness, N/m.
     stiffness: f64,
     /// Element damping, N·s/m.
@@ -46,6 +52,56 @@ pub struct Section {
     pub normal: Vector3<f64>,
     /// Force-weighted contact point on the surface, m (world frame).
     pub point: Vector3<f64>,
+}
+
+/// Ground bounds under each disk of a wheel, kept between calls. A disk moves a fraction of a
+/// millimetre per step, so a bound over its footprint widened by a few millimetres stays valid
+/// for dozens of steps; it is only a cull, so reusing it changes no force.
+#[derive(Debug, Clone, Default)]
+pub struct BoundCache {
+    ground: u64,
+    disks: Vec<DiskBound>,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct DiskBound {
+    x: f64,
+    y: f64,
+    top: f64,
+}
+
+/// How far (m, in x and in y) a disk centre may move before its cached bound is renewed.
+const BOUND_SLACK: f64 = 0.004;
+
+impl BoundCache {
+    /// An upper bound of the ground within `radius` of (x, y) in x and y, for disk `disk`.
+    fn top(&mut self, ground: &Ground, disk: usize, x: f64, y: f64, radius: f64) -> f64 {
+        if self.ground != ground.id() {
+            self.ground = ground.id();
+            self.disks.clear();
+        }
+        if self.disks.len() <= disk {
+            self.disks.resize(
+                disk + 1,
+                DiskBound {
+                    x: f64::NAN,
+                    y: f64::NAN,
+                    top: f64::NAN,
+                },
+            );
+        }
+        let b = &mut self.disks[disk];
+        // NaN (never filled) fails both comparisons and refills.
+        if !((x - b.x).abs() <= BOUND_SLACK && (y - b.y).abs() <= BOUND_SLACK) {
+            let reach = radius + BOUND_SLACK;
+            *b = DiskBound {
+                x,
+                y,
+                top: ground.max_in(x - reach, x + reach, y - reach, y + reach),
+            };
+        }
+        b.top
+    }
 }
 
 /// The state of a wheel's carrier that the contact needs (world frame).
@@ -84,6 +140,7 @@ impl WheelContactModel {
             width,
             disks,
             rays,
+            sector_angle: phi,
             stiffness: 1.0,
             damping: 0.0,
         };
@@ -114,38 +171,59 @@ impl WheelContactModel {
         (r * r - distance.min(r).powi(2)) / (2.0 * r)
     }
 
-    /// Contact sections of the wheel at `pose` on `terrain`, appended to `out` (cleared first).
-    pub fn sections(&self, ground: &Ground, pose: &WheelPose, out: &mut Vec<Section>) {
+    /// Contact sections of the wheel at `pose` on `terrain`, appended to `out` (cleared first);
+    /// `cache` keeps this wheel's ground bounds from call to call.
+    pub fn sections(
+        &self,
+        ground: &Ground,
+        pose: &WheelPose,
+        cache: &mut BoundCache,
+        out: &mut Vec<Section>,
+    ) {
         out.clear();
         let a = pose.axle;
         let forward = a.cross(&Vector3::z()).normalize();
         let up = forward.cross(&a);
         let slice = self.width / self.disks as f64;
-        // Sector rays are the same for every disk of the wheel: compute them once.
-        let rays: Vec<Vector3<f64>> = self
-            .rays
-            .iter()
-            .map(|&(cos, sin)| -up * cos + forward * sin)
-            .collect();
-        let mut elements = Vec::with_capacity(self.rays.len());
+        let r = self.radius;
+        let m = self.rays.len();
+        // `forward` is horizontal, so a sector's ray points down by up.z · cos θ: the sectors
+        // that can reach below a height are a window around θ = 0 (straight down).
+        let lean = up.z;
+        let ray = |j: usize| {
+            let (cos, sin) = self.rays[j];
+            -up * cos + forward * sin
+        };
+        let mut elements = Vec::with_capacity(m);
         for disk in 0..self.disks {
             let offset = (disk as f64 + 0.5) * slice - self.width / 2.0;
             let centre = pose.centre + a * offset;
             // Cheap cull: no rim point of a disk lies below the highest ground under it (each
             // element then checks the tighter bound at its own rim point).
-            let r = self.radius;
-            let top = ground.max_in(centre.x - r, centre.x + r, centre.y - r, centre.y + r);
+            let top = cache.top(ground, disk, centre.x, centre.y, r);
             if centre.z - r >= top {
                 continue;
             }
+            // Elements beyond the window fail `element`'s first two tests; a sector of margin
+            // each side absorbs rounding, and `element` still applies the exact tests.
+            let reach = MAX_RAY_RISE.min((top - centre.z) / r);
+            let half = if lean > 1e-9 {
+                let angle = (-reach / lean).clamp(-1.0, 1.0).acos();
+                (angle / self.sector_angle) as usize + 1
+            } else {
+                m
+            };
             elements.clear();
-            elements.extend(
-                rays.iter()
-                    .map(|&e| self.element(ground, top, pose, centre, e)),
-            );
+            if 2 * half + 1 >= m {
+                elements.extend((0..m).map(|j| self.element(ground, top, pose, centre, ray(j))));
+            } else {
+                elements.resize(m, None);
+                for j in (0..=half).chain(m - half..m) {
+                    elements[j] = self.element(ground, top, pose, centre, ray(j));
+                }
+            }
             // Walk the rim once from a sector out of contact, so a run through sector 0 is
             // one section, not two.
-            let m = elements.len();
             let start = elements.iter().position(Option::is_none).unwrap_or(0);
             let mut run: Option<Run> = None;
             for k in 0..m {
@@ -175,7 +253,7 @@ impl WheelContactModel {
         centre: Vector3<f64>,
         e: Vector3<f64>,
     ) -> Option<Element> {
-        if e.z > 0.3 {
+        if e.z > MAX_RAY_RISE {
             // Pointing well above horizontal: ground there would have buried the axle.
             return None;
         }
@@ -327,7 +405,7 @@ mod tests {
 
     fn load(model: &WheelContactModel, terrain: &Heightmap, p: &WheelPose) -> Vector3<f64> {
         let mut s = Vec::new();
-        model.sections(&Ground::new(terrain), p, &mut s);
+        model.sections(&Ground::new(terrain), p, &mut BoundCache::default(), &mut s);
         s.iter().map(|s| s.force).sum()
     }
 
@@ -407,7 +485,8 @@ mod tests {
         let step = Heightmap::new(n, n, (0.001, 0.001), (-0.1, -0.1), z).unwrap();
         let model = WheelContactModel::new(0.09, 0.055, 1, 180, 3000.0, 0.0, W4);
         let mut s = Vec::new();
-        model.sections(&Ground::new(&step), &pose(0.0445), &mut s);
+        let ground = Ground::new(&step);
+        model.sections(&ground, &pose(0.0445), &mut BoundCache::default(), &mut s);
         assert_eq!(s.len(), 2, "{s:?}");
         assert!(
             s.iter().any(|s| s.force.x < -1e-3),

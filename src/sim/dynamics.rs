@@ -13,7 +13,7 @@
 use nalgebra::{SMatrix, SVector, UnitQuaternion, Vector3};
 
 use super::model::{GRAVITY, Half, RoverModel};
-use crate::rover::{Joint, Section, Slip, WheelPose, section_forces};
+use crate::rover::{BoundCache, Joint, Section, Slip, WheelPose, section_forces};
 use crate::terrain::Ground;
 
 /// The rover's state.
@@ -132,6 +132,7 @@ struct Damper {
 #[derive(Debug, Default)]
 pub struct Scratch {
     sections: Vec<Section>,
+    bounds: [BoundCache; 4],
     dampers: Vec<Damper>,
 }
 
@@ -166,7 +167,9 @@ pub fn step(
             velocity: state.point_velocity(&f.omega, &centre),
             angular_velocity: f.omega,
         };
-        model.wheel.sections(ground, &pose, &mut scratch.sections);
+        model
+            .wheel
+            .sections(ground, &pose, &mut scratch.bounds[i], &mut scratch.sections);
         let carrier_spin = f.omega.dot(&axle);
         let k = mount.half as usize;
         let sections = &scratch.sections;

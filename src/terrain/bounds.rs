@@ -5,6 +5,8 @@
 //! a query over a wheel element's footprint one to four lookups; a second level of 4 × 4
 //! blocks keeps queries over a whole body's footprint to a few dozen.
 
+use std::sync::atomic::{AtomicU64, Ordering};
+
 use super::Heightmap;
 
 /// Cells per block side.
@@ -14,6 +16,9 @@ const BLOCK: usize = 4;
 #[derive(Debug, Clone)]
 pub struct Ground<'a> {
     map: &'a Heightmap,
+    /// Distinct for every `Ground::new`, so bounds cached against one ground are never used
+    /// on another.
+    id: u64,
     /// Blocks along x and y.
     blocks: (usize, usize),
     max: Vec<f64>,
@@ -66,8 +71,10 @@ impl<'a> Ground<'a> {
                 *m = m.max(max[bj * blocks.0 + bi]);
             }
         }
+        static NEXT_ID: AtomicU64 = AtomicU64::new(1);
         Self {
             map,
+            id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
             blocks,
             max,
             fine,
@@ -86,6 +93,11 @@ impl<'a> Ground<'a> {
         let i = (((x - ox) * self.inv.0).max(0.0) as usize).min(m.nx() - 2);
         let j = (((y - oy) * self.inv.1).max(0.0) as usize).min(m.ny() - 2);
         (i, j)
+    }
+
+    /// An identity for caches of bounds: unique per [`Ground::new`] (clones share it).
+    pub fn id(&self) -> u64 {
+        self.id
     }
 
     /// The height map.
