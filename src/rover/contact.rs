@@ -32,8 +32,6 @@ pub struct WheelContactModel {
     /// two rays a sector converged more slowly in M: a gravel run's time to goal moved 1% from
     /// 72 to 144 sectors, against 0.1% for the centre ray.)
     rays: Vec<(f64, f64)>,
-    /// Angle between neighbouring sectors' rays, rad.
-    sector_angle: f64,
     /// Element stiffness, N/m.
     stiffness: f64,
     /// Element damping, N·s/m.
@@ -55,50 +53,55 @@ pub struct Section {
 }
 
 /// Ground bounds under each disk of a wheel, kept between calls. A disk moves a fraction of a
-/// millimetre per step, so a bound over its footprint widened by a few millimetres stays valid
-/// for dozens of steps; it is only a cull, so reusing it changes no force.
+/// millimetre per step, so the highest ground under its rim, taken over the rim's footprint
+/// widened by a few millimetres, stays a bound for dozens of steps; it is only a cull, so
+/// reusing it changes no force.
 #[derive(Debug, Clone, Default)]
 pub struct BoundCache {
     ground: u64,
     disks: Vec<DiskBound>,
 }
 
+/// The highest ground over a rectangle [x0, x1] × [y0, y1].
 #[derive(Debug, Clone, Copy)]
 struct DiskBound {
-    x: f64,
-    y: f64,
+    x: (f64, f64),
+    y: (f64, f64),
     top: f64,
 }
 
-/// How far (m, in x and in y) a disk centre may move before its cached bound is renewed.
+/// How far (m) a footprint may move beyond the one a cached bound was taken over.
 const BOUND_SLACK: f64 = 0.004;
 
 impl BoundCache {
-    /// An upper bound of the ground within `radius` of (x, y) in x and y, for disk `disk`.
-    fn top(&mut self, ground: &Ground, disk: usize, x: f64, y: f64, radius: f64) -> f64 {
+    /// An upper bound of the ground over [x0, x1] × [y0, y1], for disk `disk`.
+    fn top(&mut self, ground: &Ground, disk: usize, x: (f64, f64), y: (f64, f64)) -> f64 {
         if self.ground != ground.id() {
             self.ground = ground.id();
             self.disks.clear();
         }
         if self.disks.len() <= disk {
+            let empty = (f64::NAN, f64::NAN);
             self.disks.resize(
                 disk + 1,
                 DiskBound {
-                    x: f64::NAN,
-                    y: f64::NAN,
+                    x: empty,
+                    y: empty,
                     top: f64::NAN,
                 },
             );
         }
         let b = &mut self.disks[disk];
-        // NaN (never filled) fails both comparisons and refills.
-        if !((x - b.x).abs() <= BOUND_SLACK && (y - b.y).abs() <= BOUND_SLACK) {
-            let reach = radius + BOUND_SLACK;
-            *b = DiskBound {
-                x,
-                y,
-                top: ground.max_in(x - reach, x + reach, y - reach, y + reach),
-            };
+        // NaN (never filled) fails the comparisons and refills.
+        let inside = b.x.0 <= x.0 && x.1 <= b.x.1 && b.y.0 <= y.0 && y.1 <= b.y.1;
+        if !inside {
+            let (x, y) = (
+                (x.0 - BOUND_SLACK, x.1 + BOUND_SLACK),
+                (y.0 - BOUND_SLACK, y.1 + BOUND_SLACK),
+            );
+            // Renewed once in dozens of steps: the exact maximum over the cells is affordable.
+            let top = ground.map().max_over(x.0, x.1, y.0, y.1);
+            *b = DiskBound { x, y, top };
         }
         b.top
     }
@@ -140,7 +143,6 @@ impl WheelContactModel {
             width,
             disks,
             rays,
-            sector_angle: phi,
             stiffness: 1.0,
             damping: 0.0,
         };
@@ -190,6 +192,10 @@ impl WheelContactModel {
         // `forward` is horizontal, so a sector's ray points down by up.z · cos θ: the sectors
         // that can reach below a height are a window around θ = 0 (straight down).
         let lean = up.z;
+        // The rim's horizontal footprint: centre + R (−up cos θ + forward sin θ), within these
+        // half-widths of the centre.
+        let reach_x = r * (forward.x.abs() + up.x.abs());
+        let reach_y = r * (forward.y.abs() + up.y.abs());
         let ray = |j: usize| {
             let (cos, sin) = self.rays[j];
             -up * cos + forward * sin
@@ -198,9 +204,14 @@ impl WheelContactModel {
         for disk in 0..self.disks {
             let offset = (disk as f64 + 0.5) * slice - self.width / 2.0;
             let centre = pose.centre + a * offset;
-            // Cheap cull: no rim point of a disk lies below the highest ground under it (each
-            // element then checks the tighter bound at its own rim point).
-            let top = cache.top(ground, disk, centre.x, centre.y, r);
+            // Cheap cull: no rim point of a disk lies below the highest ground under the rim
+            // (each element then checks the tighter bound at its own rim point).
+            let top = cache.top(
+                ground,
+                disk,
+                (centre.x - reach_x, centre.x + reach_x),
+                (centre.y - reach_y, centre.y + reach_y),
+            );
             if centre.z - r >= top {
                 continue;
             }
@@ -208,43 +219,75 @@ impl WheelContactModel {
             // each side absorbs rounding, and `element` still applies the exact tests.
             let reach = MAX_RAY_RISE.min((top - centre.z) / r);
             let half = if lean > 1e-9 {
-                let angle = (-reach / lean).clamp(-1.0, 1.0).acos();
-                (angle / self.sector_angle) as usize + 1
+                // Sectors 0..half have cos θ above the limit; sector `half` is the margin.
+                let limit = -reach / lean;
+                self.rays[..=m / 2]
+                    .iter()
+                    .take_while(|&&(cos, _)| cos > limit)
+                    .count()
             } else {
                 m
             };
-            elements.clear();
             if 2 * half + 1 >= m {
+                elements.clear();
                 elements.extend((0..m).map(|j| self.element(ground, top, pose, centre, ray(j))));
-            } else {
-                elements.resize(m, None);
-                for j in (0..=half).chain(m - half..m) {
-                    elements[j] = self.element(ground, top, pose, centre, ray(j));
-                }
+                Self::gather(&elements, disk, out);
+                continue;
             }
-            // Walk the rim once from a sector out of contact, so a run through sector 0 is
-            // one section, not two.
-            let start = elements.iter().position(Option::is_none).unwrap_or(0);
+            // Walk the window in angle order, gathering runs. Sections are listed as a walk of
+            // the whole rim from its first free sector at or after θ = 0 would list them (the
+            // order the forces are summed in), so the ones after that sector go first.
+            let first = out.len();
+            let mut after_gap = None;
             let mut run: Option<Run> = None;
-            for k in 0..m {
-                match (elements[(start + k) % m], run.as_mut()) {
-                    (Some(e), Some(acc)) => acc.add(&e),
-                    (Some(e), None) => {
-                        let mut r = Run::default();
-                        r.add(&e);
-                        run = Some(r);
+            for signed in -(half as isize)..=half as isize {
+                let j = signed.rem_euclid(m as isize) as usize;
+                match self.element(ground, top, pose, centre, ray(j)) {
+                    Some(e) => run.get_or_insert_with(Run::default).add(&e),
+                    None => {
+                        if let Some(r) = run.take() {
+                            r.push(out, disk);
+                        }
+                        if signed >= 0 && after_gap.is_none() {
+                            after_gap = Some(out.len());
+                        }
                     }
-                    (None, Some(_)) => run.take().expect("open run").push(out, disk),
-                    (None, None) => {}
                 }
             }
             if let Some(r) = run {
                 r.push(out, disk);
             }
+            if let Some(at) = after_gap {
+                out[first..].rotate_left(at - first);
+            }
+        }
+    }
+
+    /// Gathers the elements of a whole rim into sections, walking from a sector out of contact
+    /// so that a run through sector 0 is one section, not two.
+    fn gather(elements: &[Option<Element>], disk: usize, out: &mut Vec<Section>) {
+        let m = elements.len();
+        let start = elements.iter().position(Option::is_none).unwrap_or(0);
+        let mut run: Option<Run> = None;
+        for k in 0..m {
+            match (elements[(start + k) % m], run.as_mut()) {
+                (Some(e), Some(acc)) => acc.add(&e),
+                (Some(e), None) => {
+                    let mut r = Run::default();
+                    r.add(&e);
+                    run = Some(r);
+                }
+                (None, Some(_)) => run.take().expect("open run").push(out, disk),
+                (None, None) => {}
+            }
+        }
+        if let Some(r) = run {
+            r.push(out, disk);
         }
     }
 
     /// Force on the wheel from one element and its contact point, if it penetrates.
+    #[inline]
     fn element(
         &self,
         ground: &Ground,

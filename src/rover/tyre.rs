@@ -73,43 +73,83 @@ impl Slip {
     }
 }
 
-/// Force magnitude of one direction (eqs 14–19 for one of t or α): stiffness `c`, friction
-/// coefficient `mu`, normal force `fv` (N) and slip `s`. Returns ≥ 0.
-fn directional_force(c: f64, mu: f64, fv: f64, s: f64) -> f64 {
-    if fv <= 0.0 {
-        return 0.0;
+/// One direction's force law (eqs 14–19 for t or α) at a given normal force.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct DirectionLaw {
+    /// Stiffness C, N per unit slip.
+    c: f64,
+    /// 1 / critical slip (eqs 14–15: S* = 3 μ f_v / C).
+    inv_critical: f64,
+    /// Full-slide force μ f_v, N.
+    sliding: f64,
+}
+
+impl DirectionLaw {
+    fn new(c: f64, mu: f64, fv: f64) -> Self {
+        Self {
+            c,
+            inv_critical: c / (3.0 * mu * fv),
+            sliding: mu * fv,
+        }
     }
-    let s = s.abs();
-    // Eqs 14–15: the slip at which the whole patch slides.
-    let critical = 3.0 * mu * fv / c;
-    // Eqs 16–17.
-    let l = 1.0 - s / critical;
-    if l <= 0.0 {
-        return mu * fv; // eqs 18–19, second case: full slide
+
+    /// Force magnitude at slip `s`, ≥ 0.
+    fn force(&self, s: f64) -> f64 {
+        let s = s.abs();
+        // Eqs 16–17: the part of the patch that still sticks.
+        let l = 1.0 - s * self.inv_critical;
+        if l <= 0.0 {
+            return self.sliding; // eqs 18–19, second case: full slide
+        }
+        let l2 = l * l;
+        self.c * s * l2 + self.sliding * (1.0 - 3.0 * l2 + 2.0 * l2 * l)
     }
-    let l2 = l * l;
-    c * s * l2 + mu * fv * (1.0 - 3.0 * l2 + 2.0 * l2 * l)
+}
+
+/// The tyre law of one contact section at its normal force: evaluated many times per step
+/// (the spin solve and the dampers' slopes) with the normal force fixed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SectionLaw {
+    /// `None` when the section carries no load.
+    laws: Option<(DirectionLaw, DirectionLaw)>,
+}
+
+impl SectionLaw {
+    /// The law of a section pressed with `fv` N (≤ 0: no force).
+    pub fn new(tyre: &TyreParams, fv: f64) -> Self {
+        let laws = (fv > 0.0).then(|| {
+            (
+                DirectionLaw::new(tyre.longitudinal_stiffness, tyre.mu_x, fv),
+                DirectionLaw::new(tyre.lateral_stiffness, tyre.mu_y, fv),
+            )
+        });
+        Self { laws }
+    }
+
+    /// Longitudinal and lateral force on the wheel (STEP 3), N. The longitudinal force
+    /// opposes the slip velocity (forward when driving); the lateral force's sign is the
+    /// caller's (it opposes `v_lat`).
+    pub fn forces(&self, slip: Slip) -> (f64, f64) {
+        let Some((long, lat)) = &self.laws else {
+            return (0.0, 0.0);
+        };
+        let ft = long.force(slip.longitudinal);
+        let fa = lat.force(slip.lateral);
+        let forward = if slip.longitudinal < 0.0 {
+            ft
+        } else if slip.longitudinal > 0.0 {
+            -ft
+        } else {
+            0.0
+        };
+        (forward, fa)
+    }
 }
 
 /// Longitudinal and lateral force on the wheel from one contact section (STEP 3), N, given
-/// its normal force `fv` (N, ≥ 0) and slip. The longitudinal force opposes the slip velocity
-/// (forward when driving); the lateral force's sign is the caller's (it opposes `v_lat`).
+/// its normal force `fv` (N, ≥ 0) and slip; see [`SectionLaw::forces`].
 pub fn section_forces(tyre: &TyreParams, fv: f64, slip: Slip) -> (f64, f64) {
-    let ft = directional_force(
-        tyre.longitudinal_stiffness,
-        tyre.mu_x,
-        fv,
-        slip.longitudinal,
-    );
-    let fa = directional_force(tyre.lateral_stiffness, tyre.mu_y, fv, slip.lateral);
-    let forward = if slip.longitudinal < 0.0 {
-        ft
-    } else if slip.longitudinal > 0.0 {
-        -ft
-    } else {
-        0.0
-    };
-    (forward, fa)
+    SectionLaw::new(tyre, fv).forces(slip)
 }
 
 #[cfg(test)]
@@ -123,6 +163,10 @@ mod tests {
         mu_x: 0.9,
         mu_y: 1.2,
     };
+
+    fn directional_force(c: f64, mu: f64, fv: f64, s: f64) -> f64 {
+        DirectionLaw::new(c, mu, fv).force(s)
+    }
 
     #[test]
     fn small_slip_gives_the_linear_stiffness_and_large_slip_full_friction() {

@@ -10,10 +10,10 @@
 //! base is advanced by semi-implicit (symplectic) Euler. Wheel-spin gyroscopic coupling with the
 //! body's rotation is neglected (spin inertia ~1e-3 of the body's).
 
-use nalgebra::{SMatrix, SVector, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 
 use super::model::{GRAVITY, Half, RoverModel};
-use crate::rover::{BoundCache, Joint, Section, Slip, WheelPose, section_forces};
+use crate::rover::{BoundCache, Joint, Section, SectionLaw, Slip, WheelPose};
 use crate::terrain::Ground;
 
 /// The rover's state.
@@ -117,15 +117,33 @@ impl State {
     }
 }
 
-/// A linearised tyre damper: the force at a point of half `half` falls by `c` N per m/s of
-/// velocity along `dir`. Treated implicitly (M + dt·C), since C/|v| tyre stiffness makes these
-/// dampers far too stiff for an explicit step.
+/// A linearised tyre damper: the force at a point of half `half` falls by `c · v` N for a
+/// velocity `v` (m/s) of that point (`c` symmetric, N·s/m; one per wheel, summing its
+/// sections). Treated implicitly (M + dt·C), since C/|v| tyre stiffness makes these dampers
+/// far too stiff for an explicit step.
 #[derive(Debug, Clone, Copy)]
 struct Damper {
     half: usize,
     point: Vector3<f64>,
-    dir: Vector3<f64>,
-    c: f64,
+    c: Matrix3<f64>,
+}
+
+/// A contact section with the tyre's frame and the centre's velocity in it.
+#[derive(Debug, Clone, Copy)]
+struct Patch {
+    /// The tyre law at the section's normal force.
+    law: SectionLaw,
+    /// Longitudinal and lateral tangents.
+    t_long: Vector3<f64>,
+    t_lat: Vector3<f64>,
+    /// Contact point relative to the wheel centre, m.
+    arm: Vector3<f64>,
+    /// The centre's velocity along `t_long` and `t_lat`, m/s.
+    v: f64,
+    v_lat: f64,
+    /// The section's normal force vector, N, and its point, m.
+    force: Vector3<f64>,
+    point: Vector3<f64>,
 }
 
 /// Scratch buffers reused between steps.
@@ -134,6 +152,7 @@ pub struct Scratch {
     sections: Vec<Section>,
     bounds: [BoundCache; 4],
     dampers: Vec<Damper>,
+    patches: Vec<Patch>,
 }
 
 /// Advances `state` by `dt` on `terrain`, updating the motors when a control period starts.
@@ -172,27 +191,36 @@ pub fn step(
             .sections(ground, &pose, &mut scratch.bounds[i], &mut scratch.sections);
         let carrier_spin = f.omega.dot(&axle);
         let k = mount.half as usize;
-        let sections = &scratch.sections;
+        // The sections' geometry is fixed while the spin is solved: compute it once.
+        let patches = &mut scratch.patches;
+        patches.clear();
+        patches.extend(scratch.sections.iter().filter_map(|s| {
+            let n = s.normal;
+            let t_long = axle.cross(&n).try_normalize(1e-12)?;
+            let t_lat = n.cross(&t_long);
+            Some(Patch {
+                law: SectionLaw::new(&model.tyre, s.force.dot(&n)),
+                t_long,
+                t_lat,
+                arm: s.point - centre,
+                v: pose.velocity.dot(&t_long),
+                v_lat: pose.velocity.dot(&t_lat),
+                force: s.force,
+                point: s.point,
+            })
+        }));
+        let patches = &scratch.patches;
         // `apply`, when given, receives each section's force, point and linearised dampers.
-        type Apply<'a> = Option<&'a mut dyn FnMut(Vector3<f64>, Vector3<f64>, [Damper; 2])>;
+        type Apply<'a> = Option<&'a mut dyn FnMut(Vector3<f64>, Vector3<f64>, Matrix3<f64>)>;
         let torque_at = |spin: f64, apply: Apply| -> f64 {
             let mut apply = apply;
             let mut torque = 0.0;
-            for s in sections {
-                let n = s.normal;
-                let fv = s.force.dot(&n).max(0.0);
-                let Some(t_long) = axle.cross(&n).try_normalize(1e-12) else {
-                    continue;
-                };
-                let t_lat = n.cross(&t_long);
-                let arm = s.point - centre;
-                let v = pose.velocity.dot(&t_long);
-                let v_lat = pose.velocity.dot(&t_lat);
+            for p in patches {
+                let (t_long, t_lat, v, v_lat) = (p.t_long, p.t_lat, p.v, p.v_lat);
                 // v_w = Rω (eq 12): the tread band moves at the unloaded radius; the rubber
                 // compresses radially, not along the tread.
                 let v_w = (spin + carrier_spin) * model.radius;
-                let forces =
-                    |v: f64, v_lat: f64| section_forces(&model.tyre, fv, Slip::new(v, v_lat, v_w));
+                let forces = |v: f64, v_lat: f64| p.law.forces(Slip::new(v, v_lat, v_w));
                 let (ft, fa) = forces(v, v_lat);
                 let side = if v_lat > 0.0 {
                     1.0
@@ -202,7 +230,7 @@ pub fn step(
                     0.0
                 };
                 let tangential = t_long * ft - t_lat * (fa * side);
-                torque += arm.cross(&tangential).dot(&axle);
+                torque += p.arm.cross(&tangential).dot(&axle);
                 let Some(apply) = apply.as_deref_mut() else {
                     continue;
                 };
@@ -210,16 +238,10 @@ pub fn step(
                 let eps = 1e-6 + 1e-4 * v.abs().max(v_lat.abs());
                 let c_long = ((ft - forces(v + eps, v_lat).0) / eps).max(0.0);
                 let c_lat = ((forces(v, v_lat.abs() + eps).1 - fa) / eps).max(0.0);
-                let damper = |dir, c| Damper {
-                    half: k,
-                    point: centre,
-                    dir,
-                    c,
-                };
                 apply(
-                    s.force + tangential,
-                    s.point,
-                    [damper(t_long, c_long), damper(t_lat, c_lat)],
+                    p.force + tangential,
+                    p.point,
+                    t_long * t_long.transpose() * c_long + t_lat * t_lat.transpose() * c_lat,
                 );
             }
             torque
@@ -234,19 +256,26 @@ pub fn step(
         let new_spin = spin + dt * (motor + tau) / (j - dt * slope.min(0.0));
         let mut load = 0.0;
         let com = f.com;
-        let dampers = &mut scratch.dampers;
+        let mut damping = Matrix3::zeros();
         // The carrier takes the contact force but not its moment about the axle, which turns
         // the wheel; the motor's reaction (below) closes the balance.
         torque_at(
             new_spin,
-            Some(&mut |force, at, pair| {
+            Some(&mut |force, at, c| {
                 wrench.force[k] += force;
                 wrench.torque[k] +=
                     (at - com).cross(&force) - axle * (at - centre).cross(&force).dot(&axle);
-                dampers.extend(pair);
+                damping += c;
             }),
         );
-        for s in sections {
+        if !patches.is_empty() {
+            scratch.dampers.push(Damper {
+                half: k,
+                point: centre,
+                c: damping,
+            });
+        }
+        for s in &scratch.sections {
             load += s.force.norm();
         }
         // The motor's reaction turns the carrier the other way.
@@ -402,16 +431,17 @@ fn integrate(
     }
     // Linearly implicit tyre damping: (M + dt·C) u̇ = Q, C = Σ c Jₚᵀ d dᵀ Jₚ.
     for d in dampers {
+        // The point's velocity v_J + ω × r (+ φ̇ a × r on the front half) = J_p u.
         let r = d.point - state.position;
-        let mut row = SMatrix::<f64, 1, 7>::zeros();
-        row.fixed_view_mut::<1, 3>(0, 0)
-            .copy_from(&d.dir.transpose());
-        row.fixed_view_mut::<1, 3>(0, 3)
-            .copy_from(&r.cross(&d.dir).transpose());
+        let mut jac = SMatrix::<f64, 3, 7>::zeros();
+        jac.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&Matrix3::identity());
+        jac.fixed_view_mut::<3, 3>(0, 3)
+            .copy_from(&(-r.cross_matrix()));
         if d.half == Half::Front as usize && free {
-            row[6] = axis.cross(&r).dot(&d.dir);
+            jac.fixed_view_mut::<3, 1>(0, 6).copy_from(&axis.cross(&r));
         }
-        mass += row.transpose() * row * (dt * d.c);
+        mass += jac.transpose() * (d.c * dt) * jac;
     }
     if !free {
         // The φ̇ column is empty: pin it.

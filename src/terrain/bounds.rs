@@ -27,6 +27,10 @@ pub struct Ground<'a> {
     fine_nx: usize,
     /// 1/dx and 1/dy.
     inv: (f64, f64),
+    /// The map's origin and its last cell indices along x and y (kept here: point queries are
+    /// the simulator's innermost loop).
+    origin: (f64, f64),
+    last_cell: (usize, usize),
     /// Superblocks (BLOCK × BLOCK blocks) along x and y, and their maxima.
     supers: (usize, usize),
     super_max: Vec<f64>,
@@ -80,6 +84,8 @@ impl<'a> Ground<'a> {
             fine,
             fine_nx,
             inv: (1.0 / map.dx(), 1.0 / map.dy()),
+            origin: map.origin(),
+            last_cell: (cx - 1, cy - 1),
             supers,
             super_max,
         }
@@ -88,10 +94,9 @@ impl<'a> Ground<'a> {
     /// The cell (i, j) holding (x, y), clamped to the map. (Truncation is the floor here: the
     /// offset is clamped at zero first, and NaN maps to 0.)
     fn cell(&self, x: f64, y: f64) -> (usize, usize) {
-        let m = self.map;
-        let (ox, oy) = m.origin();
-        let i = (((x - ox) * self.inv.0).max(0.0) as usize).min(m.nx() - 2);
-        let j = (((y - oy) * self.inv.1).max(0.0) as usize).min(m.ny() - 2);
+        let (ox, oy) = self.origin;
+        let i = (((x - ox) * self.inv.0).max(0.0) as usize).min(self.last_cell.0);
+        let j = (((y - oy) * self.inv.1).max(0.0) as usize).min(self.last_cell.1);
         (i, j)
     }
 

@@ -15,6 +15,8 @@ pub struct Heightmap {
     dy: f64,
     x0: f64,
     y0: f64,
+    /// 1/dx and 1/dy: queries multiply rather than divide (the simulator makes millions).
+    inv: (f64, f64),
     z: Vec<f64>,
 }
 
@@ -53,6 +55,7 @@ impl Heightmap {
             dy,
             x0,
             y0,
+            inv: (1.0 / dx, 1.0 / dy),
             z,
         })
     }
@@ -138,8 +141,8 @@ impl Heightmap {
     /// Points outside the sampled range are clamped onto its edge, so the surface continues
     /// flat beyond the scan rather than wrapping (a scan is not periodic).
     fn locate(&self, x: f64, y: f64) -> (usize, usize, f64, f64) {
-        let fx = ((x - self.x0) / self.dx).clamp(0.0, (self.nx - 1) as f64);
-        let fy = ((y - self.y0) / self.dy).clamp(0.0, (self.ny - 1) as f64);
+        let fx = ((x - self.x0) * self.inv.0).clamp(0.0, (self.nx - 1) as f64);
+        let fy = ((y - self.y0) * self.inv.1).clamp(0.0, (self.ny - 1) as f64);
         let i = (fx as usize).min(self.nx - 2);
         let j = (fy as usize).min(self.ny - 2);
         (i, j, fx - i as f64, fy - j as f64)
@@ -161,8 +164,8 @@ impl Heightmap {
         let south = z00 + (z10 - z00) * tx;
         let north = z01 + (z11 - z01) * tx;
         let h = south + (north - south) * ty;
-        let dzdx = ((z10 - z00) * (1.0 - ty) + (z11 - z01) * ty) / self.dx;
-        let dzdy = (north - south) / self.dy;
+        let dzdx = ((z10 - z00) * (1.0 - ty) + (z11 - z01) * ty) * self.inv.0;
+        let dzdy = (north - south) * self.inv.1;
         (h, [dzdx, dzdy])
     }
 
