@@ -200,7 +200,7 @@ impl WheelContactModel {
             let (cos, sin) = self.rays[j];
             -up * cos + forward * sin
         };
-        let mut elements = Vec::with_capacity(m);
+        let mut elements = Vec::new(); // needed only when a window spans the whole rim
         for disk in 0..self.disks {
             let offset = (disk as f64 + 0.5) * slice - self.width / 2.0;
             let centre = pose.centre + a * offset;

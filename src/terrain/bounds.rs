@@ -1,9 +1,9 @@
 //! Upper bounds of a height map over rectangles, for cheap contact culling.
 //!
 //! The bilinear surface over a cell never exceeds its four corner samples, so the maximum of the
-//! samples of a block of cells bounds the surface over that block. Blocks of 4 × 4 cells make
-//! a query over a wheel element's footprint one to four lookups; a second level of 4 × 4
-//! blocks keeps queries over a whole body's footprint to a few dozen.
+//! samples of a block of cells bounds the surface over that block. Point queries read the cell's
+//! own maximum; blocks of 4 × 4 cells make a query over a wheel's footprint a few dozen
+//! lookups, and a second level of 4 × 4 blocks keeps one over a whole body's footprint as few.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -22,9 +22,8 @@ pub struct Ground<'a> {
     /// Blocks along x and y.
     blocks: (usize, usize),
     max: Vec<f64>,
-    /// Maxima of 2 × 2-cell tiles (for point queries) and the tiles along x.
-    fine: Vec<f64>,
-    fine_nx: usize,
+    /// Maxima of each cell's four corners, row-major (for point queries).
+    cells: Vec<f64>,
     /// 1/dx and 1/dy.
     inv: (f64, f64),
     /// The map's origin and its last cell indices along x and y (kept here: point queries are
@@ -54,17 +53,17 @@ impl<'a> Ground<'a> {
                 }
             }
         }
-        let (fine_nx, fine_ny) = (cx.div_ceil(2), cy.div_ceil(2));
-        let mut fine = vec![f64::NEG_INFINITY; fine_nx * fine_ny];
-        for j in 0..map.ny() {
-            for i in 0..map.nx() {
-                let z = map.at(i, j);
-                for fj in [j.saturating_sub(1) / 2, j.min(cy - 1) / 2] {
-                    for fi in [i.saturating_sub(1) / 2, i.min(cx - 1) / 2] {
-                        let m = &mut fine[fj * fine_nx + fi];
-                        *m = m.max(z);
-                    }
-                }
+        // The bilinear surface over a cell lies below its highest corner.
+        let mut cells = Vec::with_capacity(cx * cy);
+        for j in 0..cy {
+            for i in 0..cx {
+                let z = [
+                    map.at(i, j),
+                    map.at(i + 1, j),
+                    map.at(i, j + 1),
+                    map.at(i + 1, j + 1),
+                ];
+                cells.push(z.into_iter().fold(f64::NEG_INFINITY, f64::max));
             }
         }
         let supers = (blocks.0.div_ceil(BLOCK), blocks.1.div_ceil(BLOCK));
@@ -81,8 +80,7 @@ impl<'a> Ground<'a> {
             id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
             blocks,
             max,
-            fine,
-            fine_nx,
+            cells,
             inv: (1.0 / map.dx(), 1.0 / map.dy()),
             origin: map.origin(),
             last_cell: (cx - 1, cy - 1),
@@ -110,12 +108,11 @@ impl<'a> Ground<'a> {
         self.map
     }
 
-    /// An upper bound of the surface height at (x, y): the maximum of the 2 × 2-cell tile
-    /// holding it (one lookup, where the bilinear height needs four).
+    /// An upper bound of the surface height at (x, y): the highest corner of the cell holding
+    /// it (one lookup, where the bilinear height needs four).
     pub fn max_at(&self, x: f64, y: f64) -> f64 {
         let (i, j) = self.cell(x, y);
-        let (fi, fj) = (i / 2, j / 2);
-        self.fine[fj * self.fine_nx + fi]
+        self.cells[j * (self.last_cell.0 + 1) + i]
     }
 
     /// An upper bound of the surface height over [x0, x1] × [y0, y1], m (queries beyond the
