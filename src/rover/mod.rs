@@ -1,7 +1,6 @@
-//! The rover: design variables, parameters and presets (paper §5.2, Table 2), and the
-//! tyre–terrain force law (§4.1, eqs 12–19), and the
-//! wheel–terrain normal contact (eqs 9–11). The multibody dynamics (eq 23), the body contact
-//! (eqs 20–22) and the trial protocol are not built yet.
+//! The rover: design variables, parameters and presets (paper §5.2, Table 2), the tyre–terrain
+//! force law (§4.1, eqs 12–19) and the wheel–terrain normal contact (eqs 9–11). The multibody
+//! dynamics (eq 23), the body contact (eqs 20–22) and the trial protocol are in [`crate::sim`].
 
 mod contact;
 mod params;
