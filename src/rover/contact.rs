@@ -52,14 +52,16 @@ pub struct Section {
     pub point: Vector3<f64>,
 }
 
-/// Ground bounds under each disk of a wheel, kept between calls. A disk moves a fraction of a
-/// millimetre per step, so the highest ground under its rim, taken over the rim's footprint
-/// widened by a few millimetres, stays a bound for dozens of steps; it is only a cull, so
-/// reusing it changes no force.
+/// What one wheel's contact keeps between calls: the ground bound under each disk, and a
+/// buffer of sector rays. A disk moves a fraction of a millimetre per step, so the highest
+/// ground under its rim, taken over the rim's footprint widened by a few millimetres, stays a
+/// bound for dozens of steps; it is only a cull, so reusing it changes no force.
 #[derive(Debug, Clone, Default)]
-pub struct BoundCache {
+pub struct ContactCache {
     ground: u64,
     disks: Vec<DiskBound>,
+    /// Each sector's ray e and e·R this call (the same for every disk of the wheel).
+    rays: Vec<(Vector3<f64>, Vector3<f64>)>,
 }
 
 /// The highest ground over a rectangle [x0, x1] × [y0, y1].
@@ -73,7 +75,7 @@ struct DiskBound {
 /// How far (m) a footprint may move beyond the one a cached bound was taken over.
 const BOUND_SLACK: f64 = 0.004;
 
-impl BoundCache {
+impl ContactCache {
     /// An upper bound of the ground over [x0, x1] × [y0, y1], for disk `disk`.
     fn top(&mut self, ground: &Ground, disk: usize, x: (f64, f64), y: (f64, f64)) -> f64 {
         if self.ground != ground.id() {
@@ -179,7 +181,7 @@ impl WheelContactModel {
         &self,
         ground: &Ground,
         pose: &WheelPose,
-        cache: &mut BoundCache,
+        cache: &mut ContactCache,
         out: &mut Vec<Section>,
     ) {
         out.clear();
@@ -196,10 +198,12 @@ impl WheelContactModel {
         // half-widths of the centre.
         let reach_x = r * (forward.x.abs() + up.x.abs());
         let reach_y = r * (forward.y.abs() + up.y.abs());
-        let ray = |j: usize| {
-            let (cos, sin) = self.rays[j];
-            -up * cos + forward * sin
-        };
+        let mut rays = std::mem::take(&mut cache.rays);
+        rays.clear();
+        rays.extend(self.rays.iter().map(|&(cos, sin)| {
+            let e = -up * cos + forward * sin;
+            (e, e * r)
+        }));
         let mut elements = Vec::new(); // needed only when a window spans the whole rim
         for disk in 0..self.disks {
             let offset = (disk as f64 + 0.5) * slice - self.width / 2.0;
@@ -230,7 +234,10 @@ impl WheelContactModel {
             };
             if 2 * half + 1 >= m {
                 elements.clear();
-                elements.extend((0..m).map(|j| self.element(ground, top, pose, centre, ray(j))));
+                elements.extend(
+                    rays.iter()
+                        .map(|&ray| self.element(ground, top, pose, centre, ray)),
+                );
                 Self::gather(&elements, disk, out);
                 continue;
             }
@@ -242,7 +249,7 @@ impl WheelContactModel {
             let mut run: Option<Run> = None;
             for signed in -(half as isize)..=half as isize {
                 let j = signed.rem_euclid(m as isize) as usize;
-                match self.element(ground, top, pose, centre, ray(j)) {
+                match self.element(ground, top, pose, centre, rays[j]) {
                     Some(e) => run.get_or_insert_with(Run::default).add(&e),
                     None => {
                         if let Some(r) = run.take() {
@@ -261,6 +268,7 @@ impl WheelContactModel {
                 out[first..].rotate_left(at - first);
             }
         }
+        cache.rays = rays; // keep the allocation
     }
 
     /// Gathers the elements of a whole rim into sections, walking from a sector out of contact
@@ -294,7 +302,7 @@ impl WheelContactModel {
         top: f64,
         pose: &WheelPose,
         centre: Vector3<f64>,
-        e: Vector3<f64>,
+        (e, e_r): (Vector3<f64>, Vector3<f64>),
     ) -> Option<Element> {
         if e.z > MAX_RAY_RISE {
             // Pointing well above horizontal: ground there would have buried the axle.
@@ -302,11 +310,11 @@ impl WheelContactModel {
         }
         // A rim point above the highest ground under the disk, or above the local bound at
         // its own position, cannot touch it (penetration is judged at the rim point).
-        let rim_z = centre.z + e.z * self.radius;
+        let rim_z = centre.z + e_r.z;
         if rim_z >= top {
             return None;
         }
-        let rim = centre + e * self.radius;
+        let rim = centre + e_r;
         if rim_z >= ground.max_at(rim.x, rim.y) {
             return None;
         }
@@ -448,7 +456,12 @@ mod tests {
 
     fn load(model: &WheelContactModel, terrain: &Heightmap, p: &WheelPose) -> Vector3<f64> {
         let mut s = Vec::new();
-        model.sections(&Ground::new(terrain), p, &mut BoundCache::default(), &mut s);
+        model.sections(
+            &Ground::new(terrain),
+            p,
+            &mut ContactCache::default(),
+            &mut s,
+        );
         s.iter().map(|s| s.force).sum()
     }
 
@@ -529,7 +542,7 @@ mod tests {
         let model = WheelContactModel::new(0.09, 0.055, 1, 180, 3000.0, 0.0, W4);
         let mut s = Vec::new();
         let ground = Ground::new(&step);
-        model.sections(&ground, &pose(0.0445), &mut BoundCache::default(), &mut s);
+        model.sections(&ground, &pose(0.0445), &mut ContactCache::default(), &mut s);
         assert_eq!(s.len(), 2, "{s:?}");
         assert!(
             s.iter().any(|s| s.force.x < -1e-3),

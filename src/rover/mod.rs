@@ -6,7 +6,7 @@ mod contact;
 mod params;
 mod tyre;
 
-pub use contact::{BoundCache, Section, WheelContactModel, WheelPose};
+pub use contact::{ContactCache, Section, WheelContactModel, WheelPose};
 pub use params::{
     Design, Joint, MassLaw, Preset, RoverError, RoverParams, TABLE2_D60, TABLE2_D90, TyreLaw,
     WheelModel, keys, set,

@@ -13,7 +13,7 @@
 use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 
 use super::model::{GRAVITY, Half, RoverModel};
-use crate::rover::{BoundCache, Joint, Section, SectionLaw, Slip, WheelPose};
+use crate::rover::{ContactCache, Joint, Section, SectionLaw, Slip, WheelPose};
 use crate::terrain::Ground;
 
 /// The rover's state.
@@ -150,7 +150,7 @@ struct Patch {
 #[derive(Debug, Default)]
 pub struct Scratch {
     sections: Vec<Section>,
-    bounds: [BoundCache; 4],
+    bounds: [ContactCache; 4],
     dampers: Vec<Damper>,
     patches: Vec<Patch>,
 }
