@@ -75,6 +75,8 @@ struct Surrogate {
     calls: Mutex<Vec<Call>>,
     /// Fail (as a crash would) once this many trials have been run.
     crash_after: Option<u64>,
+    /// The stand-in's physics fingerprint.
+    physics: u64,
 }
 
 impl Surrogate {
@@ -82,6 +84,7 @@ impl Surrogate {
         Self {
             calls: Mutex::new(Vec::new()),
             crash_after,
+            physics: 1,
         }
     }
 }
@@ -123,6 +126,10 @@ impl TrialRunner for Surrogate {
                 }
             })
             .collect())
+    }
+
+    fn physics(&self) -> u64 {
+        self.physics
     }
 }
 
@@ -275,6 +282,60 @@ fn a_search_interrupted_anywhere_resumes_to_identical_results() {
             "resume redid everything ({redone} of {total})"
         );
     }
+}
+
+#[test]
+fn a_journal_of_other_settings_or_other_physics_is_not_resumed() {
+    let d = Dir::new();
+    let s = parse(&feasible_text());
+    let journal = d.path("j.jsonl");
+    let crashed = study::run_search(&s, false, &Surrogate::new(Some(20)), Some(&journal), false);
+    assert!(crashed.is_err());
+    let refused = |s: &Study, runner: &Surrogate| match study::run_search(
+        s,
+        false,
+        runner,
+        Some(&journal),
+        true,
+    ) {
+        Err(e @ study::StudyError::JournalMismatch { .. }) => e.to_string(),
+        other => panic!("resumed: {:?}", other.map(|r| r.designs.len())),
+    };
+    // Rougher ground in the study file: the journal's outcomes no longer apply.
+    let rougher = parse(&feasible_text().replace("sigma = 0.007", "sigma = 0.008"));
+    let msg = refused(&rougher, &Surrogate::new(None));
+    assert!(msg.contains("j.jsonl") && msg.contains("--resume"), "{msg}");
+    // The same study under a simulator whose arithmetic changed.
+    let mut other = Surrogate::new(None);
+    other.physics = 2;
+    refused(&s, &other);
+    // A journal without a header (an older format) is refused, not read.
+    let text = std::fs::read_to_string(&journal).unwrap();
+    let body: String = text.lines().skip(1).map(|l| format!("{l}\n")).collect();
+    assert!(!body.is_empty(), "the journal held no trials");
+    std::fs::write(&journal, body).unwrap();
+    assert!(refused(&s, &Surrogate::new(None)).contains("fingerprint none"));
+    // Unchanged settings and physics resume, and redo less than a fresh run.
+    std::fs::write(&journal, text).unwrap();
+    let runner = Surrogate::new(None);
+    study::run_search(&s, false, &runner, Some(&journal), true).unwrap();
+    let redone: u64 = runner
+        .calls
+        .lock()
+        .unwrap()
+        .iter()
+        .map(|c| c.3.end - c.3.start)
+        .sum();
+    let fresh = Surrogate::new(None);
+    study::run_search(&s, false, &fresh, None, false).unwrap();
+    let all: u64 = fresh
+        .calls
+        .lock()
+        .unwrap()
+        .iter()
+        .map(|c| c.3.end - c.3.start)
+        .sum();
+    assert!(redone < all, "redid {redone} of {all}");
 }
 
 #[test]

@@ -81,6 +81,18 @@ pub enum StudyError {
     /// A figure could not be drawn.
     #[error(transparent)]
     Plot(#[from] crate::plot::PlotError),
+    /// A journal cannot be resumed: it was written for other settings or another simulator.
+    #[error(
+        "{path}: written for a different study or simulator build (journal fingerprint {found}, this run {expected}); run without --resume to start again"
+    )]
+    JournalMismatch {
+        /// The journal.
+        path: PathBuf,
+        /// Its fingerprint, or "none" for a file without a header.
+        found: String,
+        /// This run's.
+        expected: String,
+    },
     /// A result file could not be written.
     #[error("{path}: {source}")]
     Write {

@@ -15,7 +15,9 @@
 //! **Resume.** Trials are journalled (one JSON line per finished batch, flushed) in
 //! `journal.jsonl`; a resumed run replays the journal and recomputes only what is missing. The
 //! search is sequential and every trial deterministic, so it takes the same path and writes
-//! identical results.
+//! identical results. The journal opens with a fingerprint of everything else the outcomes
+//! depend on (terrain model, rover parameters, protocol, the simulator's arithmetic); a
+//! journal with another fingerprint is refused, never mixed in.
 
 use std::collections::HashMap;
 use std::io::{BufRead, Write};
@@ -124,6 +126,10 @@ pub trait TrialRunner: Sync {
         scale: f64,
         ks: Range<u64>,
     ) -> Result<Vec<TrialOutcome>, EstimateError>;
+
+    /// A fingerprint of the runner's physics, which changes whenever the code would give
+    /// different outcomes: a journal written under another one is not resumed.
+    fn physics(&self) -> u64;
 }
 
 /// The simulator, under a study's protocol.
@@ -135,6 +141,46 @@ pub struct Simulator<'a> {
 }
 
 impl TrialRunner for Simulator<'_> {
+    /// The bits of one short reference trial (paper-d90 on a small rough patch, the study's
+    /// protocol with a 0.5 s drive): a run on rough ground is chaotic, so any change to the
+    /// simulator's arithmetic shows in it, while changes that keep every result (culling)
+    /// do not.
+    fn physics(&self) -> u64 {
+        let grid = crate::terrain::GridSpec::new(64, 64, 0.5, 0.5).expect("valid grid");
+        let fbm = crate::terrain::FbmParams::new(0.36, 0.008, crate::terrain::Band::ALL)
+            .expect("valid fBm");
+        let map = crate::terrain::generate(&fbm, &grid, 1);
+        let (d, p) = crate::rover::Preset::PaperD90.build(Joint::Free);
+        let protocol = crate::sim::Protocol {
+            time_limit: 0.5,
+            ..self.study.protocol
+        };
+        let start = crate::sim::StartPose {
+            x: 0.1,
+            y: 0.25,
+            yaw: 0.05,
+        };
+        let outcome = crate::sim::run_trial(
+            &RoverModel::new(&d, &p),
+            &crate::terrain::Ground::new(&map),
+            start,
+            &protocol,
+            p.omega_desired,
+            None,
+        );
+        let mut h = Fnv::default();
+        match outcome {
+            Ok(o) => {
+                h.write(o.outcome.name().as_bytes());
+                for v in [o.distance, o.time, o.energy, o.peak_pitch, o.peak_roll] {
+                    h.write(&v.to_bits().to_le_bytes());
+                }
+            }
+            Err(e) => h.write(e.to_string().as_bytes()),
+        }
+        h.0
+    }
+
     fn run(
         &self,
         design: &Design,
@@ -155,6 +201,51 @@ impl TrialRunner for Simulator<'_> {
             .map(|r| r.outcome)
             .collect())
     }
+}
+
+/// FNV-1a, 64 bit: a hash that is the same on every build and platform (std's is not promised
+/// to be), for journal fingerprints.
+struct Fnv(u64);
+
+impl Default for Fnv {
+    fn default() -> Self {
+        Self(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl Fnv {
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+}
+
+/// What a journal's outcomes depend on besides the design and the bank (both in every key):
+/// the terrain model, the rover parameters, the protocol and the runner's physics.
+fn fingerprint(
+    study: &Study,
+    params: &RoverParams,
+    bank: &TerrainBank,
+    runner: &dyn TrialRunner,
+) -> String {
+    let mut h = Fnv::default();
+    let settings = format!(
+        "{:?}|{:?}|{:?}|{:?}",
+        bank.params(),
+        bank.grid(),
+        params,
+        study.protocol
+    );
+    h.write(settings.as_bytes());
+    h.write(&runner.physics().to_le_bytes());
+    format!("{:016x}", h.0)
+}
+
+/// The first line of a journal.
+#[derive(Debug, Serialize, Deserialize)]
+struct Header {
+    fingerprint: String,
 }
 
 /// One journal line: a batch of trials of one design on one bank.
@@ -187,8 +278,9 @@ struct Journal {
 
 impl Journal {
     /// Opens `path` (creating it), loading what it holds when `resume`, else starting empty.
-    /// A torn last line (a kill mid-write) is ignored.
-    fn open(path: Option<&Path>, resume: bool) -> Result<Self, StudyError> {
+    /// A torn last line (a kill mid-write) is ignored; a journal whose header does not carry
+    /// `fingerprint` is refused.
+    fn open(path: Option<&Path>, resume: bool, fingerprint: &str) -> Result<Self, StudyError> {
         let mut done: HashMap<String, Vec<TrialOutcome>> = HashMap::new();
         let Some(path) = path else {
             return Ok(Self { done, file: None });
@@ -201,9 +293,28 @@ impl Journal {
             std::fs::create_dir_all(dir).map_err(io)?;
         }
         let mut valid = 0u64;
-        if resume && path.exists() {
+        let header = serde_json::to_string(&Header {
+            fingerprint: fingerprint.to_owned(),
+        })
+        .expect("plain data")
+            + "\n";
+        let resuming = resume && path.metadata().is_ok_and(|m| m.len() > 0);
+        if resuming {
             let f = std::fs::File::open(path).map_err(io)?;
-            for line in std::io::BufReader::new(f).lines() {
+            let mut lines = std::io::BufReader::new(f).lines();
+            let first = lines.next().transpose().map_err(io)?.unwrap_or_default();
+            let found = serde_json::from_str::<Header>(&first)
+                .ok()
+                .map(|h| h.fingerprint);
+            if found.as_deref() != Some(fingerprint) {
+                return Err(StudyError::JournalMismatch {
+                    path: path.to_owned(),
+                    found: found.unwrap_or_else(|| "none".into()),
+                    expected: fingerprint.to_owned(),
+                });
+            }
+            valid = first.len() as u64 + 1;
+            for line in lines {
                 let line = line.map_err(io)?;
                 let Ok(e) = serde_json::from_str::<Entry>(&line) else {
                     break; // torn tail: everything after it is redone
@@ -238,6 +349,11 @@ impl Journal {
         let mut file = file;
         use std::io::Seek;
         file.seek(std::io::SeekFrom::End(0)).map_err(io)?;
+        if !resuming {
+            file.write_all(header.as_bytes())
+                .and_then(|_| file.sync_data())
+                .map_err(io)?;
+        }
         Ok(Self {
             done,
             file: Some((file, path.to_owned())),
@@ -526,7 +642,7 @@ pub fn run_search(
         params: params.clone(),
         bank: &bank,
         runner,
-        journal: Journal::open(journal, resume)?,
+        journal: Journal::open(journal, resume, &fingerprint(study, &params, &bank, runner))?,
         interval: study.estimator.interval,
         designs: Vec::new(),
         by_design: HashMap::new(),
