@@ -52,47 +52,59 @@ pub struct Section {
     pub point: Vector3<f64>,
 }
 
-/// What one wheel's contact keeps between calls: the ground bound under each disk, and a
-/// buffer of sector rays. A disk moves a fraction of a millimetre per step, so the highest
-/// ground under its rim, taken over the rim's footprint widened by a few millimetres, stays a
-/// bound for dozens of steps; it is only a cull, so reusing it changes no force.
+/// What one wheel's contact keeps between calls: ground bounds under each disk and under each
+/// of its rim points, and a buffer of sector rays. A disk moves a fraction of a millimetre per
+/// step, so a bound taken over a footprint widened by a little stays a bound for many steps;
+/// bounds are only culls, so reusing them changes no force.
 #[derive(Debug, Clone, Default)]
 pub struct ContactCache {
     ground: u64,
-    disks: Vec<DiskBound>,
+    disks: Vec<DiskCache>,
     /// Each sector's ray e and e·R this call (the same for every disk of the wheel).
     rays: Vec<(Vector3<f64>, Vector3<f64>)>,
 }
 
-/// The highest ground over a rectangle [x0, x1] × [y0, y1].
-#[derive(Debug, Clone, Copy)]
-struct DiskBound {
+/// One disk's bounds.
+#[derive(Debug, Clone, Default)]
+struct DiskCache {
+    /// The highest ground over the rectangle [x0, x1] × [y0, y1] (NaN before the first fill).
     x: (f64, f64),
     y: (f64, f64),
     top: f64,
+    /// Where the disk was (centre, forward, up) when `rim` was taken.
+    anchor: Option<[Vector3<f64>; 3]>,
+    /// Per sector, the highest ground within `RIM_SLACK` (in x and y) of its rim point then.
+    rim: Vec<f64>,
 }
 
-/// How far (m) a footprint may move beyond the one a cached bound was taken over.
+/// How far (m) a disk footprint may move beyond the one its bound was taken over.
 const BOUND_SLACK: f64 = 0.004;
+/// How far (m, in x and in y) a rim point may move from where its bound was taken.
+const RIM_SLACK: f64 = 0.0015;
 
 impl ContactCache {
-    /// An upper bound of the ground over [x0, x1] × [y0, y1], for disk `disk`.
-    fn top(&mut self, ground: &Ground, disk: usize, x: (f64, f64), y: (f64, f64)) -> f64 {
+    /// Forgets every bound if they were taken on another ground, and makes room for `disks`.
+    fn bind(&mut self, ground: &Ground, disks: usize) {
         if self.ground != ground.id() {
             self.ground = ground.id();
             self.disks.clear();
         }
-        if self.disks.len() <= disk {
-            let empty = (f64::NAN, f64::NAN);
+        if self.disks.len() < disks {
+            let nan = (f64::NAN, f64::NAN);
             self.disks.resize(
-                disk + 1,
-                DiskBound {
-                    x: empty,
-                    y: empty,
+                disks,
+                DiskCache {
+                    x: nan,
+                    y: nan,
                     top: f64::NAN,
+                    ..DiskCache::default()
                 },
             );
         }
+    }
+
+    /// An upper bound of the ground over [x0, x1] × [y0, y1], for disk `disk`.
+    fn top(&mut self, ground: &Ground, disk: usize, x: (f64, f64), y: (f64, f64)) -> f64 {
         let b = &mut self.disks[disk];
         // NaN (never filled) fails the comparisons and refills.
         let inside = b.x.0 <= x.0 && x.1 <= b.x.1 && b.y.0 <= y.0 && y.1 <= b.y.1;
@@ -102,10 +114,48 @@ impl ContactCache {
                 (y.0 - BOUND_SLACK, y.1 + BOUND_SLACK),
             );
             // Renewed once in dozens of steps: the exact maximum over the cells is affordable.
-            let top = ground.map().max_over(x.0, x.1, y.0, y.1);
-            *b = DiskBound { x, y, top };
+            b.top = ground.map().max_over(x.0, x.1, y.0, y.1);
+            (b.x, b.y) = (x, y);
         }
         b.top
+    }
+
+    /// Upper bounds of the ground under each sector's rim point of disk `disk`, whose centre
+    /// is `centre` and plane (forward, up), with `rays` its sectors' (e, e·R).
+    fn rim(
+        &mut self,
+        ground: &Ground,
+        disk: usize,
+        frame: [Vector3<f64>; 3],
+        rays: &[(Vector3<f64>, Vector3<f64>)],
+        radius: f64,
+    ) -> &[f64] {
+        let b = &mut self.disks[disk];
+        // A rim point c + R(−up cos θ + forward sin θ) has moved, in x and in y, by at most
+        // |Δc| + R(|Δup| + |Δforward|) (largest components) since the anchor.
+        let moved = b.anchor.map(|[c0, f0, u0]| {
+            let [c, f, u] = frame;
+            (c - c0).amax() + radius * ((u - u0).amax() + (f - f0).amax())
+        });
+        if !moved.is_some_and(|d| d <= RIM_SLACK) || b.rim.len() != rays.len() {
+            let map = ground.map();
+            let c = frame[0];
+            b.rim.clear();
+            b.rim.extend(rays.iter().map(|&(e, e_r)| {
+                if e.z > MAX_RAY_RISE {
+                    return f64::INFINITY; // never reaches `element`'s later tests
+                }
+                let p = c + e_r;
+                map.max_over(
+                    p.x - RIM_SLACK,
+                    p.x + RIM_SLACK,
+                    p.y - RIM_SLACK,
+                    p.y + RIM_SLACK,
+                )
+            }));
+            b.anchor = Some(frame);
+        }
+        &b.rim
     }
 }
 
@@ -205,6 +255,7 @@ impl WheelContactModel {
             (e, e * r)
         }));
         let mut elements = Vec::new(); // needed only when a window spans the whole rim
+        cache.bind(ground, self.disks);
         for disk in 0..self.disks {
             let offset = (disk as f64 + 0.5) * slice - self.width / 2.0;
             let centre = pose.centre + a * offset;
@@ -232,11 +283,13 @@ impl WheelContactModel {
             } else {
                 m
             };
+            let bounds = cache.rim(ground, disk, [centre, forward, up], &rays, r);
             if 2 * half + 1 >= m {
                 elements.clear();
                 elements.extend(
                     rays.iter()
-                        .map(|&ray| self.element(ground, top, pose, centre, ray)),
+                        .zip(bounds)
+                        .map(|(&ray, &b)| self.element(ground, top.min(b), pose, centre, ray)),
                 );
                 Self::gather(&elements, disk, out);
                 continue;
@@ -249,7 +302,7 @@ impl WheelContactModel {
             let mut run: Option<Run> = None;
             for signed in -(half as isize)..=half as isize {
                 let j = signed.rem_euclid(m as isize) as usize;
-                match self.element(ground, top, pose, centre, rays[j]) {
+                match self.element(ground, top.min(bounds[j]), pose, centre, rays[j]) {
                     Some(e) => run.get_or_insert_with(Run::default).add(&e),
                     None => {
                         if let Some(r) = run.take() {
@@ -308,8 +361,9 @@ impl WheelContactModel {
             // Pointing well above horizontal: ground there would have buried the axle.
             return None;
         }
-        // A rim point above the highest ground under the disk, or above the local bound at
-        // its own position, cannot touch it (penetration is judged at the rim point).
+        // A rim point above a bound of the ground around it (`top`: the lower of the disk's
+        // and the cached one of this sector), or above the highest corner of the cell under
+        // it, cannot touch (penetration is judged at the rim point).
         let rim_z = centre.z + e_r.z;
         if rim_z >= top {
             return None;
