@@ -181,10 +181,11 @@ impl Heightmap {
     pub fn max_over(&self, x0: f64, x1: f64, y0: f64, y1: f64) -> f64 {
         let (i0, j0, _, _) = self.locate(x0, y0);
         let (i1, j1, _, _) = self.locate(x1, y1);
-        (j0..=j1 + 1)
-            .flat_map(|j| (i0..=i1 + 1).map(move |i| (i, j)))
-            .map(|(i, j)| self.z[j * self.nx + i])
-            .fold(f64::NEG_INFINITY, f64::max)
+        let mut top = f64::NEG_INFINITY;
+        for row in self.z[j0 * self.nx..].chunks(self.nx).take(j1 + 2 - j0) {
+            top = row[i0..=i1 + 1].iter().fold(top, |a, &z| a.max(z));
+        }
+        top
     }
 
     fn corners(&self, i: usize, j: usize) -> [f64; 4] {
