@@ -16,7 +16,7 @@
 
 use nalgebra::Vector3;
 
-use crate::terrain::{Ground, Heightmap};
+use crate::terrain::{Ground, Heightmap, KeptMax};
 
 /// Sector rays pointing up by more than this (the sine of their elevation) never touch: ground
 /// there would have buried the axle first.
@@ -67,10 +67,8 @@ pub struct ContactCache {
 /// One disk's bounds.
 #[derive(Debug, Clone, Default)]
 struct DiskCache {
-    /// The highest ground over the rectangle [x0, x1] × [y0, y1] (NaN before the first fill).
-    x: (f64, f64),
-    y: (f64, f64),
-    top: f64,
+    /// The highest ground under the disk's rim.
+    top: KeptMax,
     /// Where the disk was (centre, forward, up) when `rim` was taken.
     anchor: Option<[Vector3<f64>; 3]>,
     /// Per sector, the highest ground within `RIM_SLACK` (in x and y) of its rim point then.
@@ -90,34 +88,13 @@ impl ContactCache {
             self.disks.clear();
         }
         if self.disks.len() < disks {
-            let nan = (f64::NAN, f64::NAN);
-            self.disks.resize(
-                disks,
-                DiskCache {
-                    x: nan,
-                    y: nan,
-                    top: f64::NAN,
-                    ..DiskCache::default()
-                },
-            );
+            self.disks.resize(disks, DiskCache::default());
         }
     }
 
     /// An upper bound of the ground over [x0, x1] × [y0, y1], for disk `disk`.
     fn top(&mut self, ground: &Ground, disk: usize, x: (f64, f64), y: (f64, f64)) -> f64 {
-        let b = &mut self.disks[disk];
-        // NaN (never filled) fails the comparisons and refills.
-        let inside = b.x.0 <= x.0 && x.1 <= b.x.1 && b.y.0 <= y.0 && y.1 <= b.y.1;
-        if !inside {
-            let (x, y) = (
-                (x.0 - BOUND_SLACK, x.1 + BOUND_SLACK),
-                (y.0 - BOUND_SLACK, y.1 + BOUND_SLACK),
-            );
-            // Renewed once in dozens of steps: the exact maximum over the cells is affordable.
-            b.top = ground.map().max_over(x.0, x.1, y.0, y.1);
-            (b.x, b.y) = (x, y);
-        }
-        b.top
+        self.disks[disk].top.get(ground, x, y, BOUND_SLACK)
     }
 
     /// Upper bounds of the ground under each sector's rim point of disk `disk`, whose centre

@@ -14,7 +14,10 @@ use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 
 use super::model::{GRAVITY, Half, RoverModel};
 use crate::rover::{ContactCache, Joint, Section, SectionLaw, Slip, WheelPose};
-use crate::terrain::Ground;
+use crate::terrain::{Ground, KeptMax};
+
+/// How far (m) a half's column footprint may move beyond the one its ground bound was taken over.
+const BODY_SLACK: f64 = 0.005;
 
 /// The rover's state.
 #[derive(Debug, Clone, PartialEq)]
@@ -153,6 +156,8 @@ pub struct Scratch {
     bounds: [ContactCache; 4],
     dampers: Vec<Damper>,
     patches: Vec<Patch>,
+    /// The highest ground under each half's columns.
+    body: [KeptMax; 2],
 }
 
 /// Advances `state` by `dt` on `terrain`, updating the motors when a control period starts.
@@ -284,7 +289,14 @@ pub fn step(
         report.motor_power += motor * new_spin;
         state.spin[i] = new_spin;
     }
-    report.body_load = body_contact(model, ground, state, &frames, &mut wrench);
+    report.body_load = body_contact(
+        model,
+        ground,
+        state,
+        &frames,
+        &mut scratch.body,
+        &mut wrench,
+    );
     for (k, half) in model.halves.iter().enumerate() {
         wrench.force[k] += Vector3::new(0.0, 0.0, -half.mass * GRAVITY);
     }
@@ -320,20 +332,32 @@ fn body_contact(
     ground: &Ground,
     state: &State,
     frames: &[HalfFrame; 2],
+    kept: &mut [KeptMax; 2],
     wrench: &mut Wrenches,
 ) -> f64 {
     let p = &model.params;
     let terrain = ground.map();
     let mut total = 0.0;
-    // Cull the whole body when its lowest corner clears the ground under it.
-    let reach = 0.5 * (p.body_length.powi(2) + p.body_width.powi(2)).sqrt() + p.body_height;
-    let (x, y) = (state.position.x, state.position.y);
-    let top = ground.max_in(x - reach, x + reach, y - reach, y + reach);
-    if state.position.z - reach > top {
-        return 0.0;
-    }
+    // Cull a half whose columns all clear the highest ground under them: they lie in a box
+    // whose world extents follow from |R| (with a margin for rounding).
+    let clear = [0, 1].map(|k| {
+        let (centre, half) = model.column_box[k];
+        let rot = frames[k].rot.to_rotation_matrix();
+        let c = state.position + frames[k].rot * centre;
+        let e = rot.matrix().abs() * half + Vector3::repeat(1e-9);
+        let top = kept[k].get(
+            ground,
+            (c.x - e.x, c.x + e.x),
+            (c.y - e.y, c.y + e.y),
+            BODY_SLACK,
+        );
+        c.z - e.z >= top
+    });
     for c in &model.columns {
         let k = c.half as usize;
+        if clear[k] {
+            continue;
+        }
         let f = &frames[k];
         let x = state.position + f.rot * c.at;
         if x.z >= ground.max_at(x.x, x.y) {

@@ -89,6 +89,8 @@ pub struct RoverModel {
     /// Spin inertia at the wheel including the motor's reflected rotor inertia, kg·m².
     pub(crate) spin_inertia: f64,
     pub(crate) columns: Vec<Column>,
+    /// Per half, the box (centre, half-size; half frame) holding its columns.
+    pub(crate) column_box: [(Vector3<f64>, Vector3<f64>); 2],
     /// Stiffness and damping per vertical / longitudinal column.
     pub(crate) column_vertical: (f64, f64),
     pub(crate) column_longitudinal: (f64, f64),
@@ -153,6 +155,17 @@ impl RoverModel {
         let columns = Self::columns(p, -h / 2.0);
         let n_vertical = columns.iter().filter(|c| c.face.is_none()).count() as f64;
         let n_long = (columns.len() as f64 - n_vertical) / 2.0;
+        let column_box = [Half::Rear, Half::Front].map(|half| {
+            let (mut lo, mut hi) = (
+                Vector3::repeat(f64::INFINITY),
+                Vector3::repeat(-f64::INFINITY),
+            );
+            for c in columns.iter().filter(|c| c.half == half) {
+                lo = lo.inf(&c.at);
+                hi = hi.sup(&c.at);
+            }
+            ((lo + hi) / 2.0, (hi - lo) / 2.0)
+        });
         Self {
             joint: design.joint,
             halves: [rear, front],
@@ -162,6 +175,7 @@ impl RoverModel {
             radius: design.wheel_diameter / 2.0,
             spin_inertia: p.wheel.spin_inertia(design) + p.gear_ratio.powi(2) * p.rotor_inertia,
             columns,
+            column_box,
             // Totals as Table 2 gives them: K_bv for the whole underside pressed flat, K_bl for
             // one end face pressed square.
             column_vertical: (

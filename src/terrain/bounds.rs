@@ -1,28 +1,23 @@
-//! Upper bounds of a height map over rectangles, for cheap contact culling.
+//! Upper bounds of a height map, for cheap contact culling.
 //!
-//! The bilinear surface over a cell never exceeds its four corner samples, so the maximum of the
-//! samples of a block of cells bounds the surface over that block. Point queries read the cell's
-//! own maximum; blocks of 4 × 4 cells make a query over a wheel's footprint a few dozen
-//! lookups, and a second level of 4 × 4 blocks keeps one over a whole body's footprint as few.
+//! The bilinear surface over a cell never exceeds its four corner samples. A point query reads
+//! the highest corner of the cell under it (one lookup, where the height itself needs four);
+//! a rectangle's bound is the highest sample of the cells meeting it
+//! ([`Heightmap::max_over`]), which contact code keeps between steps with [`KeptMax`] while
+//! the rectangles it asks about stay inside the one the bound was taken over.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use super::Heightmap;
 
-/// Cells per block side.
-const BLOCK: usize = 4;
-
-/// A height map with per-block maxima.
+/// A height map with the maximum of each cell.
 #[derive(Debug, Clone)]
 pub struct Ground<'a> {
     map: &'a Heightmap,
-    /// Distinct for every `Ground::new`, so bounds cached against one ground are never used
-    /// on another.
+    /// Distinct for every `Ground::new`, so bounds kept against one ground are never used on
+    /// another.
     id: u64,
-    /// Blocks along x and y.
-    blocks: (usize, usize),
-    max: Vec<f64>,
-    /// Maxima of each cell's four corners, row-major (for point queries).
+    /// Maxima of each cell's four corners, row-major.
     cells: Vec<f64>,
     /// 1/dx and 1/dy.
     inv: (f64, f64),
@@ -30,30 +25,13 @@ pub struct Ground<'a> {
     /// the simulator's innermost loop).
     origin: (f64, f64),
     last_cell: (usize, usize),
-    /// Superblocks (BLOCK × BLOCK blocks) along x and y, and their maxima.
-    supers: (usize, usize),
-    super_max: Vec<f64>,
 }
 
 impl<'a> Ground<'a> {
     /// Indexes `map` (one pass over its samples).
     pub fn new(map: &'a Heightmap) -> Self {
+        static NEXT_ID: AtomicU64 = AtomicU64::new(1);
         let (cx, cy) = (map.nx() - 1, map.ny() - 1);
-        let blocks = (cx.div_ceil(BLOCK), cy.div_ceil(BLOCK));
-        let mut max = vec![f64::NEG_INFINITY; blocks.0 * blocks.1];
-        for j in 0..map.ny() {
-            for i in 0..map.nx() {
-                let z = map.at(i, j);
-                // A sample is a corner of the cells on both sides of it: it bounds both blocks.
-                for bj in [j.saturating_sub(1) / BLOCK, j.min(cy - 1) / BLOCK] {
-                    for bi in [i.saturating_sub(1) / BLOCK, i.min(cx - 1) / BLOCK] {
-                        let m = &mut max[bj * blocks.0 + bi];
-                        *m = m.max(z);
-                    }
-                }
-            }
-        }
-        // The bilinear surface over a cell lies below its highest corner.
         let mut cells = Vec::with_capacity(cx * cy);
         for j in 0..cy {
             for i in 0..cx {
@@ -66,26 +44,13 @@ impl<'a> Ground<'a> {
                 cells.push(z.into_iter().fold(f64::NEG_INFINITY, f64::max));
             }
         }
-        let supers = (blocks.0.div_ceil(BLOCK), blocks.1.div_ceil(BLOCK));
-        let mut super_max = vec![f64::NEG_INFINITY; supers.0 * supers.1];
-        for bj in 0..blocks.1 {
-            for bi in 0..blocks.0 {
-                let m = &mut super_max[(bj / BLOCK) * supers.0 + bi / BLOCK];
-                *m = m.max(max[bj * blocks.0 + bi]);
-            }
-        }
-        static NEXT_ID: AtomicU64 = AtomicU64::new(1);
         Self {
             map,
             id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
-            blocks,
-            max,
             cells,
             inv: (1.0 / map.dx(), 1.0 / map.dy()),
             origin: map.origin(),
             last_cell: (cx - 1, cy - 1),
-            supers,
-            super_max,
         }
     }
 
@@ -98,7 +63,7 @@ impl<'a> Ground<'a> {
         (i, j)
     }
 
-    /// An identity for caches of bounds: unique per [`Ground::new`] (clones share it).
+    /// An identity for kept bounds: unique per [`Ground::new`] (clones share it).
     pub fn id(&self) -> u64 {
         self.id
     }
@@ -109,34 +74,51 @@ impl<'a> Ground<'a> {
     }
 
     /// An upper bound of the surface height at (x, y): the highest corner of the cell holding
-    /// it (one lookup, where the bilinear height needs four).
+    /// it (queries beyond the map see its clamped edge, as [`Heightmap::height`] does).
     pub fn max_at(&self, x: f64, y: f64) -> f64 {
         let (i, j) = self.cell(x, y);
         self.cells[j * (self.last_cell.0 + 1) + i]
     }
+}
 
-    /// An upper bound of the surface height over [x0, x1] × [y0, y1], m (queries beyond the
-    /// map see its clamped edge, as [`Heightmap::height`] does).
-    pub fn max_in(&self, x0: f64, x1: f64, y0: f64, y1: f64) -> f64 {
-        let (i0, j0) = self.cell(x0, y0);
-        let (i1, j1) = self.cell(x1, y1);
-        let (i0, i1, j0, j1) = (i0 / BLOCK, i1 / BLOCK, j0 / BLOCK, j1 / BLOCK);
-        let mut top = f64::NEG_INFINITY;
-        if (i1 - i0 + 1) * (j1 - j0 + 1) > 4 * BLOCK * BLOCK {
-            // A wide query: superblocks bound it in far fewer lookups, a little more loosely.
-            for sj in j0 / BLOCK..=j1 / BLOCK {
-                for si in i0 / BLOCK..=i1 / BLOCK {
-                    top = top.max(self.super_max[sj * self.supers.0 + si]);
-                }
-            }
-            return top;
+/// The highest ground over a rectangle, kept from call to call: a contact footprint moves a
+/// fraction of a millimetre per step, so a bound taken over it widened by a little stays a
+/// bound for many steps.
+#[derive(Debug, Clone, Copy)]
+pub struct KeptMax {
+    ground: u64,
+    x: (f64, f64),
+    y: (f64, f64),
+    top: f64,
+}
+
+impl Default for KeptMax {
+    fn default() -> Self {
+        let nan = (f64::NAN, f64::NAN);
+        Self {
+            ground: 0,
+            x: nan,
+            y: nan,
+            top: f64::NAN,
         }
-        for bj in j0..=j1 {
-            for bi in i0..=i1 {
-                top = top.max(self.max[bj * self.blocks.0 + bi]);
-            }
+    }
+}
+
+impl KeptMax {
+    /// An upper bound of `ground` over [x.0, x.1] × [y.0, y.1]: the kept one if its rectangle
+    /// holds this one, else the exact bound over this one widened by `slack` (m), kept.
+    pub fn get(&mut self, ground: &Ground, x: (f64, f64), y: (f64, f64), slack: f64) -> f64 {
+        // NaN (never filled) fails the comparisons and refills.
+        let inside = self.x.0 <= x.0 && x.1 <= self.x.1 && self.y.0 <= y.0 && y.1 <= self.y.1;
+        if !inside || self.ground != ground.id() {
+            self.ground = ground.id();
+            self.x = (x.0 - slack, x.1 + slack);
+            self.y = (y.0 - slack, y.1 + slack);
+            self.top = ground
+                .map()
+                .max_over(self.x.0, self.x.1, self.y.0, self.y.1);
         }
-        top
+        self.top
     }
 }
 
@@ -145,39 +127,42 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_bound_is_never_below_the_surface_and_is_tight_on_a_ramp() {
+    fn bounds_are_never_below_the_surface_and_kept_ones_follow_the_query() {
         let n = 40;
         let z = (0..n * n)
             .map(|k| ((k * 7919) % 101) as f64 * 1e-3)
             .collect();
         let m = Heightmap::new(n, n, (0.01, 0.01), (0.0, 0.0), z).unwrap();
         let g = Ground::new(&m);
+        let mut kept = KeptMax::default();
         for k in 0..500 {
             let (x, y) = ((k * 37 % 400) as f64 * 1e-3, (k * 53 % 400) as f64 * 1e-3);
-            let b = g.max_in(x - 0.02, x + 0.03, y - 0.01, y + 0.02);
+            let b = kept.get(&g, (x - 0.02, x + 0.03), (y - 0.01, y + 0.02), 0.004);
             for s in 0..20 {
                 let (px, py) = (
                     x - 0.02 + 0.05 * s as f64 / 19.0,
                     y - 0.01 + 0.03 * (s % 7) as f64 / 6.0,
                 );
-                assert!(
-                    m.height(px, py) <= b + 1e-15,
-                    "surface above its bound at ({px}, {py})"
-                );
+                let h = m.height(px, py);
+                assert!(h <= b + 1e-15, "surface above its bound at ({px}, {py})");
+                assert!(h <= g.max_at(px, py) + 1e-15, "above its cell's bound");
             }
         }
-        // Wide queries go through the superblocks: still a bound.
-        for k in 0..100 {
-            let (x, y) = ((k * 37 % 150) as f64 * 1e-3, (k * 53 % 150) as f64 * 1e-3);
-            let b = g.max_in(x, x + 0.25, y, y + 0.2);
-            for s in 0..200 {
-                let (px, py) = (
-                    x + 0.25 * (s % 20) as f64 / 19.0,
-                    y + 0.2 * (s / 20) as f64 / 9.0,
-                );
-                assert!(m.height(px, py) <= b + 1e-15, "wide bound at ({px}, {py})");
-            }
-        }
+        // Small moves reuse the kept bound; a move out of its rectangle renews it.
+        let mut kept = KeptMax::default();
+        assert!(kept.get(&g, (0.1, 0.2), (0.1, 0.2), 0.01).is_finite());
+        let taken = kept.x;
+        kept.get(&g, (0.105, 0.205), (0.1, 0.2), 0.01);
+        assert_eq!(kept.x, taken, "a move inside the kept rectangle renewed it");
+        let moved = kept.get(&g, (0.25, 0.3), (0.1, 0.2), 0.01);
+        let (x, y) = (kept.x, kept.y);
+        assert!(x.0 < 0.25 && x.1 > 0.3, "{x:?}");
+        assert_eq!(moved.to_bits(), m.max_over(x.0, x.1, y.0, y.1).to_bits());
+        // Another ground is never served a kept bound.
+        let flat = Heightmap::new(n, n, (0.01, 0.01), (0.0, 0.0), vec![-1.0; n * n]).unwrap();
+        let other = kept.get(&Ground::new(&flat), (0.25, 0.3), (0.1, 0.2), 0.01);
+        assert_eq!(other.to_bits(), (-1.0f64).to_bits());
+        // The cell bound is the cell's highest corner: exact on a ramp.
         let ramp = Heightmap::new(
             n,
             n,
@@ -186,8 +171,9 @@ mod tests {
             (0..n * n).map(|k| (k % n) as f64).collect(),
         )
         .unwrap();
-        let g = Ground::new(&ramp);
-        // Block 0 along x spans cells 0..4, whose corners carry heights 0..=4.
-        assert!(g.max_in(0.0, 0.025, 0.1, 0.2) <= 4.0 + 1e-12);
+        assert_eq!(
+            Ground::new(&ramp).max_at(0.025, 0.1).to_bits(),
+            3f64.to_bits()
+        );
     }
 }
