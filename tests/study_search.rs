@@ -80,6 +80,12 @@ struct Surrogate {
 }
 
 impl Surrogate {
+    /// Trials run so far.
+    fn trials_run(&self) -> u64 {
+        let calls = self.calls.lock().unwrap();
+        calls.iter().map(|c| c.3.end - c.3.start).sum()
+    }
+
     fn new(crash_after: Option<u64>) -> Self {
         Self {
             calls: Mutex::new(Vec::new()),
@@ -238,13 +244,7 @@ fn a_search_interrupted_anywhere_resumes_to_identical_results() {
     let total: u64 = {
         let runner = Surrogate::new(None);
         study::run_search(&s, false, &runner, None, false).unwrap();
-        runner
-            .calls
-            .lock()
-            .unwrap()
-            .iter()
-            .map(|c| c.3.end - c.3.start)
-            .sum()
+        runner.trials_run()
     };
     for (i, cut) in [3, total / 5, total / 2, total - 2].into_iter().enumerate() {
         let journal = d.path(&format!("j{i}.jsonl"));
@@ -270,13 +270,7 @@ fn a_search_interrupted_anywhere_resumes_to_identical_results() {
             reference.1,
             "cut at {cut}"
         );
-        let redone: u64 = runner
-            .calls
-            .lock()
-            .unwrap()
-            .iter()
-            .map(|c| c.3.end - c.3.start)
-            .sum();
+        let redone: u64 = runner.trials_run();
         assert!(
             redone < total,
             "resume redid everything ({redone} of {total})"
@@ -319,22 +313,10 @@ fn a_journal_of_other_settings_or_other_physics_is_not_resumed() {
     std::fs::write(&journal, text).unwrap();
     let runner = Surrogate::new(None);
     study::run_search(&s, false, &runner, Some(&journal), true).unwrap();
-    let redone: u64 = runner
-        .calls
-        .lock()
-        .unwrap()
-        .iter()
-        .map(|c| c.3.end - c.3.start)
-        .sum();
+    let redone: u64 = runner.trials_run();
     let fresh = Surrogate::new(None);
     study::run_search(&s, false, &fresh, None, false).unwrap();
-    let all: u64 = fresh
-        .calls
-        .lock()
-        .unwrap()
-        .iter()
-        .map(|c| c.3.end - c.3.start)
-        .sum();
+    let all: u64 = fresh.trials_run();
     assert!(redone < all, "redid {redone} of {all}");
 }
 
