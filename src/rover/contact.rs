@@ -16,7 +16,7 @@
 
 use nalgebra::Vector3;
 
-use crate::terrain::{Ground, Heightmap, KeptMax};
+use crate::terrain::{Ground, Heightmap, KeptMax, ROUNDING_MARGIN};
 
 /// Sector rays pointing up by more than this (the sine of their elevation) never touch: ground
 /// there would have buried the axle first.
@@ -122,13 +122,8 @@ impl ContactCache {
                 if e.z > MAX_RAY_RISE {
                     return f64::INFINITY; // never reaches `element`'s later tests
                 }
-                let p = c + e_r;
-                map.max_over(
-                    p.x - RIM_SLACK,
-                    p.x + RIM_SLACK,
-                    p.y - RIM_SLACK,
-                    p.y + RIM_SLACK,
-                )
+                let (p, w) = (c + e_r, RIM_SLACK + ROUNDING_MARGIN);
+                map.max_over(p.x - w, p.x + w, p.y - w, p.y + w)
             }));
             b.anchor = Some(frame);
         }

@@ -14,7 +14,7 @@ use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 
 use super::model::{GRAVITY, Half, RoverModel};
 use crate::rover::{ContactCache, Joint, Section, SectionLaw, Slip, WheelPose};
-use crate::terrain::{Ground, KeptMax};
+use crate::terrain::{Ground, KeptMax, ROUNDING_MARGIN};
 
 /// How far (m) a half's column footprint may move beyond the one its ground bound was taken over.
 const BODY_SLACK: f64 = 0.005;
@@ -153,7 +153,8 @@ struct Patch {
 #[derive(Debug, Default)]
 pub struct Scratch {
     sections: Vec<Section>,
-    bounds: [ContactCache; 4],
+    /// Each wheel's contact bounds, kept from step to step.
+    contact: [ContactCache; 4],
     dampers: Vec<Damper>,
     patches: Vec<Patch>,
     /// The highest ground under each half's columns.
@@ -191,9 +192,12 @@ pub fn step(
             velocity: state.point_velocity(&f.omega, &centre),
             angular_velocity: f.omega,
         };
-        model
-            .wheel
-            .sections(ground, &pose, &mut scratch.bounds[i], &mut scratch.sections);
+        model.wheel.sections(
+            ground,
+            &pose,
+            &mut scratch.contact[i],
+            &mut scratch.sections,
+        );
         let carrier_spin = f.omega.dot(&axle);
         let k = mount.half as usize;
         // The sections' geometry is fixed while the spin is solved: compute it once.
@@ -339,12 +343,12 @@ fn body_contact(
     let terrain = ground.map();
     let mut total = 0.0;
     // Cull a half whose columns all clear the highest ground under them: they lie in a box
-    // whose world extents follow from |R| (with a margin for rounding).
+    // whose world extents follow from |R| (widened for rounding).
     let clear = [0, 1].map(|k| {
         let (centre, half) = model.column_box[k];
         let rot = frames[k].rot.to_rotation_matrix();
         let c = state.position + frames[k].rot * centre;
-        let e = rot.matrix().abs() * half + Vector3::repeat(1e-9);
+        let e = rot.matrix().abs() * half + Vector3::repeat(ROUNDING_MARGIN);
         let top = kept[k].get(
             ground,
             (c.x - e.x, c.x + e.x),
@@ -453,7 +457,7 @@ fn integrate(
         wrench.fixed_rows_mut::<3>(3).copy_from(&ang);
         force += jac.transpose() * wrench;
     }
-    // Linearly implicit tyre damping: (M + dt·C) u̇ = Q, C = Σ c Jₚᵀ d dᵀ Jₚ.
+    // Linearly implicit tyre damping: (M + dt·C) u̇ = Q, C = Σ Jₚᵀ c Jₚ over the wheels.
     for d in dampers {
         // The point's velocity v_J + ω × r (+ φ̇ a × r on the front half) = J_p u.
         let r = d.point - state.position;

@@ -81,6 +81,10 @@ impl<'a> Ground<'a> {
     }
 }
 
+/// How much wider (m) than asked a bound is taken, so that rounding in a caller's rectangle
+/// (its corners computed from the same points in another order) cannot leave a point out.
+pub const ROUNDING_MARGIN: f64 = 1e-6;
+
 /// The highest ground over a rectangle, kept from call to call: a contact footprint moves a
 /// fraction of a millimetre per step, so a bound taken over it widened by a little stays a
 /// bound for many steps.
@@ -114,9 +118,10 @@ impl KeptMax {
             self.ground = ground.id();
             self.x = (x.0 - slack, x.1 + slack);
             self.y = (y.0 - slack, y.1 + slack);
-            self.top = ground
-                .map()
-                .max_over(self.x.0, self.x.1, self.y.0, self.y.1);
+            // A micrometre more than the kept rectangle absorbs rounding in the callers'.
+            let m = ROUNDING_MARGIN;
+            self.top =
+                (ground.map()).max_over(self.x.0 - m, self.x.1 + m, self.y.0 - m, self.y.1 + m);
         }
         self.top
     }

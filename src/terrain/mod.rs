@@ -20,7 +20,7 @@ mod heightmap;
 pub mod io;
 mod spectrum;
 
-pub use bounds::{Ground, KeptMax};
+pub use bounds::{Ground, KeptMax, ROUNDING_MARGIN};
 pub use fbm::{FbmParams, GridSpec, add_scan_defects, generate};
 pub use fill::{MAX_NODATA_FRACTION, fill_nodata};
 pub use fit::{FitOptions, FitReport, FitWarning, fit};
