@@ -115,7 +115,6 @@ impl ContactCache {
             (c - c0).amax() + radius * ((u - u0).amax() + (f - f0).amax())
         });
         if !moved.is_some_and(|d| d <= RIM_SLACK) || b.rim.len() != rays.len() {
-            let map = ground.map();
             let c = frame[0];
             b.rim.clear();
             b.rim.extend(rays.iter().map(|&(e, e_r)| {
@@ -123,7 +122,7 @@ impl ContactCache {
                     return f64::INFINITY; // never reaches `element`'s later tests
                 }
                 let (p, w) = (c + e_r, RIM_SLACK + ROUNDING_MARGIN);
-                map.max_over(p.x - w, p.x + w, p.y - w, p.y + w)
+                ground.max_in(p.x - w, p.x + w, p.y - w, p.y + w)
             }));
             b.anchor = Some(frame);
         }

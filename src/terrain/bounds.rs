@@ -2,8 +2,8 @@
 //!
 //! The bilinear surface over a cell never exceeds its four corner samples. A point query reads
 //! the highest corner of the cell under it (one lookup, where the height itself needs four);
-//! a rectangle's bound is the highest sample of the cells meeting it
-//! ([`Heightmap::max_over`]), which contact code keeps between steps with [`KeptMax`] while
+//! a rectangle's bound is the highest sample of the cells meeting it ([`Ground::max_in`]),
+//! which contact code keeps between steps with [`KeptMax`] while
 //! the rectangles it asks about stay inside the one the bound was taken over.
 
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -73,6 +73,19 @@ impl<'a> Ground<'a> {
         self.map
     }
 
+    /// The highest sample of the cells meeting [x0, x1] × [y0, y1], m: the same as
+    /// [`Heightmap::max_over`], read from the cell maxima (a quarter of the lookups).
+    pub fn max_in(&self, x0: f64, x1: f64, y0: f64, y1: f64) -> f64 {
+        let (i0, j0) = self.cell(x0, y0);
+        let (i1, j1) = self.cell(x1, y1);
+        let nx = self.last_cell.0 + 1;
+        let mut top = f64::NEG_INFINITY;
+        for row in self.cells[j0 * nx..].chunks(nx).take(j1 + 1 - j0) {
+            top = row[i0..=i1].iter().fold(top, |a, &z| a.max(z));
+        }
+        top
+    }
+
     /// An upper bound of the surface height at (x, y): the highest corner of the cell holding
     /// it (queries beyond the map see its clamped edge, as [`Heightmap::height`] does).
     pub fn max_at(&self, x: f64, y: f64) -> f64 {
@@ -120,8 +133,7 @@ impl KeptMax {
             self.y = (y.0 - slack, y.1 + slack);
             // A micrometre more than the kept rectangle absorbs rounding in the callers'.
             let m = ROUNDING_MARGIN;
-            self.top =
-                (ground.map()).max_over(self.x.0 - m, self.x.1 + m, self.y.0 - m, self.y.1 + m);
+            self.top = ground.max_in(self.x.0 - m, self.x.1 + m, self.y.0 - m, self.y.1 + m);
         }
         self.top
     }
@@ -149,6 +161,11 @@ mod tests {
                     y - 0.01 + 0.03 * (s % 7) as f64 / 6.0,
                 );
                 let h = m.height(px, py);
+                let (x0, y0) = (px - 0.013, py - 0.004);
+                assert_eq!(
+                    g.max_in(x0, px, y0, py).to_bits(),
+                    m.max_over(x0, px, y0, py).to_bits()
+                );
                 assert!(h <= b + 1e-15, "surface above its bound at ({px}, {py})");
                 assert!(h <= g.max_at(px, py) + 1e-15, "above its cell's bound");
             }
