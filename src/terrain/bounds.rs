@@ -74,7 +74,7 @@ impl<'a> Ground<'a> {
     }
 
     /// The highest sample of the cells meeting [x0, x1] × [y0, y1], m: the same as
-    /// [`Heightmap::max_over`], read from the cell maxima (a quarter of the lookups).
+    /// [`Heightmap::max_over`], read from the cell maxima (one lookup a cell, not four corners).
     pub fn max_in(&self, x0: f64, x1: f64, y0: f64, y1: f64) -> f64 {
         let (i0, j0) = self.cell(x0, y0);
         let (i1, j1) = self.cell(x1, y1);
