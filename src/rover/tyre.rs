@@ -146,12 +146,6 @@ impl SectionLaw {
     }
 }
 
-/// Longitudinal and lateral force on the wheel from one contact section (STEP 3), N, given
-/// its normal force `fv` (N, ≥ 0) and slip; see [`SectionLaw::forces`].
-pub fn section_forces(tyre: &TyreParams, fv: f64, slip: Slip) -> (f64, f64) {
-    SectionLaw::new(tyre, fv).forces(slip)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -202,13 +196,13 @@ mod tests {
         // Tread faster than ground: driving, S < 0, force forward.
         let drive = Slip::new(0.10, 0.0, 0.135);
         assert!(drive.longitudinal < 0.0);
-        let (ft, _) = section_forces(&D90, 5.0, drive);
+        let (ft, _) = SectionLaw::new(&D90, 5.0).forces(drive);
         assert!(ft > 0.0);
         let brake = Slip::new(0.135, 0.0, 0.10);
-        let (fb, _) = section_forces(&D90, 5.0, brake);
+        let (fb, _) = SectionLaw::new(&D90, 5.0).forces(brake);
         assert!(fb < 0.0);
         // No relative motion, no force.
-        let (f0, fa0) = section_forces(&D90, 5.0, Slip::new(0.1, 0.0, 0.1));
+        let (f0, fa0) = SectionLaw::new(&D90, 5.0).forces(Slip::new(0.1, 0.0, 0.1));
         assert_relative_eq!(f0, 0.0);
         assert_relative_eq!(fa0, 0.0);
     }

@@ -280,7 +280,11 @@ impl Journal {
     /// Opens `path` (creating it), loading what it holds when `resume`, else starting empty.
     /// A torn last line (a kill mid-write) is ignored; a journal whose header does not carry
     /// `fingerprint` is refused.
-    fn open(path: Option<&Path>, resume: bool, fingerprint: &str) -> Result<Self, StudyError> {
+    fn open(
+        path: Option<&Path>,
+        resume: bool,
+        fingerprint: impl FnOnce() -> String,
+    ) -> Result<Self, StudyError> {
         let mut done: HashMap<String, Vec<TrialOutcome>> = HashMap::new();
         let Some(path) = path else {
             return Ok(Self { done, file: None });
@@ -293,6 +297,9 @@ impl Journal {
             std::fs::create_dir_all(dir).map_err(io)?;
         }
         let mut valid = 0u64;
+        // Only a journal needs the fingerprint (its reference trial costs a few milliseconds).
+        let fingerprint = fingerprint();
+        let fingerprint = fingerprint.as_str();
         let header = serde_json::to_string(&Header {
             fingerprint: fingerprint.to_owned(),
         })
@@ -642,7 +649,9 @@ pub fn run_search(
         params: params.clone(),
         bank: &bank,
         runner,
-        journal: Journal::open(journal, resume, &fingerprint(study, &params, &bank, runner))?,
+        journal: Journal::open(journal, resume, || {
+            fingerprint(study, &params, &bank, runner)
+        })?,
         interval: study.estimator.interval,
         designs: Vec::new(),
         by_design: HashMap::new(),
