@@ -53,15 +53,15 @@ pub struct Section {
 }
 
 /// What one wheel's contact keeps between calls: ground bounds under each disk and under each
-/// of its rim points, and a buffer of sector rays. A disk moves a fraction of a millimetre per
-/// step, so a bound taken over a footprint widened by a little stays a bound for many steps;
-/// bounds are only culls, so reusing them changes no force.
+/// of its rim points. A disk moves a fraction of a millimetre per step, so a bound taken over a
+/// footprint widened by a little stays a bound for many steps; bounds are only culls, so
+/// reusing them changes no force.
 #[derive(Debug, Clone, Default)]
 pub struct ContactCache {
     ground: u64,
     disks: Vec<DiskCache>,
-    /// Each sector's ray e and e·R this call (the same for every disk of the wheel).
-    rays: Vec<(Vector3<f64>, Vector3<f64>)>,
+    /// The penetrating elements of the disk being gathered, with their sector indices.
+    elements: Vec<(usize, Element)>,
 }
 
 /// One disk's bounds.
@@ -69,15 +69,18 @@ pub struct ContactCache {
 struct DiskCache {
     /// The highest ground under the disk's rim.
     top: KeptMax,
-    /// Where the disk was (centre, forward, up) when `rim` was taken.
+    /// Where the disk was (centre, forward, up) when `candidates` were taken.
     anchor: Option<[Vector3<f64>; 3]>,
-    /// Per sector, the highest ground within `RIM_SLACK` (in x and y) of its rim point then.
-    rim: Vec<f64>,
+    /// The sectors that may touch while the disk stays within `RIM_SLACK` of the anchor, in
+    /// ascending order, each with the highest ground within `RIM_SLACK` (in x and y) of where
+    /// its rim point was. The others cannot: their rim points were too high above that ground
+    /// to reach it, or their rays point too far up.
+    candidates: Vec<(usize, f64)>,
 }
 
 /// How far (m) a disk footprint may move beyond the one its bound was taken over.
 const BOUND_SLACK: f64 = 0.004;
-/// How far (m, in x and in y) a rim point may move from where its bound was taken.
+/// How far (m, in x, y and z) a rim point may move from where its bound was taken.
 const RIM_SLACK: f64 = 0.0015;
 
 impl ContactCache {
@@ -97,36 +100,42 @@ impl ContactCache {
         self.disks[disk].top.get(ground, x, y, BOUND_SLACK)
     }
 
-    /// Upper bounds of the ground under each sector's rim point of disk `disk`, whose centre
-    /// is `centre` and plane (forward, up), with `rays` its sectors' (e, e·R).
-    fn rim(
+    /// The sectors of disk `disk` that may touch, with upper bounds of the ground under their
+    /// rim points: the disk's centre is `frame[0]`, its plane (forward, up) = `frame[1..]`.
+    fn candidates(
         &mut self,
         ground: &Ground,
         disk: usize,
         frame: [Vector3<f64>; 3],
-        rays: &[(Vector3<f64>, Vector3<f64>)],
-        radius: f64,
-    ) -> &[f64] {
+        model: &WheelContactModel,
+    ) -> &[(usize, f64)] {
         let b = &mut self.disks[disk];
-        // A rim point c + R(−up cos θ + forward sin θ) has moved, in x and in y, by at most
-        // |Δc| + R(|Δup| + |Δforward|) (largest components) since the anchor.
+        let radius = model.radius;
+        // A rim point c + R(−up cos θ + forward sin θ) has moved, in x, y and z, by at most
+        // |Δc| + R(|Δup| + |Δforward|) (largest components) since the anchor, and its ray's
+        // elevation by at most (|Δup| + |Δforward|).
         let moved = b.anchor.map(|[c0, f0, u0]| {
             let [c, f, u] = frame;
             (c - c0).amax() + radius * ((u - u0).amax() + (f - f0).amax())
         });
-        if !moved.is_some_and(|d| d <= RIM_SLACK) || b.rim.len() != rays.len() {
-            let c = frame[0];
-            b.rim.clear();
-            b.rim.extend(rays.iter().map(|&(e, e_r)| {
-                if e.z > MAX_RAY_RISE {
-                    return f64::INFINITY; // never reaches `element`'s later tests
+        if !moved.is_some_and(|d| d <= RIM_SLACK) {
+            let [c, forward, up] = frame;
+            let (w, reach) = (RIM_SLACK + ROUNDING_MARGIN, RIM_SLACK + ROUNDING_MARGIN);
+            b.candidates.clear();
+            for (j, &(cos, sin)) in model.rays.iter().enumerate() {
+                let e = -up * cos + forward * sin;
+                if e.z - reach / radius > MAX_RAY_RISE {
+                    continue; // `element` rejects it wherever the disk goes meanwhile
                 }
-                let (p, w) = (c + e_r, RIM_SLACK + ROUNDING_MARGIN);
-                ground.max_in(p.x - w, p.x + w, p.y - w, p.y + w)
-            }));
+                let p = c + e * radius;
+                let top = ground.max_in(p.x - w, p.x + w, p.y - w, p.y + w);
+                if p.z - reach < top {
+                    b.candidates.push((j, top));
+                }
+            }
             b.anchor = Some(frame);
         }
-        &b.rim
+        &b.candidates
     }
 }
 
@@ -212,20 +221,11 @@ impl WheelContactModel {
         let slice = self.width / self.disks as f64;
         let r = self.radius;
         let m = self.rays.len();
-        // `forward` is horizontal, so a sector's ray points down by up.z · cos θ: the sectors
-        // that can reach below a height are a window around θ = 0 (straight down).
-        let lean = up.z;
         // The rim's horizontal footprint: centre + R (−up cos θ + forward sin θ), within these
         // half-widths of the centre.
         let reach_x = r * (forward.x.abs() + up.x.abs());
         let reach_y = r * (forward.y.abs() + up.y.abs());
-        let mut rays = std::mem::take(&mut cache.rays);
-        rays.clear();
-        rays.extend(self.rays.iter().map(|&(cos, sin)| {
-            let e = -up * cos + forward * sin;
-            (e, e * r)
-        }));
-        let mut elements = Vec::new(); // needed only when a window spans the whole rim
+        let mut elements = std::mem::take(&mut cache.elements);
         cache.bind(ground, self.disks);
         for disk in 0..self.disks {
             let offset = (disk as f64 + 0.5) * slice - self.width / 2.0;
@@ -241,77 +241,44 @@ impl WheelContactModel {
             if centre.z - r >= top {
                 continue;
             }
-            // Elements beyond the window fail `element`'s first two tests; a sector of margin
-            // each side absorbs rounding, and `element` still applies the exact tests.
-            let reach = MAX_RAY_RISE.min((top - centre.z) / r);
-            let half = if lean > 1e-9 {
-                // Sectors 0..half have cos θ above the limit; sector `half` is the margin.
-                let limit = -reach / lean;
-                self.rays[..=m / 2]
-                    .iter()
-                    .take_while(|&&(cos, _)| cos > limit)
-                    .count()
-            } else {
-                m
-            };
-            let bounds = cache.rim(ground, disk, [centre, forward, up], &rays, r);
-            if 2 * half + 1 >= m {
-                elements.clear();
-                elements.extend(
-                    rays.iter()
-                        .zip(bounds)
-                        .map(|(&ray, &b)| self.element(ground, top.min(b), pose, centre, ray)),
-                );
-                Self::gather(&elements, disk, out);
-                continue;
-            }
-            // Walk the window in angle order, gathering runs. Sections are listed as a walk of
-            // the whole rim from its first free sector at or after θ = 0 would list them (the
-            // order the forces are summed in), so the ones after that sector go first.
-            let first = out.len();
-            let mut after_gap = None;
-            let mut run: Option<Run> = None;
-            for signed in -(half as isize)..=half as isize {
-                let j = signed.rem_euclid(m as isize) as usize;
-                match self.element(ground, top.min(bounds[j]), pose, centre, rays[j]) {
-                    Some(e) => run.get_or_insert_with(Run::default).add(&e),
-                    None => {
-                        if let Some(r) = run.take() {
-                            r.push(out, disk);
-                        }
-                        if signed >= 0 && after_gap.is_none() {
-                            after_gap = Some(out.len());
-                        }
-                    }
+            elements.clear();
+            for &(j, bound) in cache.candidates(ground, disk, [centre, forward, up], self) {
+                let (cos, sin) = self.rays[j];
+                let e = -up * cos + forward * sin;
+                if let Some(el) = self.element(ground, top.min(bound), pose, centre, (e, e * r)) {
+                    elements.push((j, el));
                 }
             }
-            if let Some(r) = run {
-                r.push(out, disk);
-            }
-            if let Some(at) = after_gap {
-                out[first..].rotate_left(at - first);
-            }
+            Self::gather(&elements, m, disk, out);
         }
-        cache.rays = rays; // keep the allocation
+        cache.elements = elements; // keep the allocation
     }
 
-    /// Gathers the elements of a whole rim into sections, walking from a sector out of contact
-    /// so that a run through sector 0 is one section, not two.
-    fn gather(elements: &[Option<Element>], disk: usize, out: &mut Vec<Section>) {
-        let m = elements.len();
-        let start = elements.iter().position(Option::is_none).unwrap_or(0);
+    /// Gathers the penetrating elements of a disk of `m` sectors (ascending sector indices)
+    /// into runs of contiguous sectors, the sections. They are listed, and each summed, in the
+    /// order of a walk round the rim from its first free sector at or after θ = 0, so that a
+    /// run through sector 0 is one section, not two.
+    fn gather(elements: &[(usize, Element)], m: usize, disk: usize, out: &mut Vec<Section>) {
+        // The first free sector: the first index missing from the ascending list.
+        let start = elements
+            .iter()
+            .enumerate()
+            .position(|(k, &(j, _))| j != k)
+            .unwrap_or(if elements.len() == m {
+                0
+            } else {
+                elements.len()
+            });
+        let split = elements.partition_point(|&(j, _)| j < start);
         let mut run: Option<Run> = None;
-        for k in 0..m {
-            match (elements[(start + k) % m], run.as_mut()) {
-                (Some(e), Some(acc)) => acc.add(&e),
-                (Some(e), None) => {
-                    let mut r = Run::default();
-                    r.add(&e);
-                    run = Some(r);
-                }
-                (None, Some(_)) => run.take().expect("open run").push(out, disk),
-                (None, None) => {}
+        let mut last = usize::MAX;
+        for &(j, ref e) in elements[split..].iter().chain(&elements[..split]) {
+            let contiguous = last != usize::MAX && (j == last + 1 || (last == m - 1 && j == 0));
+            if !contiguous && let Some(r) = run.take() {
+                r.push(out, disk);
             }
+            run.get_or_insert_with(Run::default).add(e);
+            last = j;
         }
         if let Some(r) = run {
             r.push(out, disk);
@@ -549,6 +516,29 @@ mod tests {
         assert!(load(&model, &flat, &falling).z > still.z);
     }
 
+    /// Gathers the elements of a whole rim into sections, walking from a sector out of contact
+    /// (the reference the sparse gathering must agree with).
+    fn rim_walk(elements: &[Option<Element>], disk: usize, out: &mut Vec<Section>) {
+        let m = elements.len();
+        let start = elements.iter().position(Option::is_none).unwrap_or(0);
+        let mut run: Option<Run> = None;
+        for k in 0..m {
+            match (elements[(start + k) % m], run.as_mut()) {
+                (Some(e), Some(acc)) => acc.add(&e),
+                (Some(e), None) => {
+                    let mut r = Run::default();
+                    r.add(&e);
+                    run = Some(r);
+                }
+                (None, Some(_)) => run.take().expect("open run").push(out, disk),
+                (None, None) => {}
+            }
+        }
+        if let Some(r) = run {
+            r.push(out, disk);
+        }
+    }
+
     /// Every section, with no culling at all: every sector of every disk, in rim order.
     fn unculled(model: &WheelContactModel, ground: &Ground, pose: &WheelPose) -> Vec<Section> {
         let a = pose.axle;
@@ -564,7 +554,7 @@ mod tests {
                     model.element(ground, f64::INFINITY, pose, centre, (e, e * model.radius))
                 })
                 .collect();
-            WheelContactModel::gather(&elements, disk, &mut out);
+            rim_walk(&elements, disk, &mut out);
         }
         out
     }
