@@ -149,6 +149,22 @@ struct Patch {
     point: Vector3<f64>,
 }
 
+impl Patch {
+    /// The tyre's longitudinal and lateral forces at tread speed `v_w` (m/s) and their sum as
+    /// a vector, the lateral one opposing the sideways motion.
+    fn tangential(&self, v_w: f64) -> (f64, f64, Vector3<f64>) {
+        let (ft, fa) = self.law.forces(Slip::new(self.v, self.v_lat, v_w));
+        let side = if self.v_lat > 0.0 {
+            1.0
+        } else if self.v_lat < 0.0 {
+            -1.0
+        } else {
+            0.0
+        };
+        (ft, fa, self.t_long * ft - self.t_lat * (fa * side))
+    }
+}
+
 /// Scratch buffers reused between steps.
 #[derive(Debug, Default)]
 pub struct Scratch {
@@ -219,64 +235,45 @@ pub fn step(
             })
         }));
         let patches = &scratch.patches;
-        // `apply`, when given, receives each section's force, point and linearised dampers.
-        type Apply<'a> = Option<&'a mut dyn FnMut(Vector3<f64>, Vector3<f64>, Matrix3<f64>)>;
-        let torque_at = |spin: f64, apply: Apply| -> f64 {
-            let mut apply = apply;
-            let mut torque = 0.0;
-            for p in patches {
-                let (t_long, t_lat, v, v_lat) = (p.t_long, p.t_lat, p.v, p.v_lat);
-                // v_w = Rω (eq 12): the tread band moves at the unloaded radius; the rubber
-                // compresses radially, not along the tread.
-                let v_w = (spin + carrier_spin) * model.radius;
-                let forces = |v: f64, v_lat: f64| p.law.forces(Slip::new(v, v_lat, v_w));
-                let (ft, fa) = forces(v, v_lat);
-                let side = if v_lat > 0.0 {
-                    1.0
-                } else if v_lat < 0.0 {
-                    -1.0
-                } else {
-                    0.0
-                };
-                let tangential = t_long * ft - t_lat * (fa * side);
-                torque += p.arm.cross(&tangential).dot(&axle);
-                let Some(apply) = apply.as_deref_mut() else {
-                    continue;
-                };
-                // The forces' slopes in the centre's velocity, for the implicit dampers.
-                let eps = 1e-6 + 1e-4 * v.abs().max(v_lat.abs());
-                let c_long = ((ft - forces(v + eps, v_lat).0) / eps).max(0.0);
-                let c_lat = ((forces(v, v_lat.abs() + eps).1 - fa) / eps).max(0.0);
-                apply(
-                    p.force + tangential,
-                    p.point,
-                    t_long * t_long.transpose() * c_long + t_lat * t_lat.transpose() * c_lat,
-                );
-            }
-            torque
+        // v_w = Rω (eq 12): the tread band moves at the unloaded radius; the rubber compresses
+        // radially, not along the tread.
+        let tread = |spin: f64| (spin + carrier_spin) * model.radius;
+        let torque_at = |spin: f64| -> f64 {
+            let v_w = tread(spin);
+            patches.iter().fold(0.0, |torque, p| {
+                let (_, _, tangential) = p.tangential(v_w);
+                torque + p.arm.cross(&tangential).dot(&axle)
+            })
         };
         let spin = state.spin[i];
-        let tau = torque_at(spin, None);
+        let tau = torque_at(spin);
         // Linearised tyre torque in spin → backward-Euler spin update.
         let eps = 1e-4 * (1.0 + spin.abs());
-        let slope = (torque_at(spin + eps, None) - tau) / eps;
+        let slope = (torque_at(spin + eps) - tau) / eps;
         let motor = state.motor_torque[i];
         let j = model.spin_inertia;
         let new_spin = spin + dt * (motor + tau) / (j - dt * slope.min(0.0));
         let mut load = 0.0;
         let com = f.com;
         let mut damping = Matrix3::zeros();
-        // The carrier takes the contact force but not its moment about the axle, which turns
-        // the wheel; the motor's reaction (below) closes the balance.
-        torque_at(
-            new_spin,
-            Some(&mut |force, at, c| {
-                wrench.force[k] += force;
-                wrench.torque[k] +=
-                    (at - com).cross(&force) - axle * (at - centre).cross(&force).dot(&axle);
-                damping += c;
-            }),
-        );
+        let v_w = tread(new_spin);
+        for p in patches {
+            let (ft, fa, tangential) = p.tangential(v_w);
+            let force = p.force + tangential;
+            // The carrier takes the contact force but not its moment about the axle, which
+            // turns the wheel; the motor's reaction (below) closes the balance.
+            wrench.force[k] += force;
+            wrench.torque[k] +=
+                (p.point - com).cross(&force) - axle * (p.point - centre).cross(&force).dot(&axle);
+            // The forces' slopes in the centre's velocity, for the implicit dampers.
+            let (v, v_lat) = (p.v, p.v_lat);
+            let eps = 1e-6 + 1e-4 * v.abs().max(v_lat.abs());
+            let c_long = ((ft - p.law.forces(Slip::new(v + eps, v_lat, v_w)).0) / eps).max(0.0);
+            let c_lat =
+                ((p.law.forces(Slip::new(v, v_lat.abs() + eps, v_w)).1 - fa) / eps).max(0.0);
+            damping +=
+                p.t_long * p.t_long.transpose() * c_long + p.t_lat * p.t_lat.transpose() * c_lat;
+        }
         if !patches.is_empty() {
             scratch.dampers.push(Damper {
                 half: k,
