@@ -16,7 +16,7 @@
 
 use nalgebra::Vector3;
 
-use crate::terrain::{Ground, Heightmap, KeptMax, ROUNDING_MARGIN};
+use crate::terrain::{CellPoint, Ground, Heightmap, KeptMax, ROUNDING_MARGIN};
 
 /// Sector rays pointing up by more than this (the sine of their elevation) never touch: ground
 /// there would have buried the axle first.
@@ -307,11 +307,12 @@ impl WheelContactModel {
             return None;
         }
         let rim = centre + e_r;
-        if rim_z >= ground.max_at(rim.x, rim.y) {
+        let terrain = ground.map();
+        let at = terrain.cell_point(rim.x, rim.y);
+        if rim_z >= ground.cell_max(at) {
             return None;
         }
-        let terrain = ground.map();
-        let h = self.deformation(surface_distance(terrain, centre, e, self.radius));
+        let h = self.deformation(surface_distance(terrain, at, centre, e, self.radius));
         if h <= 0.0 {
             return None;
         }
@@ -320,8 +321,12 @@ impl WheelContactModel {
         // The sector is fixed to the carrier, so h changes only as the axis-to-surface
         // distance along its ray does: ṙ = −(n·v)/(n·e) for the surface's normal n, and
         // ḣ = −(r/R) ṙ. Rolling on flat ground leaves h, hence the damping, unchanged.
+        // (The surface point usually lies in the rim point's cell: no second search.)
+        let [nx, ny, nz] = match terrain.cell_point_near(at, point.x, point.y) {
+            Some(here) => unit_normal(terrain.surface(here).1),
+            None => terrain.normal(point.x, point.y),
+        };
         let v = pose.velocity + pose.angular_velocity.cross(&(point - pose.centre));
-        let [nx, ny, nz] = terrain.normal(point.x, point.y);
         let n = Vector3::new(nx, ny, nz);
         let along = n.dot(&e).min(-0.05); // grazing rays: bound the rate
         let h_dot = (r_m / self.radius) * n.dot(&v) / along;
@@ -373,15 +378,29 @@ impl Run {
     }
 }
 
-/// Distance from `origin` along unit `dir` to the terrain surface, capped at `max`: a Newton
-/// step from the rim, falling back to bracketed regula falsi if it strays.
-fn surface_distance(terrain: &Heightmap, origin: Vector3<f64>, dir: Vector3<f64>, max: f64) -> f64 {
+/// The upward unit normal of a surface of gradient `g` (as [`Heightmap::normal`]).
+fn unit_normal([gx, gy]: [f64; 2]) -> [f64; 3] {
+    let inv = 1.0 / (1.0 + gx * gx + gy * gy).sqrt();
+    [-gx * inv, -gy * inv, inv]
+}
+
+/// Distance from `origin` along unit `dir` to the terrain surface, capped at `max`, with
+/// `rim` = origin + max·dir located: a Newton step from the rim, falling back to bracketed
+/// regula falsi if it strays.
+fn surface_distance(
+    terrain: &Heightmap,
+    rim: CellPoint,
+    origin: Vector3<f64>,
+    dir: Vector3<f64>,
+    max: f64,
+) -> f64 {
+    let gap_from =
+        |z: f64, (h, [gx, gy]): (f64, [f64; 2])| (z - h, dir.z - gx * dir.x - gy * dir.y);
     let gap = |r: f64| {
         let p = origin + dir * r;
-        let (h, [gx, gy]) = terrain.height_gradient(p.x, p.y);
-        (p.z - h, dir.z - gx * dir.x - gy * dir.y)
+        gap_from(p.z, terrain.height_gradient(p.x, p.y))
     };
-    let (g_max, slope) = gap(max);
+    let (g_max, slope) = gap_from((origin + dir * max).z, terrain.surface(rim));
     if g_max >= 0.0 {
         return max;
     }

@@ -148,6 +148,12 @@ impl Heightmap {
         (i, j, fx - i as f64, fy - j as f64)
     }
 
+    /// Where (x, y) lies on the grid, for [`Heightmap::surface`] (clamped as [`Heightmap::height`]).
+    pub fn cell_point(&self, x: f64, y: f64) -> CellPoint {
+        let (i, j, tx, ty) = self.locate(x, y);
+        CellPoint { i, j, tx, ty }
+    }
+
     /// Height of the bilinear surface at (x, y), m.
     pub fn height(&self, x: f64, y: f64) -> f64 {
         let (i, j, tx, ty) = self.locate(x, y);
@@ -159,7 +165,12 @@ impl Heightmap {
 
     /// Height and gradient (∂z/∂x, ∂z/∂y) of the bilinear surface at (x, y).
     pub fn height_gradient(&self, x: f64, y: f64) -> (f64, [f64; 2]) {
-        let (i, j, tx, ty) = self.locate(x, y);
+        self.surface(self.cell_point(x, y))
+    }
+
+    /// Height and gradient of the bilinear surface at a located point.
+    pub fn surface(&self, at: CellPoint) -> (f64, [f64; 2]) {
+        let CellPoint { i, j, tx, ty } = at;
         let [z00, z10, z01, z11] = self.corners(i, j);
         let south = z00 + (z10 - z00) * tx;
         let north = z01 + (z11 - z01) * tx;
@@ -167,6 +178,18 @@ impl Heightmap {
         let dzdx = ((z10 - z00) * (1.0 - ty) + (z11 - z01) * ty) * self.inv.0;
         let dzdy = (north - south) * self.inv.1;
         (h, [dzdx, dzdy])
+    }
+
+    /// (x, y) located in the cell of `near` if it lies in that cell and inside the grid (the
+    /// same as [`Heightmap::cell_point`] would give, without the search).
+    pub fn cell_point_near(&self, near: CellPoint, x: f64, y: f64) -> Option<CellPoint> {
+        let tx = (x - self.x0) * self.inv.0 - near.i as f64;
+        let ty = (y - self.y0) * self.inv.1 - near.j as f64;
+        ((0.0..1.0).contains(&tx) && (0.0..1.0).contains(&ty)).then_some(CellPoint {
+            tx,
+            ty,
+            ..near
+        })
     }
 
     /// Upward unit normal of the bilinear surface at (x, y).
@@ -196,6 +219,23 @@ impl Heightmap {
             self.z[k + self.nx],
             self.z[k + self.nx + 1],
         ]
+    }
+}
+
+/// A point located on a [`Heightmap`]'s grid: its cell's lower-left indices and its fractions
+/// within that cell.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CellPoint {
+    i: usize,
+    j: usize,
+    tx: f64,
+    ty: f64,
+}
+
+impl CellPoint {
+    /// The cell's indices (i along x, j along y).
+    pub fn cell(&self) -> (usize, usize) {
+        (self.i, self.j)
     }
 }
 

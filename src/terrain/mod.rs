@@ -24,7 +24,7 @@ pub use bounds::{Ground, KeptMax, ROUNDING_MARGIN};
 pub use fbm::{FbmParams, GridSpec, add_scan_defects, generate};
 pub use fill::{MAX_NODATA_FRACTION, fill_nodata};
 pub use fit::{FitOptions, FitReport, FitWarning, fit};
-pub use heightmap::Heightmap;
+pub use heightmap::{CellPoint, Heightmap};
 pub use spectrum::{Periodogram, PsdPoint, Window};
 
 /// A band of spatial frequencies `[min, max]` in cycles per metre (radial, |f|).
