@@ -26,6 +26,8 @@ const MAX_RAY_RISE: f64 = 0.3;
 #[derive(Debug, Clone, PartialEq)]
 pub struct WheelContactModel {
     radius: f64,
+    /// 1 / radius, 1/m.
+    inv_radius: f64,
     width: f64,
     disks: usize,
     /// (cos θ, sin θ) of each sector's centre ray, θ from straight down. (Averaging R_m² over
@@ -172,6 +174,7 @@ impl WheelContactModel {
         let radius = diameter / 2.0;
         let mut model = Self {
             radius,
+            inv_radius: 1.0 / radius,
             width,
             disks,
             rays,
@@ -202,7 +205,7 @@ impl WheelContactModel {
     /// Element deformation (eqs 9–10) from the distance to the surface along its ray.
     fn deformation(&self, distance: f64) -> f64 {
         let r = self.radius;
-        (r * r - distance.min(r).powi(2)) / (2.0 * r)
+        (r * r - distance.min(r).powi(2)) * (0.5 * self.inv_radius)
     }
 
     /// Contact sections of the wheel at `pose` on `terrain`, appended to `out` (cleared first);
@@ -312,39 +315,53 @@ impl WheelContactModel {
         if rim_z >= ground.cell_max(at) {
             return None;
         }
-        let h = self.deformation(surface_distance(terrain, at, centre, e, self.radius));
+        // The axis-to-surface distance R_m along the ray, and the deformation from it.
+        let r_m = surface_distance(terrain, at, centre, e, self.radius);
+        let h = self.deformation(r_m);
         if h <= 0.0 {
             return None;
         }
-        let r_m = (self.radius * self.radius - 2.0 * self.radius * h).sqrt();
         let point = centre + e * r_m;
         // The sector is fixed to the carrier, so h changes only as the axis-to-surface
         // distance along its ray does: ṙ = −(n·v)/(n·e) for the surface's normal n, and
-        // ḣ = −(r/R) ṙ. Rolling on flat ground leaves h, hence the damping, unchanged.
-        // (The surface point usually lies in the rim point's cell: no second search.)
-        let [nx, ny, nz] = match terrain.cell_point_near(at, point.x, point.y) {
-            Some(here) => unit_normal(terrain.surface(here).1),
-            None => terrain.normal(point.x, point.y),
+        // ḣ = −(r/R) ṙ. Rolling on flat ground leaves h, hence the damping, unchanged. The
+        // ratio needs n only up to its length: ñ = (−∂z/∂x, −∂z/∂y, 1). (The surface point
+        // usually lies in the rim point's cell: no second search.)
+        let [gx, gy] = match terrain.cell_point_near(at, point.x, point.y) {
+            Some(here) => terrain.surface(here).1,
+            None => terrain.height_gradient(point.x, point.y).1,
         };
+        let n = Vector3::new(-gx, -gy, 1.0);
         let v = pose.velocity + pose.angular_velocity.cross(&(point - pose.centre));
-        let n = Vector3::new(nx, ny, nz);
-        let along = n.dot(&e).min(-0.05); // grazing rays: bound the rate
-        let h_dot = (r_m / self.radius) * n.dot(&v) / along;
+        // Grazing rays: bound the rate, with n·e ≤ −0.05 for the unit normal n = ñ/|ñ|.
+        let (along, length2) = (n.dot(&e), 1.0 + gx * gx + gy * gy);
+        let along = if along <= 0.0 && along * along >= GRAZING * GRAZING * length2 {
+            along
+        } else {
+            -GRAZING * length2.sqrt()
+        };
+        let h_dot = r_m * self.inv_radius * n.dot(&v) / along;
         let elastic = self.stiffness * h;
-        let magnitude = (elastic + self.damping * h_dot).max(0.0);
         Some(Element {
-            force: -e * magnitude,
-            elastic: -e * elastic,
+            ray: e,
+            magnitude: (elastic + self.damping * h_dot).max(0.0),
+            elastic,
             point,
         })
     }
 }
 
-/// One penetrating element.
+/// The least |n·e| a ray's rate of deformation is formed with (a grazing ray would make it
+/// unbounded).
+const GRAZING: f64 = 0.05;
+
+/// One penetrating element: it pushes along −`ray` with `magnitude` N, of which `elastic` N
+/// is the spring's, at `point` on the surface.
 #[derive(Debug, Clone, Copy)]
 struct Element {
-    force: Vector3<f64>,
-    elastic: Vector3<f64>,
+    ray: Vector3<f64>,
+    magnitude: f64,
+    elastic: f64,
     point: Vector3<f64>,
 }
 
@@ -359,11 +376,10 @@ struct Run {
 
 impl Run {
     fn add(&mut self, e: &Element) {
-        let w = e.elastic.norm();
-        self.force += e.force;
-        self.elastic += e.elastic;
-        self.weighted += e.point * w;
-        self.weight += w;
+        self.force -= e.ray * e.magnitude;
+        self.elastic -= e.ray * e.elastic;
+        self.weighted += e.point * e.elastic;
+        self.weight += e.elastic;
     }
 
     fn push(self, out: &mut Vec<Section>, disk: usize) {
@@ -376,12 +392,6 @@ impl Run {
             });
         }
     }
-}
-
-/// The upward unit normal of a surface of gradient `g` (as [`Heightmap::normal`]).
-fn unit_normal([gx, gy]: [f64; 2]) -> [f64; 3] {
-    let inv = 1.0 / (1.0 + gx * gx + gy * gy).sqrt();
-    [-gx * inv, -gy * inv, inv]
 }
 
 /// Distance from `origin` along unit `dir` to the terrain surface, capped at `max`, with

@@ -11,4 +11,4 @@ pub use params::{
     Design, Joint, MassLaw, Preset, RoverError, RoverParams, TABLE2_D60, TABLE2_D90, TyreLaw,
     WheelModel, keys, set,
 };
-pub use tyre::{SectionLaw, Slip, TyreParams};
+pub use tyre::{Rates, SectionLaw, Slip, TyreParams};

@@ -73,6 +73,57 @@ impl Slip {
     }
 }
 
+/// Partial derivatives of a quantity in the centre's speed v, the sideways speed's magnitude
+/// |v_lat| and the tread speed v_w, in that order.
+pub type Rates = [f64; 3];
+
+impl Slip {
+    /// The slip (as [`Slip::new`]) and the partial derivatives of its longitudinal and
+    /// lateral ratios in (v, |v_lat|, v_w), s/m: the linearisation the spin update and the
+    /// implicit tyre dampers need. Where a ratio is clamped the derivative is zero; at a kink
+    /// it is the one on the side [`Slip::new`] takes.
+    pub fn with_rates(v: f64, v_lat: f64, v_w: f64) -> (Self, [Rates; 2]) {
+        let slip = Self::new(v, v_lat, v_w);
+        let scale = v.abs().max(v_w.abs());
+        if scale < SPEED_EPS {
+            return (slip, [[0.0; 3]; 2]);
+        }
+        // Eq 12, S = (v − v_w)/max(|v|, |v_w|, floor).
+        let d_long = if ((v - v_w) / scale.max(SPEED_FLOOR)).abs() > 1.0 {
+            [0.0; 3]
+        } else if scale <= SPEED_FLOOR {
+            [1.0 / SPEED_FLOOR, 0.0, -1.0 / SPEED_FLOOR]
+        } else if v.abs() >= v_w.abs() {
+            [v_w * v.signum() / (v * v), 0.0, -1.0 / v.abs()]
+        } else {
+            [1.0 / v_w.abs(), 0.0, -v * v_w.signum() / (v_w * v_w)]
+        };
+        // Eq 13, tan α = |v_lat| / max(|v|, floor).
+        let (tan_alpha, d_tan) = if v.abs() >= SPEED_EPS {
+            let speed = v.abs().max(SPEED_FLOOR);
+            let tan_alpha = (v_lat / speed).abs();
+            let d_v = if v.abs() > SPEED_FLOOR {
+                -tan_alpha * v.signum() / v.abs()
+            } else {
+                0.0
+            };
+            (tan_alpha, [d_v, 1.0 / speed, 0.0])
+        } else if v_lat.abs() >= SPEED_EPS {
+            (SIDEWAYS, [0.0; 3])
+        } else {
+            (0.0, [0.0; 3])
+        };
+        let d_lat = if v >= v_w {
+            d_tan
+        } else {
+            // (1 − |S|) tan α with S ≤ 0: (1 + S) tan α.
+            let keep = 1.0 - slip.longitudinal.abs();
+            [0, 1, 2].map(|k| d_long[k] * tan_alpha + keep * d_tan[k])
+        };
+        (slip, [d_long, d_lat])
+    }
+}
+
 /// One direction's force law (eqs 14–19 for t or α) at a given normal force.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct DirectionLaw {
@@ -93,16 +144,21 @@ impl DirectionLaw {
         }
     }
 
-    /// Force magnitude at slip `s`, ≥ 0.
-    fn force(&self, s: f64) -> f64 {
+    /// Force magnitude at slip `s`, ≥ 0, and its derivative in |s|.
+    fn force(&self, s: f64) -> (f64, f64) {
         let s = s.abs();
         // Eqs 16–17: the part of the patch that still sticks.
         let l = 1.0 - s * self.inv_critical;
         if l <= 0.0 {
-            return self.sliding; // eqs 18–19, second case: full slide
+            return (self.sliding, 0.0); // eqs 18–19, second case: full slide
         }
         let l2 = l * l;
-        self.c * s * l2 + self.sliding * (1.0 - 3.0 * l2 + 2.0 * l2 * l)
+        // d/ds of the sum below: with dl/ds = −C/(3μ f_v) the friction term's derivative
+        // cancels the stiffness term's, leaving C l².
+        (
+            self.c * s * l2 + self.sliding * (1.0 - 3.0 * l2 + 2.0 * l2 * l),
+            self.c * l2,
+        )
     }
 }
 
@@ -130,11 +186,31 @@ impl SectionLaw {
     /// opposes the slip velocity (forward when driving); the lateral force's sign is the
     /// caller's (it opposes `v_lat`).
     pub fn forces(&self, slip: Slip) -> (f64, f64) {
+        let ((ft, fa), _) = self.forces_and_slopes(slip);
+        (ft, fa)
+    }
+
+    /// The forces at the centre's speed `v`, sideways speed `v_lat` and tread speed `v_w`
+    /// (m/s), as [`SectionLaw::forces`], with their partial derivatives in (v, |v_lat|, v_w),
+    /// N·s/m.
+    pub fn response(&self, v: f64, v_lat: f64, v_w: f64) -> ((f64, f64), [Rates; 2]) {
+        let (slip, [d_long, d_lat]) = Slip::with_rates(v, v_lat, v_w);
+        let (forces, (slope_t, slope_a)) = self.forces_and_slopes(slip);
+        // The forward force is +F(|S|) for S < 0 and −F(S) for S > 0: slope −F′(|S|) both
+        // sides (F′(0) = C_t, so it is smooth through S = 0).
+        (
+            forces,
+            [d_long.map(|d| -slope_t * d), d_lat.map(|d| slope_a * d)],
+        )
+    }
+
+    /// The forces and the magnitudes' slopes in |S_t| and S_α.
+    fn forces_and_slopes(&self, slip: Slip) -> ((f64, f64), (f64, f64)) {
         let Some((long, lat)) = &self.laws else {
-            return (0.0, 0.0);
+            return ((0.0, 0.0), (0.0, 0.0));
         };
-        let ft = long.force(slip.longitudinal);
-        let fa = lat.force(slip.lateral);
+        let (ft, slope_t) = long.force(slip.longitudinal);
+        let (fa, slope_a) = lat.force(slip.lateral);
         let forward = if slip.longitudinal < 0.0 {
             ft
         } else if slip.longitudinal > 0.0 {
@@ -142,7 +218,7 @@ impl SectionLaw {
         } else {
             0.0
         };
-        (forward, fa)
+        ((forward, fa), (slope_t, slope_a))
     }
 }
 
@@ -159,7 +235,7 @@ mod tests {
     };
 
     fn directional_force(c: f64, mu: f64, fv: f64, s: f64) -> f64 {
-        DirectionLaw::new(c, mu, fv).force(s)
+        DirectionLaw::new(c, mu, fv).force(s).0
     }
 
     #[test]
@@ -219,5 +295,55 @@ mod tests {
         assert_relative_eq!(s.lateral, 0.1, epsilon = 1e-12);
         // A wheel spinning in place is fully slipping.
         assert_relative_eq!(Slip::new(0.0, 0.0, 0.1).longitudinal, -1.0);
+    }
+
+    #[test]
+    fn response_slopes_match_finite_differences_of_the_forces() {
+        // Points in every regime: driving and braking, above and below the speed floor,
+        // sticking and fully sliding, with and without sideways motion.
+        let law = SectionLaw::new(&D90, 6.0);
+        let (mut checked, mut total) = (0, 0);
+        for &v in &[-0.05, -0.0004, 0.0003, 0.02, 0.1, 0.13] {
+            for &v_lat in &[0.0, 0.003, -0.01, 0.04] {
+                for &v_w in &[-0.02, 0.0002, 0.05, 0.11, 0.135, 0.3] {
+                    let ((ft, fa), rates) = law.response(v, v_lat, v_w);
+                    assert_eq!((ft, fa), law.forces(Slip::new(v, v_lat, v_w)));
+                    // Forces at (v, |v_lat|, v_w), the sideways speed keeping its sign.
+                    let side = if v_lat < 0.0 { -1.0 } else { 1.0 };
+                    let f = |x: [f64; 3]| {
+                        let (t, a) = law.forces(Slip::new(x[0], side * x[1], x[2]));
+                        [t, a]
+                    };
+                    let x = [v, v_lat.abs(), v_w];
+                    // |v_lat| cannot be stepped below 0.
+                    for k in (0..3).filter(|&k| k != 1 || v_lat != 0.0) {
+                        let h = 1e-7;
+                        let (mut lo, mut hi) = (x, x);
+                        lo[k] -= h;
+                        hi[k] += h;
+                        let (f_lo, f_hi) = (f(lo), f(hi));
+                        for (c, value) in [ft, fa].into_iter().enumerate() {
+                            total += 1;
+                            let forward = (f_hi[c] - value) / h;
+                            let backward = (value - f_lo[c]) / h;
+                            // A kink within h of the point: the two sides disagree and
+                            // there is no derivative to compare with.
+                            if (forward - backward).abs() > 1e-4 * (1.0 + forward.abs()) {
+                                continue;
+                            }
+                            let central = 0.5 * (forward + backward);
+                            assert!(
+                                (rates[c][k] - central).abs() < 1e-4 * (1.0 + central.abs()),
+                                "d(force {c})/d(x{k}) at {x:?}: {} vs {central}",
+                                rates[c][k]
+                            );
+                            checked += 1;
+                        }
+                    }
+                }
+            }
+        }
+        // Kinks (the speed floor, full slide, |S| = 1) are few among these points.
+        assert!(checked > 9 * total / 10, "{checked} of {total} compared");
     }
 }

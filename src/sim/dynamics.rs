@@ -13,7 +13,7 @@
 use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 
 use super::model::{GRAVITY, Half, RoverModel};
-use crate::rover::{ContactCache, Joint, Section, SectionLaw, Slip, WheelPose};
+use crate::rover::{ContactCache, Joint, Rates, Section, SectionLaw, WheelPose};
 use crate::terrain::{Ground, KeptMax, ROUNDING_MARGIN};
 
 /// How far (m) a half's column footprint may move beyond the one its ground bound was taken over.
@@ -144,24 +144,20 @@ struct Patch {
     /// The centre's velocity along `t_long` and `t_lat`, m/s.
     v: f64,
     v_lat: f64,
+    /// The sign of `v_lat` (0 when it is 0): the lateral force opposes it.
+    side: f64,
     /// The section's normal force vector, N, and its point, m.
     force: Vector3<f64>,
     point: Vector3<f64>,
 }
 
 impl Patch {
-    /// The tyre's longitudinal and lateral forces at tread speed `v_w` (m/s) and their sum as
-    /// a vector, the lateral one opposing the sideways motion.
-    fn tangential(&self, v_w: f64) -> (f64, f64, Vector3<f64>) {
-        let (ft, fa) = self.law.forces(Slip::new(self.v, self.v_lat, v_w));
-        let side = if self.v_lat > 0.0 {
-            1.0
-        } else if self.v_lat < 0.0 {
-            -1.0
-        } else {
-            0.0
-        };
-        (ft, fa, self.t_long * ft - self.t_lat * (fa * side))
+    /// The tyre's tangential force at tread speed `v_w` (m/s) — longitudinal plus lateral,
+    /// the lateral opposing the sideways motion — and its partial derivatives in the speeds
+    /// (v, |v_lat|, v_w) along the section's tangents, N·s/m.
+    fn tangential(&self, v_w: f64) -> (Vector3<f64>, [Rates; 2]) {
+        let ((ft, fa), rates) = self.law.response(self.v, self.v_lat, v_w);
+        (self.t_long * ft - self.t_lat * (fa * self.side), rates)
     }
 }
 
@@ -223,13 +219,21 @@ pub fn step(
             let n = s.normal;
             let t_long = axle.cross(&n).try_normalize(1e-12)?;
             let t_lat = n.cross(&t_long);
+            let v_lat = pose.velocity.dot(&t_lat);
             Some(Patch {
                 law: SectionLaw::new(&model.tyre, s.force.dot(&n)),
                 t_long,
                 t_lat,
                 arm: s.point - centre,
                 v: pose.velocity.dot(&t_long),
-                v_lat: pose.velocity.dot(&t_lat),
+                v_lat,
+                side: if v_lat > 0.0 {
+                    1.0
+                } else if v_lat < 0.0 {
+                    -1.0
+                } else {
+                    0.0
+                },
                 force: s.force,
                 point: s.point,
             })
@@ -238,18 +242,21 @@ pub fn step(
         // v_w = Rω (eq 12): the tread band moves at the unloaded radius; the rubber compresses
         // radially, not along the tread.
         let tread = |spin: f64| (spin + carrier_spin) * model.radius;
-        let torque_at = |spin: f64| -> f64 {
+        // The tyre torque about the axle and its slope in spin, dv_w/dω = R.
+        let torque_at = |spin: f64| -> (f64, f64) {
             let v_w = tread(spin);
-            patches.iter().fold(0.0, |torque, p| {
-                let (_, _, tangential) = p.tangential(v_w);
-                torque + p.arm.cross(&tangential).dot(&axle)
+            patches.iter().fold((0.0, 0.0), |(torque, slope), p| {
+                let (tangential, [d_ft, d_fa]) = p.tangential(v_w);
+                let d_tangential = p.t_long * d_ft[2] - p.t_lat * (d_fa[2] * p.side);
+                (
+                    torque + p.arm.cross(&tangential).dot(&axle),
+                    slope + p.arm.cross(&d_tangential).dot(&axle) * model.radius,
+                )
             })
         };
         let spin = state.spin[i];
-        let tau = torque_at(spin);
         // Linearised tyre torque in spin → backward-Euler spin update.
-        let eps = 1e-4 * (1.0 + spin.abs());
-        let slope = (torque_at(spin + eps) - tau) / eps;
+        let (tau, slope) = torque_at(spin);
         let motor = state.motor_torque[i];
         let j = model.spin_inertia;
         let new_spin = spin + dt * (motor + tau) / (j - dt * slope.min(0.0));
@@ -258,19 +265,17 @@ pub fn step(
         let mut damping = Matrix3::zeros();
         let v_w = tread(new_spin);
         for p in patches {
-            let (ft, fa, tangential) = p.tangential(v_w);
+            let (tangential, [d_ft, d_fa]) = p.tangential(v_w);
             let force = p.force + tangential;
             // The carrier takes the contact force but not its moment about the axle, which
             // turns the wheel; the motor's reaction (below) closes the balance.
             wrench.force[k] += force;
             wrench.torque[k] +=
                 (p.point - com).cross(&force) - axle * (p.point - centre).cross(&force).dot(&axle);
-            // The forces' slopes in the centre's velocity, for the implicit dampers.
-            let (v, v_lat) = (p.v, p.v_lat);
-            let eps = 1e-6 + 1e-4 * v.abs().max(v_lat.abs());
-            let c_long = ((ft - p.law.forces(Slip::new(v + eps, v_lat, v_w)).0) / eps).max(0.0);
-            let c_lat =
-                ((p.law.forces(Slip::new(v, v_lat.abs() + eps, v_w)).1 - fa) / eps).max(0.0);
+            // The forces' slopes in the centre's velocity, for the implicit dampers: the
+            // longitudinal force falls as v rises, the lateral one grows with |v_lat|.
+            let c_long = (-d_ft[0]).max(0.0);
+            let c_lat = d_fa[1].max(0.0);
             damping +=
                 p.t_long * p.t_long.transpose() * c_long + p.t_lat * p.t_lat.transpose() * c_lat;
         }
