@@ -171,6 +171,60 @@ pub struct Scratch {
     patches: Vec<Patch>,
     /// The highest ground under each half's columns.
     body: [KeptMax; 2],
+    /// Each half's columns that may touch.
+    columns: [ColumnCache; 2],
+}
+
+/// The body columns of one half that may touch while the half stays within `COLUMN_SLACK`
+/// of where they were taken: the others were higher than that above the ground around them.
+#[derive(Debug, Clone, Default)]
+struct ColumnCache {
+    ground: u64,
+    /// The joint point and the half's rotation when taken.
+    anchor: Option<(Vector3<f64>, Matrix3<f64>)>,
+    /// Indices into the model's columns, ascending.
+    candidates: Vec<usize>,
+}
+
+/// How far (m, in x, y and z) a column may move from where its bound was taken.
+const COLUMN_SLACK: f64 = 0.003;
+
+impl ColumnCache {
+    /// Retakes the candidates of half `k` (frame `f`, rotation matrix `rot`) unless every
+    /// column has moved less than `COLUMN_SLACK` since they were taken.
+    fn refresh(
+        &mut self,
+        model: &RoverModel,
+        ground: &Ground,
+        state: &State,
+        f: &HalfFrame,
+        k: usize,
+        rot: Matrix3<f64>,
+    ) {
+        // A column at `at` in the half's frame is at J + R·at: it has moved, in each world
+        // axis, by at most |ΔJ| + (largest row sum of |ΔR|)·(largest |at| component).
+        let moved = self.anchor.map(|(j0, r0)| {
+            let d = (rot - r0).abs();
+            let rows = (0..3).map(|i| d[(i, 0)] + d[(i, 1)] + d[(i, 2)]);
+            (state.position - j0).amax() + rows.fold(0.0, f64::max) * model.column_reach[k]
+        });
+        if self.ground == ground.id() && moved.is_some_and(|d| d <= COLUMN_SLACK) {
+            return;
+        }
+        self.ground = ground.id();
+        self.anchor = Some((state.position, rot));
+        self.candidates.clear();
+        let w = COLUMN_SLACK + ROUNDING_MARGIN;
+        for (index, c) in model.columns.iter().enumerate() {
+            if c.half as usize != k {
+                continue;
+            }
+            let x = state.position + f.rot * c.at;
+            if x.z - w < ground.max_in(x.x - w, x.x + w, x.y - w, x.y + w) {
+                self.candidates.push(index);
+            }
+        }
+    }
 }
 
 /// Advances `state` by `dt` on `terrain`, updating the motors when a control period starts.
@@ -300,7 +354,7 @@ pub fn step(
         ground,
         state,
         &frames,
-        &mut scratch.body,
+        (&mut scratch.body, &mut scratch.columns),
         &mut wrench,
     );
     for (k, half) in model.halves.iter().enumerate() {
@@ -338,74 +392,85 @@ fn body_contact(
     ground: &Ground,
     state: &State,
     frames: &[HalfFrame; 2],
-    kept: &mut [KeptMax; 2],
+    (kept, columns): (&mut [KeptMax; 2], &mut [ColumnCache; 2]),
     wrench: &mut Wrenches,
 ) -> f64 {
-    let p = &model.params;
-    let terrain = ground.map();
     let mut total = 0.0;
-    // Cull a half whose columns all clear the highest ground under them: they lie in a box
-    // whose world extents follow from |R| (widened for rounding).
-    let clear = [0, 1].map(|k| {
-        let (centre, half) = model.column_box[k];
-        let rot = frames[k].rot.to_rotation_matrix();
-        let c = state.position + frames[k].rot * centre;
-        let e = rot.matrix().abs() * half + Vector3::repeat(ROUNDING_MARGIN);
+    for (k, cache) in columns.iter_mut().enumerate() {
+        // Cull a half whose columns all clear the highest ground under them: they lie in a
+        // box whose world extents follow from |R| (widened for rounding).
+        let (mid, half) = model.column_box[k];
+        let f = &frames[k];
+        let rot = f.rot.to_rotation_matrix().into_inner();
+        let c = state.position + f.rot * mid;
+        let e = rot.abs() * half + Vector3::repeat(ROUNDING_MARGIN);
         let top = kept[k].get(
             ground,
             (c.x - e.x, c.x + e.x),
             (c.y - e.y, c.y + e.y),
             BODY_SLACK,
         );
-        c.z - e.z >= top
-    });
-    for c in &model.columns {
-        let k = c.half as usize;
-        if clear[k] {
+        if c.z - e.z >= top {
             continue;
         }
-        let f = &frames[k];
-        let x = state.position + f.rot * c.at;
-        if x.z >= ground.max_at(x.x, x.y) {
-            continue; // above the local bound: no contact, no height query
-        }
-        let ground = terrain.height(x.x, x.y);
-        let depth = ground - x.z;
-        if depth <= 0.0 {
-            continue;
-        }
-        let v = state.point_velocity(&f.omega, &x);
-        let force = match c.face {
-            None => {
-                let (kc, dc) = model.column_vertical;
-                let normal = (kc * depth - dc * v.z).max(0.0);
-                // Coulomb friction along the sliding direction, regularised below 1 mm/s.
-                let slide = Vector3::new(v.x, v.y, 0.0);
-                let speed = slide.norm();
-                let friction = if speed > 0.0 {
-                    -slide / speed * (p.body_friction * normal * (speed / 1e-3).min(1.0))
-                } else {
-                    Vector3::zeros()
-                };
+        // Then each column that may touch checks the highest corner of the cell under it.
+        cache.refresh(model, ground, state, f, k, rot);
+        for &index in &cache.candidates {
+            if let Some((force, normal)) = column_force(model, ground, state, f, index) {
                 total += normal;
-                Vector3::new(0.0, 0.0, normal) + friction
+                wrench.force[k] += force;
+                wrench.torque[k] +=
+                    (state.position + f.rot * model.columns[index].at - f.com).cross(&force);
             }
-            Some(sx) => {
-                // The end face pushes into relief ahead of it: depth measured along the face
-                // normal, limited by how far the column sits below the surface.
-                let out = f.rot * Vector3::new(sx, 0.0, 0.0);
-                let horizontal = Vector3::new(out.x, out.y, 0.0).normalize();
-                let (kc, dc) = model.column_longitudinal;
-                let pen = depth.min(0.02);
-                let normal = (kc * pen + dc * v.dot(&horizontal)).max(0.0);
-                total += normal;
-                -horizontal * normal
-            }
-        };
-        wrench.force[k] += force;
-        wrench.torque[k] += (x - f.com).cross(&force);
+        }
     }
     total
+}
+
+/// The force (N) on column `index` of half frame `f`, and its normal part's magnitude (N), if
+/// it is in contact.
+fn column_force(
+    model: &RoverModel,
+    ground: &Ground,
+    state: &State,
+    f: &HalfFrame,
+    index: usize,
+) -> Option<(Vector3<f64>, f64)> {
+    let c = &model.columns[index];
+    let x = state.position + f.rot * c.at;
+    if x.z >= ground.max_at(x.x, x.y) {
+        return None; // above the local bound: no contact, no height query
+    }
+    let depth = ground.map().height(x.x, x.y) - x.z;
+    if depth <= 0.0 {
+        return None;
+    }
+    let v = state.point_velocity(&f.omega, &x);
+    Some(match c.face {
+        None => {
+            let (kc, dc) = model.column_vertical;
+            let normal = (kc * depth - dc * v.z).max(0.0);
+            // Coulomb friction along the sliding direction, regularised below 1 mm/s.
+            let slide = Vector3::new(v.x, v.y, 0.0);
+            let speed = slide.norm();
+            let friction = if speed > 0.0 {
+                -slide / speed * (model.params.body_friction * normal * (speed / 1e-3).min(1.0))
+            } else {
+                Vector3::zeros()
+            };
+            (Vector3::new(0.0, 0.0, normal) + friction, normal)
+        }
+        Some(sx) => {
+            // The end face pushes into relief ahead of it: depth measured along the face
+            // normal, limited by how far the column sits below the surface.
+            let out = f.rot * Vector3::new(sx, 0.0, 0.0);
+            let horizontal = Vector3::new(out.x, out.y, 0.0).normalize();
+            let (kc, dc) = model.column_longitudinal;
+            let pen = depth.min(0.02);
+            let normal = (kc * pen + dc * v.dot(&horizontal)).max(0.0);
+            (-horizontal * normal, normal)
+        }
+    })
 }
 
 /// Solves the equations of motion and advances the base and joint (semi-implicit Euler).
@@ -490,4 +555,78 @@ fn integrate(
     state.orientation =
         UnitQuaternion::from_scaled_axis(state.angular_velocity * dt) * state.orientation;
     state.joint_angle += state.joint_rate * dt;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rover::Preset;
+    use crate::terrain::{Band, FbmParams, GridSpec, generate};
+
+    #[test]
+    fn culled_and_kept_body_columns_give_the_forces_of_every_column() {
+        // Rough ground and a body bobbing, pitching and rolling about the height where its
+        // underside meets the relief.
+        let fbm = FbmParams::new(0.36, 0.012, Band::ALL).unwrap();
+        let map = generate(&fbm, &GridSpec::new(128, 128, 0.5, 0.5).unwrap(), 4);
+        let ground = Ground::new(&map);
+        let (d, p) = Preset::PaperD60.build(Joint::Free);
+        let model = RoverModel::new(&d, &p);
+        let (mut kept, mut columns) = Default::default();
+        let mut touching = 0;
+        for k in 0..3000 {
+            let t = k as f64 * 5e-4;
+            let x = -0.1 + 0.15 * t + 0.04 * (k / 1000) as f64;
+            let mut state = State::at_rest(Vector3::zeros(), 0.3 * (0.7 * t).sin());
+            state.position = Vector3::new(
+                x,
+                0.02 * t.sin(),
+                map.height(x, 0.0) + p.body_height / 2.0 + 0.02 + 0.015 * (5.0 * t).sin(),
+            );
+            state.orientation = UnitQuaternion::from_euler_angles(
+                0.06 * (1.1 * t).sin(),
+                0.08 * (0.9 * t).sin(),
+                0.3 * (0.7 * t).sin(),
+            );
+            state.velocity = Vector3::new(0.15, 0.01, 0.02 * (5.0 * t).cos());
+            state.angular_velocity = Vector3::new(0.1, -0.2, 0.05);
+            state.joint_angle = 0.1 * (1.7 * t).sin();
+            state.joint_rate = 0.17 * (1.7 * t).cos();
+            let frames = [
+                state.half(&model, Half::Rear),
+                state.half(&model, Half::Front),
+            ];
+            let mut culled = Wrenches::default();
+            let total = body_contact(
+                &model,
+                &ground,
+                &state,
+                &frames,
+                (&mut kept, &mut columns),
+                &mut culled,
+            );
+            let mut every = Wrenches::default();
+            let mut every_total = 0.0;
+            for (index, c) in model.columns.iter().enumerate() {
+                let k = c.half as usize;
+                let f = &frames[k];
+                if let Some((force, normal)) = column_force(&model, &ground, &state, f, index) {
+                    every_total += normal;
+                    every.force[k] += force;
+                    every.torque[k] += (state.position + f.rot * c.at - f.com).cross(&force);
+                }
+            }
+            assert_eq!(total.to_bits(), every_total.to_bits(), "step {k}");
+            assert_eq!(
+                (culled.force, culled.torque),
+                (every.force, every.torque),
+                "step {k}"
+            );
+            touching += usize::from(total > 0.0);
+        }
+        assert!(
+            touching > 500 && touching < 2900,
+            "{touching} of 3000 steps touching"
+        );
+    }
 }

@@ -91,6 +91,8 @@ pub struct RoverModel {
     pub(crate) columns: Vec<Column>,
     /// Per half, the box (centre, half-size; half frame) holding its columns.
     pub(crate) column_box: [(Vector3<f64>, Vector3<f64>); 2],
+    /// Per half, the largest coordinate of its columns in the half's frame, m.
+    pub(crate) column_reach: [f64; 2],
     /// Stiffness and damping per vertical / longitudinal column.
     pub(crate) column_vertical: (f64, f64),
     pub(crate) column_longitudinal: (f64, f64),
@@ -174,6 +176,10 @@ impl RoverModel {
             tyre: p.wheel.tyre(design),
             radius: design.wheel_diameter / 2.0,
             spin_inertia: p.wheel.spin_inertia(design) + p.gear_ratio.powi(2) * p.rotor_inertia,
+            column_reach: [Half::Rear, Half::Front].map(|half| {
+                (columns.iter().filter(|c| c.half == half))
+                    .fold(0.0, |m: f64, c| m.max(c.at.amax()))
+            }),
             columns,
             column_box,
             // Totals as Table 2 gives them: K_bv for the whole underside pressed flat, K_bl for
