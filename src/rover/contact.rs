@@ -423,35 +423,45 @@ fn surface_distance(
             return r;
         }
     }
-    bracketed(|r| gap(r).0, max)
+    bracketed(gap, max, g_max)
 }
 
-/// Root of `gap` on [0, max] with gap(max) < 0, by regula falsi with the Illinois
-/// modification (keeps the bracket, converges superlinearly). 0 if the origin is below ground.
-fn bracketed(gap: impl Fn(f64) -> f64, max: f64) -> f64 {
-    let (mut lo, mut hi) = (0.0, max);
-    let (mut g_lo, mut g_hi) = (gap(lo), gap(hi));
+/// Root of `gap` (value and slope) on [0, max], given g_max = gap(max) < 0: Newton steps kept
+/// inside a shrinking bracket, bisecting when a step would leave it (quadratic on a smooth
+/// stretch, and a kink at the root — a ray crossing a crease between cells — costs a few
+/// halvings at most). 0 if the origin is below ground.
+fn bracketed(gap: impl Fn(f64) -> (f64, f64), max: f64, g_max: f64) -> f64 {
+    let (g_lo, _) = gap(0.0);
     if g_lo <= 0.0 {
         return 0.0; // the axis itself is under ground: fully compressed
     }
-    for _ in 0..12 {
-        let r = (lo * g_hi - hi * g_lo) / (g_hi - g_lo);
-        let g = gap(r);
-        if g.abs() < 1e-8 {
+    let (mut lo, mut hi) = (0.0, max);
+    let mut r = max * g_lo / (g_lo - g_max); // the secant through both ends
+    for _ in 0..MAX_ROOT_STEPS {
+        let (g, slope) = gap(r);
+        if g.abs() < ROOT_TOLERANCE {
             return r;
         }
         if g > 0.0 {
             lo = r;
-            g_lo = g;
-            g_hi *= 0.5;
         } else {
             hi = r;
-            g_hi = g;
-            g_lo *= 0.5;
         }
+        let newton = r - g / slope;
+        r = if newton > lo && newton < hi {
+            newton
+        } else {
+            0.5 * (lo + hi)
+        };
     }
     0.5 * (lo + hi)
 }
+
+/// A root is taken when the gap is below this, m.
+const ROOT_TOLERANCE: f64 = 1e-8;
+/// Steps of the bracketed search before it settles for the bracket's middle (bisection alone
+/// would shrink a 45 mm bracket to 0.2 µm).
+const MAX_ROOT_STEPS: usize = 18;
 
 #[cfg(test)]
 mod tests {
@@ -623,6 +633,41 @@ mod tests {
             touching > 2000 && sections > 2 * touching,
             "{touching} {sections}"
         );
+    }
+
+    #[test]
+    fn the_bracketed_root_search_converges_in_a_few_steps_on_smooth_and_kinked_gaps() {
+        let count = std::cell::Cell::new(0);
+        let counted = |f: fn(f64) -> (f64, f64)| {
+            let c = &count;
+            move |r: f64| {
+                c.set(c.get() + 1);
+                f(r)
+            }
+        };
+        // A ray entering a crease: the gap falls steeply, then slowly past the root at 30 mm.
+        let kinked = |r: f64| {
+            if r < 0.03 {
+                (2.0 * (0.03 - r), -2.0)
+            } else {
+                (0.05 * (0.03 - r), -0.05)
+            }
+        };
+        // A curved surface: gap = (0.02 − r)(1 + 10 r), root at 20 mm.
+        let curved = |r: f64| {
+            (
+                (0.02 - r) * (1.0 + 10.0 * r),
+                -(1.0 + 10.0 * r) + 10.0 * (0.02 - r),
+            )
+        };
+        for (f, root) in [(kinked as fn(f64) -> (f64, f64), 0.03), (curved, 0.02)] {
+            count.set(0);
+            let r = bracketed(counted(f), 0.045, f(0.045).0);
+            assert!((r - root).abs() < 1e-7, "{r} vs {root}");
+            assert!(count.get() <= 8, "{} evaluations", count.get());
+        }
+        // The axis under ground.
+        assert_eq!(bracketed(|r| (-0.01 - r, -1.0), 0.045, -0.055), 0.0);
     }
 
     #[test]
