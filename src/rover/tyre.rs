@@ -82,6 +82,7 @@ impl Slip {
     /// lateral ratios in (v, |v_lat|, v_w), s/m: the linearisation the spin update and the
     /// implicit tyre dampers need. Where a ratio is clamped the derivative is zero; at a kink
     /// it is the one on the side [`Slip::new`] takes.
+    #[inline]
     pub fn with_rates(v: f64, v_lat: f64, v_w: f64) -> (Self, [Rates; 2]) {
         let slip = Self::new(v, v_lat, v_w);
         let scale = v.abs().max(v_w.abs());
@@ -145,6 +146,7 @@ impl DirectionLaw {
     }
 
     /// Force magnitude at slip `s`, ≥ 0, and its derivative in |s|.
+    #[inline]
     fn force(&self, s: f64) -> (f64, f64) {
         let s = s.abs();
         // Eqs 16–17: the part of the patch that still sticks.
@@ -193,6 +195,7 @@ impl SectionLaw {
     /// The forces at the centre's speed `v`, sideways speed `v_lat` and tread speed `v_w`
     /// (m/s), as [`SectionLaw::forces`], with their partial derivatives in (v, |v_lat|, v_w),
     /// N·s/m.
+    #[inline]
     pub fn response(&self, v: f64, v_lat: f64, v_w: f64) -> ((f64, f64), [Rates; 2]) {
         let (slip, [d_long, d_lat]) = Slip::with_rates(v, v_lat, v_w);
         let (forces, (slope_t, slope_a)) = self.forces_and_slopes(slip);
@@ -205,6 +208,7 @@ impl SectionLaw {
     }
 
     /// The forces and the magnitudes' slopes in |S_t| and S_α.
+    #[inline]
     fn forces_and_slopes(&self, slip: Slip) -> ((f64, f64), (f64, f64)) {
         let Some((long, lat)) = &self.laws else {
             return ((0.0, 0.0), (0.0, 0.0));

@@ -149,6 +149,7 @@ impl Heightmap {
     }
 
     /// Where (x, y) lies on the grid, for [`Heightmap::surface`] (clamped as [`Heightmap::height`]).
+    #[inline]
     pub fn cell_point(&self, x: f64, y: f64) -> CellPoint {
         let (i, j, tx, ty) = self.locate(x, y);
         CellPoint { i, j, tx, ty }
@@ -164,11 +165,13 @@ impl Heightmap {
     }
 
     /// Height and gradient (∂z/∂x, ∂z/∂y) of the bilinear surface at (x, y).
+    #[inline]
     pub fn height_gradient(&self, x: f64, y: f64) -> (f64, [f64; 2]) {
         self.surface(self.cell_point(x, y))
     }
 
     /// Height and gradient of the bilinear surface at a located point.
+    #[inline]
     pub fn surface(&self, at: CellPoint) -> (f64, [f64; 2]) {
         let CellPoint { i, j, tx, ty } = at;
         let [z00, z10, z01, z11] = self.corners(i, j);
@@ -182,6 +185,7 @@ impl Heightmap {
 
     /// (x, y) located in the cell of `near` if it lies in that cell and inside the grid (the
     /// same as [`Heightmap::cell_point`] would give, without the search).
+    #[inline]
     pub fn cell_point_near(&self, near: CellPoint, x: f64, y: f64) -> Option<CellPoint> {
         let tx = (x - self.x0) * self.inv.0 - near.i as f64;
         let ty = (y - self.y0) * self.inv.1 - near.j as f64;
