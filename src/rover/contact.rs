@@ -303,8 +303,8 @@ impl WheelContactModel {
             return None;
         }
         // A rim point above a bound of the ground around it (`top`: the lower of the disk's
-        // and the cached one of this sector), or above the highest corner of the cell under
-        // it, cannot touch (penetration is judged at the rim point).
+        // and the cached one of this sector) cannot touch (penetration is judged at the rim
+        // point). (A further test against the cell's highest corner saved nothing measurable.)
         let rim_z = centre.z + e_r.z;
         if rim_z >= top {
             return None;
@@ -312,9 +312,7 @@ impl WheelContactModel {
         let rim = centre + e_r;
         let terrain = ground.map();
         let at = terrain.cell_point(rim.x, rim.y);
-        if rim_z >= ground.cell_max(at) {
-            return None;
-        }
+
         // The axis-to-surface distance R_m along the ray, and the deformation from it.
         let r_m = surface_distance(terrain, at, centre, e, self.radius);
         let h = self.deformation(r_m);

@@ -9,7 +9,6 @@
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use super::Heightmap;
-use super::heightmap::CellPoint;
 
 /// A height map with the maximum of each cell.
 #[derive(Debug, Clone)]
@@ -85,13 +84,6 @@ impl<'a> Ground<'a> {
             top = row[i0..=i1].iter().fold(top, |a, &z| a.max(z));
         }
         top
-    }
-
-    /// The highest corner of the cell holding a located point: [`Ground::max_at`] for a point
-    /// already located on the map.
-    pub fn cell_max(&self, at: CellPoint) -> f64 {
-        let (i, j) = at.cell();
-        self.cells[j * (self.last_cell.0 + 1) + i]
     }
 
     /// An upper bound of the surface height at (x, y): the highest corner of the cell holding
