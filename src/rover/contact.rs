@@ -74,16 +74,39 @@ struct DiskCache {
     /// Where the disk was (centre, forward, up) when `candidates` were taken.
     anchor: Option<[Vector3<f64>; 3]>,
     /// The sectors that may touch while the disk stays within `RIM_SLACK` of the anchor, in
-    /// ascending order, each with the highest ground within `RIM_SLACK` (in x and y) of where
-    /// its rim point was. The others cannot: their rim points were too high above that ground
-    /// to reach it, or their rays point too far up.
-    candidates: Vec<(usize, f64)>,
+    /// ascending order. The others cannot: their rim points were too high above the ground to
+    /// reach it, or their rays point too far up.
+    candidates: Vec<Candidate>,
+}
+
+/// A sector that may touch, and what bounds its gap to the ground while the disk stays near
+/// the anchor: a rim point moved by d from `rim` is at least
+/// `gap − |d_z| − slopes_x |d_x| − slopes_y |d_y|` above the surface.
+#[derive(Debug, Clone, Copy)]
+struct Candidate {
+    sector: usize,
+    /// The rim point at the anchor, m.
+    rim: Vector3<f64>,
+    /// Its height above the surface there, m.
+    gap: f64,
+    /// The largest |∂z/∂x| and |∂z/∂y| of the ground within `RIM_SLACK` of it.
+    slopes: [f64; 2],
+}
+
+impl Candidate {
+    /// Whether the rim point, now at `rim`, is certainly above the ground.
+    #[inline]
+    fn clear(&self, rim: Vector3<f64>) -> bool {
+        let d = rim - self.rim;
+        let [sx, sy] = self.slopes;
+        self.gap - d.z.abs() - sx * d.x.abs() - sy * d.y.abs() > ROUNDING_MARGIN
+    }
 }
 
 /// How far (m) a disk footprint may move beyond the one its bound was taken over.
 const BOUND_SLACK: f64 = 0.004;
 /// How far (m, in x, y and z) a rim point may move from where its bound was taken.
-const RIM_SLACK: f64 = 0.0015;
+const RIM_SLACK: f64 = 0.0007;
 
 impl ContactCache {
     /// Forgets every bound if they were taken on another ground, and makes room for `disks`.
@@ -102,15 +125,15 @@ impl ContactCache {
         self.disks[disk].top.get(ground, x, y, BOUND_SLACK)
     }
 
-    /// The sectors of disk `disk` that may touch, with upper bounds of the ground under their
-    /// rim points: the disk's centre is `frame[0]`, its plane (forward, up) = `frame[1..]`.
+    /// The sectors of disk `disk` that may touch: the disk's centre is `frame[0]`, its plane
+    /// (forward, up) = `frame[1..]`.
     fn candidates(
         &mut self,
         ground: &Ground,
         disk: usize,
         frame: [Vector3<f64>; 3],
         model: &WheelContactModel,
-    ) -> &[(usize, f64)] {
+    ) -> &[Candidate] {
         let b = &mut self.disks[disk];
         let radius = model.radius;
         // A rim point c + R(−up cos θ + forward sin θ) has moved, in x, y and z, by at most
@@ -122,17 +145,26 @@ impl ContactCache {
         });
         if !moved.is_some_and(|d| d <= RIM_SLACK) {
             let [c, forward, up] = frame;
-            let (w, reach) = (RIM_SLACK + ROUNDING_MARGIN, RIM_SLACK + ROUNDING_MARGIN);
+            let terrain = ground.map();
+            let w = RIM_SLACK + ROUNDING_MARGIN;
             b.candidates.clear();
             for (j, &(cos, sin)) in model.rays.iter().enumerate() {
                 let e = -up * cos + forward * sin;
-                if e.z - reach / radius > MAX_RAY_RISE {
+                if e.z - w / radius > MAX_RAY_RISE {
                     continue; // `element` rejects it wherever the disk goes meanwhile
                 }
-                let p = c + e * radius;
-                let top = ground.max_in(p.x - w, p.x + w, p.y - w, p.y + w);
-                if p.z - reach < top {
-                    b.candidates.push((j, top));
+                let rim = c + e * radius;
+                let gap = rim.z - terrain.height(rim.x, rim.y);
+                let slopes = ground.slopes_in(rim.x - w, rim.x + w, rim.y - w, rim.y + w);
+                let candidate = Candidate {
+                    sector: j,
+                    rim,
+                    gap,
+                    slopes,
+                };
+                // Clear however it moves within the slack: not a candidate.
+                if !candidate.clear(rim + Vector3::repeat(RIM_SLACK)) {
+                    b.candidates.push(candidate);
                 }
             }
             b.anchor = Some(frame);
@@ -245,11 +277,15 @@ impl WheelContactModel {
                 continue;
             }
             elements.clear();
-            for &(j, bound) in cache.candidates(ground, disk, [centre, forward, up], self) {
-                let (cos, sin) = self.rays[j];
+            for c in cache.candidates(ground, disk, [centre, forward, up], self) {
+                let (cos, sin) = self.rays[c.sector];
                 let e = -up * cos + forward * sin;
-                if let Some(el) = self.element(ground, top.min(bound), pose, centre, (e, e * r)) {
-                    elements.push((j, el));
+                let e_r = e * r;
+                if c.clear(centre + e_r) {
+                    continue;
+                }
+                if let Some(el) = self.element(ground, pose, centre, (e, e_r)) {
+                    elements.push((c.sector, el));
                 }
             }
             Self::gather(&elements, m, disk, out);
@@ -293,20 +329,12 @@ impl WheelContactModel {
     fn element(
         &self,
         ground: &Ground,
-        top: f64,
         pose: &WheelPose,
         centre: Vector3<f64>,
         (e, e_r): (Vector3<f64>, Vector3<f64>),
     ) -> Option<Element> {
         if e.z > MAX_RAY_RISE {
             // Pointing well above horizontal: ground there would have buried the axle.
-            return None;
-        }
-        // A rim point above a bound of the ground around it (`top`: the lower of the disk's
-        // and the cached one of this sector) cannot touch (penetration is judged at the rim
-        // point). (A further test against the cell's highest corner saved nothing measurable.)
-        let rim_z = centre.z + e_r.z;
-        if rim_z >= top {
             return None;
         }
         let rim = centre + e_r;
@@ -588,7 +616,7 @@ mod tests {
             let elements: Vec<_> = (model.rays.iter())
                 .map(|&(cos, sin)| {
                     let e = -up * cos + forward * sin;
-                    model.element(ground, f64::INFINITY, pose, centre, (e, e * model.radius))
+                    model.element(ground, pose, centre, (e, e * model.radius))
                 })
                 .collect();
             rim_walk(&elements, disk, &mut out);

@@ -4,7 +4,10 @@
 //! the highest corner of the cell under it (one lookup, where the height itself needs four);
 //! a rectangle's bound is the highest sample of the cells meeting it ([`Ground::max_in`]),
 //! which contact code keeps between steps with [`KeptMax`] while
-//! the rectangles it asks about stay inside the one the bound was taken over.
+//! the rectangles it asks about stay inside the one the bound was taken over. The steepest
+//! slopes over a rectangle ([`Ground::slopes_in`]) bound how much the height can change
+//! between two of its points, so a contact point known to be some height above the surface
+//! stays above it until it has moved that far.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -19,6 +22,8 @@ pub struct Ground<'a> {
     id: u64,
     /// Maxima of each cell's four corners, row-major.
     cells: Vec<f64>,
+    /// The largest |∂z/∂x| and |∂z/∂y| of the bilinear surface in each cell, row-major.
+    slopes: Vec<[f64; 2]>,
     /// 1/dx and 1/dy.
     inv: (f64, f64),
     /// The map's origin and its last cell indices along x and y (kept here: point queries are
@@ -33,6 +38,8 @@ impl<'a> Ground<'a> {
         static NEXT_ID: AtomicU64 = AtomicU64::new(1);
         let (cx, cy) = (map.nx() - 1, map.ny() - 1);
         let mut cells = Vec::with_capacity(cx * cy);
+        let mut slopes = Vec::with_capacity(cx * cy);
+        let inv = (1.0 / map.dx(), 1.0 / map.dy());
         for j in 0..cy {
             for i in 0..cx {
                 let z = [
@@ -42,13 +49,20 @@ impl<'a> Ground<'a> {
                     map.at(i + 1, j + 1),
                 ];
                 cells.push(z.into_iter().fold(f64::NEG_INFINITY, f64::max));
+                // The bilinear ∂z/∂x in a cell blends its two x-edges' differences, ∂z/∂y its
+                // two y-edges'.
+                slopes.push([
+                    (z[1] - z[0]).abs().max((z[3] - z[2]).abs()) * inv.0,
+                    (z[2] - z[0]).abs().max((z[3] - z[1]).abs()) * inv.1,
+                ]);
             }
         }
         Self {
             map,
             id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
             cells,
-            inv: (1.0 / map.dx(), 1.0 / map.dy()),
+            slopes,
+            inv,
             origin: map.origin(),
             last_cell: (cx - 1, cy - 1),
         }
@@ -82,6 +96,22 @@ impl<'a> Ground<'a> {
         let mut top = f64::NEG_INFINITY;
         for row in self.cells[j0 * nx..].chunks(nx).take(j1 + 1 - j0) {
             top = row[i0..=i1].iter().fold(top, |a, &z| a.max(z));
+        }
+        top
+    }
+
+    /// The largest |∂z/∂x| and |∂z/∂y| of the surface over the cells meeting
+    /// [x0, x1] × [y0, y1]: between two points of that rectangle the height differs by at
+    /// most these times |Δx| and |Δy|.
+    pub fn slopes_in(&self, x0: f64, x1: f64, y0: f64, y1: f64) -> [f64; 2] {
+        let (i0, j0) = self.cell(x0, y0);
+        let (i1, j1) = self.cell(x1, y1);
+        let nx = self.last_cell.0 + 1;
+        let mut top = [0.0f64; 2];
+        for row in self.slopes[j0 * nx..].chunks(nx).take(j1 + 1 - j0) {
+            for s in &row[i0..=i1] {
+                top = [top[0].max(s[0]), top[1].max(s[1])];
+            }
         }
         top
     }
@@ -170,6 +200,32 @@ mod tests {
                 assert!(h <= g.max_at(px, py) + 1e-15, "above its cell's bound");
             }
         }
+        // Heights within a rectangle differ by at most its slopes times the offsets (pairs
+        // along x, along y and oblique), and the bound is attained on a cell's steepest edge.
+        let mut seed = 12345u64;
+        let mut unit = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut tightest = f64::INFINITY;
+        for k in 0..6000 {
+            let (x, y) = (0.38 * unit(), 0.38 * unit());
+            let (w, h) = (0.001 + 0.006 * unit(), 0.001 + 0.006 * unit());
+            let [sx, sy] = g.slopes_in(x, x + w, y, y + h);
+            let a = (x + w * unit(), y + h * unit());
+            let b = match k % 3 {
+                0 => (x + w * unit(), a.1),
+                1 => (a.0, y + h * unit()),
+                _ => (x + w * unit(), y + h * unit()),
+            };
+            let change = (m.height(a.0, a.1) - m.height(b.0, b.1)).abs();
+            let limit = sx * (a.0 - b.0).abs() + sy * (a.1 - b.1).abs();
+            assert!(change <= limit + 1e-12, "{change} > {limit} at {k}");
+            tightest = tightest.min((limit - change) / limit.max(1e-300));
+        }
+        assert!(tightest < 1e-9, "never near the bound: {tightest}");
         // Small moves reuse the kept bound; a move out of its rectangle renews it.
         let mut kept = KeptMax::default();
         assert!(kept.get(&g, (0.1, 0.2), (0.1, 0.2), 0.01).is_finite());
