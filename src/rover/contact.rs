@@ -693,7 +693,7 @@ mod tests {
             assert!(count.get() <= 8, "{} evaluations", count.get());
         }
         // The axis under ground.
-        assert_eq!(bracketed(|r| (-0.01 - r, -1.0), 0.045, -0.055), 0.0);
+        assert_eq!(bracketed(|r| (-0.01 - r, -1.0), 0.045, -0.055).to_bits(), 0);
     }
 
     #[test]
