@@ -136,14 +136,18 @@ impl ContactCache {
     ) -> &[Candidate] {
         let b = &mut self.disks[disk];
         let radius = model.radius;
-        // A rim point c + R(−up cos θ + forward sin θ) has moved, in x, y and z, by at most
-        // |Δc| + R(|Δup| + |Δforward|) (largest components) since the anchor, and its ray's
-        // elevation by at most (|Δup| + |Δforward|).
-        let moved = b.anchor.map(|[c0, f0, u0]| {
+        // A rim point c + R(−up cos θ + forward sin θ) has moved along axis i by at most
+        // |Δc_i| + R √(Δup_i² + Δforward_i²) since the anchor, and its ray's elevation by at
+        // most √(Δup_z² + Δforward_z²): all within the slack, or the candidates are retaken.
+        let within = b.anchor.is_some_and(|[c0, f0, u0]| {
             let [c, f, u] = frame;
-            (c - c0).amax() + radius * ((u - u0).amax() + (f - f0).amax())
+            let (dc, df, du) = (c - c0, f - f0, u - u0);
+            (0..3).all(|i| {
+                let room = RIM_SLACK - dc[i].abs();
+                room >= 0.0 && radius * radius * (du[i] * du[i] + df[i] * df[i]) <= room * room
+            })
         });
-        if !moved.is_some_and(|d| d <= RIM_SLACK) {
+        if !within {
             let [c, forward, up] = frame;
             let terrain = ground.map();
             let w = RIM_SLACK + ROUNDING_MARGIN;
