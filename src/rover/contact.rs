@@ -368,7 +368,7 @@ impl WheelContactModel {
         let along = if along <= 0.0 && along * along >= GRAZING * GRAZING * length2 {
             along
         } else {
-            -GRAZING * length2.sqrt()
+            grazing(length2)
         };
         let h_dot = r_m * self.inv_radius * n.dot(&v) / along;
         let elastic = self.stiffness * h;
@@ -384,6 +384,14 @@ impl WheelContactModel {
 /// The least |n·e| a ray's rate of deformation is formed with (a grazing ray would make it
 /// unbounded).
 const GRAZING: f64 = 0.05;
+
+/// ñ·e for a grazing ray, −`GRAZING`·|ñ| given |ñ|²: rare, and kept out of line so that the
+/// common case does not wait for the square root.
+#[cold]
+#[inline(never)]
+fn grazing(length2: f64) -> f64 {
+    -GRAZING * length2.sqrt()
+}
 
 /// One penetrating element: it pushes along −`ray` with `magnitude` N, of which `elastic` N
 /// is the spring's, at `point` on the surface.
