@@ -44,32 +44,7 @@ impl Slip {
     /// Slip from the centre's ground speed along the contact tangent `v` (m/s, forward
     /// positive), across it `v_lat` (m/s) and the tread speed `v_w = Rω` (m/s).
     pub fn new(v: f64, v_lat: f64, v_w: f64) -> Self {
-        let scale = v.abs().max(v_w.abs());
-        if scale < SPEED_EPS {
-            return Self {
-                longitudinal: 0.0,
-                lateral: 0.0,
-            };
-        }
-        // Eq 12: normalised by the larger of the two speeds, so |S| ≤ 1 in both regimes.
-        let longitudinal = ((v - v_w) / scale.max(SPEED_FLOOR)).clamp(-1.0, 1.0);
-        // Eq 13: tan α = v_lat / v; when driving the sliding part shrinks it by (1 − |S|).
-        let tan_alpha = if v.abs() >= SPEED_EPS {
-            (v_lat / v.abs().max(SPEED_FLOOR)).abs()
-        } else if v_lat.abs() >= SPEED_EPS {
-            SIDEWAYS // pure sideways sliding: the lateral force saturates whatever the value
-        } else {
-            0.0
-        };
-        let lateral = if v >= v_w {
-            tan_alpha
-        } else {
-            (1.0 - longitudinal.abs()) * tan_alpha
-        };
-        Self {
-            longitudinal,
-            lateral,
-        }
+        Self::with_rates(v, v_lat, v_w).0
     }
 }
 
@@ -84,42 +59,62 @@ impl Slip {
     /// it is the one on the side [`Slip::new`] takes.
     #[inline]
     pub fn with_rates(v: f64, v_lat: f64, v_w: f64) -> (Self, [Rates; 2]) {
-        let slip = Self::new(v, v_lat, v_w);
         let scale = v.abs().max(v_w.abs());
         if scale < SPEED_EPS {
-            return (slip, [[0.0; 3]; 2]);
+            let none = Self {
+                longitudinal: 0.0,
+                lateral: 0.0,
+            };
+            return (none, [[0.0; 3]; 2]);
         }
-        // Eq 12, S = (v − v_w)/max(|v|, |v_w|, floor).
-        let d_long = if ((v - v_w) / scale.max(SPEED_FLOOR)).abs() > 1.0 {
+        // Eq 12: normalised by the larger of the two speeds, so |S| ≤ 1 in both regimes.
+        let inv_scale = 1.0 / scale.max(SPEED_FLOOR);
+        let raw = (v - v_w) * inv_scale;
+        let longitudinal = raw.clamp(-1.0, 1.0);
+        let d_long = if raw.abs() > 1.0 {
             [0.0; 3]
         } else if scale <= SPEED_FLOOR {
-            [1.0 / SPEED_FLOOR, 0.0, -1.0 / SPEED_FLOOR]
+            [inv_scale, 0.0, -inv_scale]
         } else if v.abs() >= v_w.abs() {
-            [v_w * v.signum() / (v * v), 0.0, -1.0 / v.abs()]
+            // S = (v − v_w)/|v|.
+            [v_w * v.signum() * inv_scale * inv_scale, 0.0, -inv_scale]
         } else {
-            [1.0 / v_w.abs(), 0.0, -v * v_w.signum() / (v_w * v_w)]
+            // S = (v − v_w)/|v_w|.
+            [inv_scale, 0.0, -v * v_w.signum() * inv_scale * inv_scale]
         };
-        // Eq 13, tan α = |v_lat| / max(|v|, floor).
+        // Eq 13: tan α = v_lat / v; when driving the sliding part shrinks it by (1 − |S|).
         let (tan_alpha, d_tan) = if v.abs() >= SPEED_EPS {
-            let speed = v.abs().max(SPEED_FLOOR);
-            let tan_alpha = (v_lat / speed).abs();
+            let inv_speed = if v.abs() >= v_w.abs() {
+                inv_scale // the same 1/max(|v|, floor)
+            } else {
+                1.0 / v.abs().max(SPEED_FLOOR)
+            };
+            let tan_alpha = v_lat.abs() * inv_speed;
             let d_v = if v.abs() > SPEED_FLOOR {
-                -tan_alpha * v.signum() / v.abs()
+                -tan_alpha * v.signum() * inv_speed
             } else {
                 0.0
             };
-            (tan_alpha, [d_v, 1.0 / speed, 0.0])
+            (tan_alpha, [d_v, inv_speed, 0.0])
         } else if v_lat.abs() >= SPEED_EPS {
+            // Pure sideways sliding: the lateral force saturates whatever the value.
             (SIDEWAYS, [0.0; 3])
         } else {
             (0.0, [0.0; 3])
         };
-        let d_lat = if v >= v_w {
-            d_tan
+        let (lateral, d_lat) = if v >= v_w {
+            (tan_alpha, d_tan)
         } else {
             // (1 − |S|) tan α with S ≤ 0: (1 + S) tan α.
-            let keep = 1.0 - slip.longitudinal.abs();
-            [0, 1, 2].map(|k| d_long[k] * tan_alpha + keep * d_tan[k])
+            let keep = 1.0 - longitudinal.abs();
+            (
+                keep * tan_alpha,
+                [0, 1, 2].map(|k| d_long[k] * tan_alpha + keep * d_tan[k]),
+            )
+        };
+        let slip = Self {
+            longitudinal,
+            lateral,
         };
         (slip, [d_long, d_lat])
     }
