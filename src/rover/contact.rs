@@ -106,7 +106,7 @@ impl Candidate {
 /// How far (m) a disk footprint may move beyond the one its bound was taken over.
 const BOUND_SLACK: f64 = 0.004;
 /// How far (m, in x, y and z) a rim point may move from where its bound was taken.
-const RIM_SLACK: f64 = 0.0007;
+const RIM_SLACK: f64 = 0.0015;
 
 impl ContactCache {
     /// Forgets every bound if they were taken on another ground, and makes room for `disks`.
