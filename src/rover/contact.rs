@@ -159,7 +159,7 @@ impl ContactCache {
                 }
                 let rim = c + e * radius;
                 let gap = rim.z - terrain.height(rim.x, rim.y);
-                let slopes = ground.slopes_in(rim.x - w, rim.x + w, rim.y - w, rim.y + w);
+                let slopes = ground.slopes_near(rim.x, rim.y, w);
                 let candidate = Candidate {
                     sector: j,
                     rim,

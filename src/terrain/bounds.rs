@@ -24,6 +24,8 @@ pub struct Ground<'a> {
     cells: Vec<f64>,
     /// The largest |∂z/∂x| and |∂z/∂y| of the bilinear surface in each cell, row-major.
     slopes: Vec<[f64; 2]>,
+    /// The same over each cell and its eight neighbours.
+    around: Vec<[f64; 2]>,
     /// 1/dx and 1/dy.
     inv: (f64, f64),
     /// The map's origin and its last cell indices along x and y (kept here: point queries are
@@ -57,9 +59,23 @@ impl<'a> Ground<'a> {
                 ]);
             }
         }
+        // Each cell's neighbourhood (itself and the eight around it, clamped at the edges).
+        let mut around = vec![[0.0f64; 2]; cx * cy];
+        for j in 0..cy {
+            for i in 0..cx {
+                let mut top = [0.0f64; 2];
+                for jj in j.saturating_sub(1)..(j + 2).min(cy) {
+                    for s in &slopes[jj * cx + i.saturating_sub(1)..jj * cx + (i + 2).min(cx)] {
+                        top = [top[0].max(s[0]), top[1].max(s[1])];
+                    }
+                }
+                around[j * cx + i] = top;
+            }
+        }
         Self {
             map,
             id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
+            around,
             cells,
             slopes,
             inv,
@@ -114,6 +130,18 @@ impl<'a> Ground<'a> {
             }
         }
         top
+    }
+
+    /// Bounds of |∂z/∂x| and |∂z/∂y| over [x − w, x + w] × [y − w, y + w]: as
+    /// [`Ground::slopes_in`], in one lookup (over the neighbourhood of the cell holding
+    /// (x, y)) when w is below a cell's size.
+    pub fn slopes_near(&self, x: f64, y: f64, w: f64) -> [f64; 2] {
+        if w * self.inv.0 < 1.0 && w * self.inv.1 < 1.0 {
+            let (i, j) = self.cell(x, y);
+            self.around[j * (self.last_cell.0 + 1) + i]
+        } else {
+            self.slopes_in(x - w, x + w, y - w, y + w)
+        }
     }
 
     /// An upper bound of the surface height at (x, y): the highest corner of the cell holding
@@ -214,6 +242,13 @@ mod tests {
             let (x, y) = (0.38 * unit(), 0.38 * unit());
             let (w, h) = (0.001 + 0.006 * unit(), 0.001 + 0.006 * unit());
             let [sx, sy] = g.slopes_in(x, x + w, y, y + h);
+            // The one-lookup form bounds the rectangle's (here of half-width w/2 < a cell).
+            let near = g.slopes_near(x + w / 2.0, y + w / 2.0, w / 2.0);
+            let inner = g.slopes_in(x, x + w, y, y + w);
+            assert!(
+                near[0] >= inner[0] && near[1] >= inner[1],
+                "{near:?} < {inner:?}"
+            );
             let a = (x + w * unit(), y + h * unit());
             let b = match k % 3 {
                 0 => (x + w * unit(), a.1),
