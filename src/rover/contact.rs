@@ -126,12 +126,14 @@ impl ContactCache {
     }
 
     /// The sectors of disk `disk` that may touch: the disk's centre is `frame[0]`, its plane
-    /// (forward, up) = `frame[1..]`.
+    /// (forward, up) = `frame[1..]`, and `top` bounds the ground within `RIM_SLACK` of its
+    /// rim's footprint.
     fn candidates(
         &mut self,
         ground: &Ground,
         disk: usize,
         frame: [Vector3<f64>; 3],
+        top: f64,
         model: &WheelContactModel,
     ) -> &[Candidate] {
         let b = &mut self.disks[disk];
@@ -158,6 +160,9 @@ impl ContactCache {
                     continue; // `element` rejects it wherever the disk goes meanwhile
                 }
                 let rim = c + e * radius;
+                if rim.z - w >= top {
+                    continue; // stays above all the ground it can reach meanwhile
+                }
                 let gap = rim.z - terrain.height(rim.x, rim.y);
                 let slopes = ground.slopes_near(rim.x, rim.y, w);
                 let candidate = Candidate {
@@ -261,16 +266,17 @@ impl WheelContactModel {
         let r = self.radius;
         let m = self.rays.len();
         // The rim's horizontal footprint: centre + R (−up cos θ + forward sin θ), within these
-        // half-widths of the centre.
-        let reach_x = r * (forward.x.abs() + up.x.abs());
-        let reach_y = r * (forward.y.abs() + up.y.abs());
+        // half-widths of the centre, widened by the slack a rim point may move while the
+        // candidates taken against the footprint's bound stand.
+        let reach_x = r * (forward.x.abs() + up.x.abs()) + RIM_SLACK;
+        let reach_y = r * (forward.y.abs() + up.y.abs()) + RIM_SLACK;
         let mut elements = std::mem::take(&mut cache.elements);
         cache.bind(ground, self.disks);
         for disk in 0..self.disks {
             let offset = (disk as f64 + 0.5) * slice - self.width / 2.0;
             let centre = pose.centre + a * offset;
             // Cheap cull: no rim point of a disk lies below the highest ground under the rim
-            // (each element then checks the tighter bound at its own rim point).
+            // (each candidate sector then has a tighter bound of its own).
             let top = cache.top(
                 ground,
                 disk,
@@ -281,7 +287,7 @@ impl WheelContactModel {
                 continue;
             }
             elements.clear();
-            for c in cache.candidates(ground, disk, [centre, forward, up], self) {
+            for c in cache.candidates(ground, disk, [centre, forward, up], top, self) {
                 let (cos, sin) = self.rays[c.sector];
                 let e = -up * cos + forward * sin;
                 let e_r = e * r;
