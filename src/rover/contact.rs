@@ -7,6 +7,13 @@
 //! contiguous penetrating sectors of one disk form a *contact section*, to which the tyre model
 //! of STEP 1–3 applies.
 //!
+//! **Culling.** Most elements are far from the ground, and an element is only computed when it
+//! may touch: a disk is skipped while its lowest point clears a kept bound of the ground under
+//! its rim, and each disk keeps *candidate* sectors — those that can reach the ground while it
+//! stays within `RIM_SLACK` of where they were taken — each skipped while its height above the
+//! surface there exceeds how far it has moved times the local slopes. The culls are exact:
+//! they never drop an element that touches.
+//!
 //! **Normalisation.** Read literally, eq 11 gives every element the whole wheel's K_v, so the
 //! wheel's stiffness would grow with N·M. The element stiffness `k` is instead set so that the
 //! wheel, pressed onto flat ground by its nominal load W/4, deflects by exactly (W/4)/K_v — the
@@ -54,10 +61,10 @@ pub struct Section {
     pub point: Vector3<f64>,
 }
 
-/// What one wheel's contact keeps between calls: ground bounds under each disk and under each
-/// of its rim points. A disk moves a fraction of a millimetre per step, so a bound taken over a
-/// footprint widened by a little stays a bound for many steps; bounds are only culls, so
-/// reusing them changes no force.
+/// What one wheel's contact keeps between calls: a ground bound under each disk's rim, and
+/// each disk's candidate sectors with what bounds their gaps to the ground. A disk moves a
+/// fraction of a millimetre per step, so bounds taken with a little slack stand for many
+/// steps; they are only culls, so reusing them changes no force.
 #[derive(Debug, Clone, Default)]
 pub struct ContactCache {
     ground: u64,
