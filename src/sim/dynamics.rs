@@ -416,26 +416,25 @@ fn body_contact(
         // Then each column that may touch checks the highest corner of the cell under it.
         cache.refresh(model, ground, state, f, k, rot);
         for &index in &cache.candidates {
-            if let Some((force, normal)) = column_force(model, ground, state, f, index) {
+            if let Some((x, force, normal)) = column_force(model, ground, state, f, index) {
                 total += normal;
                 wrench.force[k] += force;
-                wrench.torque[k] +=
-                    (state.position + f.rot * model.columns[index].at - f.com).cross(&force);
+                wrench.torque[k] += (x - f.com).cross(&force);
             }
         }
     }
     total
 }
 
-/// The force (N) on column `index` of half frame `f`, and its normal part's magnitude (N), if
-/// it is in contact.
+/// Where column `index` of half frame `f` is (m), the force on it (N) and its normal part's
+/// magnitude (N), if it is in contact.
 fn column_force(
     model: &RoverModel,
     ground: &Ground,
     state: &State,
     f: &HalfFrame,
     index: usize,
-) -> Option<(Vector3<f64>, f64)> {
+) -> Option<(Vector3<f64>, Vector3<f64>, f64)> {
     let c = &model.columns[index];
     let x = state.position + f.rot * c.at;
     if x.z >= ground.max_at(x.x, x.y) {
@@ -446,7 +445,7 @@ fn column_force(
         return None;
     }
     let v = state.point_velocity(&f.omega, &x);
-    Some(match c.face {
+    let (force, normal) = match c.face {
         None => {
             let (kc, dc) = model.column_vertical;
             let normal = (kc * depth - dc * v.z).max(0.0);
@@ -470,7 +469,8 @@ fn column_force(
             let normal = (kc * pen + dc * v.dot(&horizontal)).max(0.0);
             (-horizontal * normal, normal)
         }
-    })
+    };
+    Some((x, force, normal))
 }
 
 /// Solves the equations of motion and advances the base and joint (semi-implicit Euler).
@@ -610,10 +610,10 @@ mod tests {
             for (index, c) in model.columns.iter().enumerate() {
                 let k = c.half as usize;
                 let f = &frames[k];
-                if let Some((force, normal)) = column_force(&model, &ground, &state, f, index) {
+                if let Some((x, force, normal)) = column_force(&model, &ground, &state, f, index) {
                     every_total += normal;
                     every.force[k] += force;
-                    every.torque[k] += (state.position + f.rot * c.at - f.com).cross(&force);
+                    every.torque[k] += (x - f.com).cross(&force);
                 }
             }
             assert_eq!(total.to_bits(), every_total.to_bits(), "step {k}");
