@@ -104,9 +104,15 @@ impl Candidate {
     /// Whether the rim point, now at `rim`, is certainly above the ground.
     #[inline]
     fn clear(&self, rim: Vector3<f64>) -> bool {
-        let d = rim - self.rim;
+        self.clear_after((rim - self.rim).abs())
+    }
+
+    /// Whether the rim point is certainly above the ground after moving by at most `moved`
+    /// along each axis.
+    #[inline]
+    fn clear_after(&self, moved: Vector3<f64>) -> bool {
         let [sx, sy] = self.slopes;
-        self.gap - d.z.abs() - sx * d.x.abs() - sy * d.y.abs() > ROUNDING_MARGIN
+        self.gap - moved.z - sx * moved.x - sy * moved.y > ROUNDING_MARGIN
     }
 }
 
@@ -142,20 +148,18 @@ impl ContactCache {
         frame: [Vector3<f64>; 3],
         top: f64,
         model: &WheelContactModel,
-    ) -> &[Candidate] {
+    ) -> (&[Candidate], Vector3<f64>) {
         let b = &mut self.disks[disk];
         let radius = model.radius;
         // A rim point c + R(−up cos θ + forward sin θ) has moved along axis i by at most
         // |Δc_i| + R √(Δup_i² + Δforward_i²) since the anchor, and its ray's elevation by at
         // most √(Δup_z² + Δforward_z²): all within the slack, or the candidates are retaken.
-        let within = b.anchor.is_some_and(|[c0, f0, u0]| {
+        let moved = b.anchor.map(|[c0, f0, u0]| {
             let [c, f, u] = frame;
             let (dc, df, du) = (c - c0, f - f0, u - u0);
-            (0..3).all(|i| {
-                let room = RIM_SLACK - dc[i].abs();
-                room >= 0.0 && radius * radius * (du[i] * du[i] + df[i] * df[i]) <= room * room
-            })
+            Vector3::from_fn(|i, _| dc[i].abs() + radius * (du[i] * du[i] + df[i] * df[i]).sqrt())
         });
+        let within = moved.is_some_and(|d| d.max() <= RIM_SLACK);
         if !within {
             let [c, forward, up] = frame;
             let terrain = ground.map();
@@ -185,7 +189,12 @@ impl ContactCache {
             }
             b.anchor = Some(frame);
         }
-        &b.candidates
+        let moved = if within {
+            moved.unwrap_or_default()
+        } else {
+            Vector3::zeros()
+        };
+        (&b.candidates, moved)
     }
 }
 
@@ -294,7 +303,12 @@ impl WheelContactModel {
                 continue;
             }
             elements.clear();
-            for c in cache.candidates(ground, disk, [centre, forward, up], top, self) {
+            let (candidates, moved) =
+                cache.candidates(ground, disk, [centre, forward, up], top, self);
+            for c in candidates {
+                if c.clear_after(moved) {
+                    continue; // however its rim point moved
+                }
                 let (cos, sin) = self.rays[c.sector];
                 let e = -up * cos + forward * sin;
                 let e_r = e * r;
