@@ -236,13 +236,6 @@ pub struct CellPoint {
     ty: f64,
 }
 
-impl CellPoint {
-    /// The cell's indices (i along x, j along y).
-    pub fn cell(&self) -> (usize, usize) {
-        (self.i, self.j)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
