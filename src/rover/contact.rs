@@ -371,7 +371,6 @@ impl WheelContactModel {
         let rim = centre + e_r;
         let terrain = ground.map();
         let at = terrain.cell_point(rim.x, rim.y);
-
         // The axis-to-surface distance R_m along the ray, and the deformation from it.
         let r_m = surface_distance(terrain, at, centre, e, self.radius);
         let h = self.deformation(r_m);
