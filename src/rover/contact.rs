@@ -459,8 +459,8 @@ impl Run {
 }
 
 /// Distance from `origin` along unit `dir` to the terrain surface, capped at `max`, with
-/// `rim` = origin + max·dir located: a Newton step from the rim, falling back to bracketed
-/// regula falsi if it strays.
+/// `rim` = origin + max·dir located: a Newton step from the rim, falling back to a bracketed
+/// search ([`bracketed`]) if it strays.
 fn surface_distance(
     terrain: &Heightmap,
     rim: CellPoint,

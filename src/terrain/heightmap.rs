@@ -148,7 +148,8 @@ impl Heightmap {
         (i, j, fx - i as f64, fy - j as f64)
     }
 
-    /// Where (x, y) lies on the grid, for [`Heightmap::surface`] (clamped as [`Heightmap::height`]).
+    /// Where (x, y) lies on the grid, for [`Heightmap::surface`] (clamped as
+    /// [`Heightmap::height`] clamps).
     #[inline]
     pub fn cell_point(&self, x: f64, y: f64) -> CellPoint {
         let (i, j, tx, ty) = self.locate(x, y);
