@@ -6,7 +6,7 @@ use rover_opt::estimate::{
     mcnemar_exact, paired, sigma_margin, sweep,
 };
 use rover_opt::rover::{self, Joint, Preset};
-use rover_opt::sim::{Outcome, Protocol, RoverModel, TrialOutcome};
+use rover_opt::sim::{Cause, Outcome, Protocol, RoverModel, TrialOutcome, Window};
 use rover_opt::terrain::{Band, FbmParams, GridSpec};
 
 fn bank(hurst: f64, sigma: f64, seed: u64) -> TerrainBank {
@@ -29,6 +29,13 @@ fn model(preset: Preset, joint: Joint, set: &[(&str, f64)]) -> RoverModel {
 fn outcome(o: Outcome, distance: f64, energy: f64) -> TrialOutcome {
     TrialOutcome {
         outcome: o,
+        // Stops name a cause; a stuck trial here was high-centred, a timed-out one blocked.
+        cause: match o {
+            Outcome::Stuck => Some(Cause::HighCentred),
+            Outcome::Timeout => Some(Cause::Blocked),
+            _ => None,
+        },
+        last_window: Window::default(),
         distance,
         time: 1.0,
         energy,
@@ -53,6 +60,11 @@ fn an_estimate_counts_successes_and_failures_by_kind() {
     assert_eq!((e.successes, e.trials), (2, 6));
     let f = e.failures;
     assert_eq!((f.out, f.stuck, f.timeout, f.tipped), (1, 1, 1, 1));
+    assert_eq!(
+        f.causes.counts(),
+        [1, 0, 0, 1],
+        "high-centred, lift, traction, blocked"
+    );
     assert!((e.mean_progress - 2.0 / 6.0).abs() < 1e-12);
     assert!(
         (e.energy_per_metre - 4.0 / 2.0).abs() < 1e-12,

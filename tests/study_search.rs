@@ -9,7 +9,7 @@ use proptest::prelude::*;
 use rover_opt::estimate::{EstimateError, TerrainBank, terrain_seed};
 use rover_opt::optimize::feasible;
 use rover_opt::rover::{Design, RoverParams};
-use rover_opt::sim::{Outcome, TrialOutcome};
+use rover_opt::sim::{Cause, Outcome, TrialOutcome, Window};
 use rover_opt::study::{self, Simulator, Study, TrialRunner};
 
 use crate::util::{Dir, stderr};
@@ -122,6 +122,8 @@ impl TrialRunner for Surrogate {
                 let ok = u < p;
                 TrialOutcome {
                     outcome: if ok { Outcome::Success } else { Outcome::Stuck },
+                    cause: (!ok).then_some(Cause::Blocked),
+                    last_window: Window::default(),
                     distance: if ok { 0.6 } else { 0.6 * p * u },
                     time: 1.0,
                     energy: 1.0 + design.wheel_width,

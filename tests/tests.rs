@@ -8,6 +8,7 @@ mod optimize_constraints;
 
 mod sim_cli;
 mod sim_convergence;
+mod sim_failure_modes;
 mod sim_flat_ground;
 mod sim_mobility;
 mod sim_protocol;

@@ -85,6 +85,10 @@ pub(super) struct SimulateArgs {
 #[derive(Serialize)]
 struct Summary {
     outcome: &'static str,
+    /// Why a stuck or timed-out run stopped (`null` otherwise).
+    cause: Option<&'static str>,
+    /// The last stuck window: mean body load (N), loaded wheels, slip of the loaded wheels.
+    last_window: LastWindow,
     distance_m: f64,
     time_s: f64,
     energy_j: f64,
@@ -95,6 +99,14 @@ struct Summary {
     body_contact_s: f64,
     mass_kg: f64,
     clearance_m: f64,
+}
+
+#[derive(Serialize)]
+struct LastWindow {
+    body_load_n: f64,
+    body_share_of_weight: f64,
+    loaded_wheels: f64,
+    slip: f64,
 }
 
 pub(super) fn run(a: SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
@@ -140,8 +152,16 @@ pub(super) fn run(a: SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> 
         let title = format!("{:?} {:?}", preset, joint);
         plot::run_svg(svg, &map, &trace, &r, protocol.goal_line(&map), &title)?;
     }
+    let weight = model.mass() * crate::sim::GRAVITY;
     let s = Summary {
         outcome: r.outcome.name(),
+        cause: r.cause.map(|c| c.name()),
+        last_window: LastWindow {
+            body_load_n: r.last_window.body_load,
+            body_share_of_weight: r.last_window.body_load / weight,
+            loaded_wheels: r.last_window.loaded_wheels,
+            slip: r.last_window.slip,
+        },
         distance_m: r.distance,
         time_s: r.time,
         energy_j: r.energy,
@@ -168,6 +188,19 @@ pub(super) fn run(a: SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> 
             s.peak_roll_deg,
             100.0 * s.wheel_lift,
             s.body_contact_s
+        )?;
+        let w = &s.last_window;
+        let why = match s.cause {
+            Some(c) => format!("stopped by {c}: "),
+            None => String::new(),
+        };
+        writeln!(
+            out,
+            "{why}over the last {:.1} s the body carried {:.0}% of the weight, {:.1} wheels were loaded, their slip {:.2}",
+            protocol.stuck_window,
+            100.0 * w.body_share_of_weight,
+            w.loaded_wheels,
+            w.slip
         )?;
     }
     Ok(())

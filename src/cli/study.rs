@@ -152,7 +152,7 @@ pub(super) fn run_study(a: StudyArgs, out: &mut dyn Write) -> Result<(), CliErro
             writeln!(out, "{} (σ × {}):", reading.label, reading.sigma_scale)?;
             writeln!(
                 out,
-                "  {:<8} {:<10} {:<6} {:>6} {:>6} {:>15} {:>6}  failures (out/stuck/timeout/tipped)",
+                "  {:<8} {:<10} {:<6} {:>6} {:>6} {:>15} {:>6}  out/stuck/timeout/tipped  stopped by (high-centred/wheel lift/traction loss/blocked)",
                 "terrain", "rover", "joint", "k/n", "p̂", "95% interval", "lower"
             )?;
             for c in &reading.cases {
@@ -160,7 +160,7 @@ pub(super) fn run_study(a: StudyArgs, out: &mut dyn Write) -> Result<(), CliErro
                 let f = &e.failures;
                 writeln!(
                     out,
-                    "  {:<8} {:<10} {:<6} {:>6} {:>6.2} {:>15} {:>6.2}  {}/{}/{}/{}",
+                    "  {:<8} {:<10} {:<6} {:>6} {:>6.2} {:>15} {:>6.2}  {:<24}  {}",
                     c.terrain,
                     study::preset_name(c.preset),
                     study::joint_name(c.joint),
@@ -168,10 +168,8 @@ pub(super) fn run_study(a: StudyArgs, out: &mut dyn Write) -> Result<(), CliErro
                     e.p_hat,
                     format!("[{:.2}, {:.2}]", e.ci[0], e.ci[1]),
                     e.lower_bound,
-                    f.out,
-                    f.stuck,
-                    f.timeout,
-                    f.tipped
+                    format!("{}/{}/{}/{}", f.out, f.stuck, f.timeout, f.tipped),
+                    f.causes
                 )?;
             }
         }

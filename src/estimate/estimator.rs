@@ -6,7 +6,9 @@ use serde::Serialize;
 
 use super::bank::{TerrainBank, terrain_seed};
 use super::interval::{Method, interval, lower_bound};
-use crate::sim::{Diverged, Outcome, Protocol, RoverModel, StartPose, TrialOutcome, run_trial};
+use crate::sim::{
+    Cause, Diverged, Outcome, Protocol, RoverModel, StartPose, TrialOutcome, run_trial,
+};
 use crate::terrain::Ground;
 
 /// A failure of an estimate.
@@ -77,6 +79,51 @@ pub struct Failures {
     pub timeout: u64,
     /// Rolled or pitched over.
     pub tipped: u64,
+    /// Why the stuck and timed-out trials stopped (they sum to `stuck + timeout`).
+    pub causes: Causes,
+}
+
+/// Stuck and timed-out trials by cause ([`crate::sim::Cause`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct Causes {
+    /// The body bore weight.
+    pub high_centred: u64,
+    /// Fewer than three wheels loaded.
+    pub wheel_lift: u64,
+    /// Loaded wheels spinning.
+    pub traction_loss: u64,
+    /// None of these: held back by the ground ahead.
+    pub blocked: u64,
+}
+
+impl std::fmt::Display for Causes {
+    /// `high-centred/wheel lift/traction loss/blocked` counts, e.g. `3/0/1/0`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let [a, b, c, d] = self.counts();
+        write!(f, "{a}/{b}/{c}/{d}")
+    }
+}
+
+impl Causes {
+    /// Counts one more trial stopped by `cause`.
+    pub fn add(&mut self, cause: Cause) {
+        *match cause {
+            Cause::HighCentred => &mut self.high_centred,
+            Cause::WheelLift => &mut self.wheel_lift,
+            Cause::TractionLoss => &mut self.traction_loss,
+            Cause::Blocked => &mut self.blocked,
+        } += 1;
+    }
+
+    /// The counts in [`Cause::ALL`]'s order.
+    pub fn counts(&self) -> [u64; 4] {
+        [
+            self.high_centred,
+            self.wheel_lift,
+            self.traction_loss,
+            self.blocked,
+        ]
+    }
 }
 
 /// A success-probability estimate from n trials.
@@ -122,6 +169,9 @@ impl Estimate {
                 Outcome::Stuck => failures.stuck += 1,
                 Outcome::Timeout => failures.timeout += 1,
                 Outcome::Tipped => failures.tipped += 1,
+            }
+            if let Some(c) = o.cause {
+                failures.causes.add(c);
             }
         }
         Self {

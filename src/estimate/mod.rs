@@ -11,8 +11,8 @@ mod robustness;
 
 pub use bank::{DEFAULT_CACHE_BYTES, TerrainBank, terrain_seed};
 pub use estimator::{
-    Estimate, EstimateError, Evaluator, Failures, IntervalSpec, Progress, Sequential, Silent,
-    StopReason, Stopping, TrialRecord,
+    Causes, Estimate, EstimateError, Evaluator, Failures, IntervalSpec, Progress, Sequential,
+    Silent, StopReason, Stopping, TrialRecord,
 };
 pub use interval::{Method, interval, lower_bound, normal_quantile};
 pub use paired::{Paired, mcnemar_exact, paired};

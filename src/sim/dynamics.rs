@@ -51,6 +51,10 @@ pub struct StepReport {
     pub body_load: f64,
     /// Mechanical power of the motors, W (≥ 0 counts as drawn).
     pub motor_power: f64,
+    /// Longitudinal slip of each wheel, (v_w − v) / max(|v_w|, |v|, 1 mm/s): the tread speed
+    /// v_w = Rω against the hub's speed v along its carrier's forward axis; 1 when the wheel
+    /// spins in place, 0 when it rolls, negative when it skids.
+    pub wheel_slip: [f64; 4],
 }
 
 /// A non-finite state: an error, never an outcome.
@@ -346,6 +350,8 @@ pub fn step(
         // The motor's reaction turns the carrier the other way.
         wrench.torque[k] -= axle * motor;
         report.wheel_load[i] = load;
+        let hub = pose.velocity.dot(&(f.rot * Vector3::x()));
+        report.wheel_slip[i] = (v_w - hub) / v_w.abs().max(hub.abs()).max(1e-3);
         report.motor_power += motor * new_spin;
         state.spin[i] = new_spin;
     }
@@ -356,6 +362,7 @@ pub fn step(
         &frames,
         (&mut scratch.body, &mut scratch.columns),
         &mut wrench,
+        &mut scratch.dampers,
     );
     for (k, half) in model.halves.iter().enumerate() {
         wrench.force[k] += Vector3::new(0.0, 0.0, -half.mass * GRAVITY);
@@ -394,6 +401,7 @@ fn body_contact(
     frames: &[HalfFrame; 2],
     (kept, columns): (&mut [KeptMax; 2], &mut [ColumnCache; 2]),
     wrench: &mut Wrenches,
+    dampers: &mut Vec<Damper>,
 ) -> f64 {
     let mut total = 0.0;
     for (k, cache) in columns.iter_mut().enumerate() {
@@ -416,25 +424,50 @@ fn body_contact(
         // Then each column that may touch checks the highest corner of the cell under it.
         cache.refresh(model, ground, state, f, k, rot);
         for &index in &cache.candidates {
-            if let Some((x, force, normal)) = column_force(model, ground, state, f, index) {
+            if let Some(ColumnContact {
+                point: x,
+                force,
+                normal,
+                damping: c,
+            }) = column_force(model, ground, state, f, index)
+            {
                 total += normal;
                 wrench.force[k] += force;
                 wrench.torque[k] += (x - f.com).cross(&force);
+                // Stiff columns' dampers and the regularised friction are treated implicitly,
+                // as the tyre's are: many columns touching at once would make them too stiff
+                // for an explicit step.
+                dampers.push(Damper {
+                    half: k,
+                    point: x,
+                    c,
+                });
             }
         }
     }
     total
 }
 
-/// Where column `index` of half frame `f` is (m), the force on it (N) and its normal part's
-/// magnitude (N), if it is in contact.
+/// A body column in contact.
+struct ColumnContact {
+    /// Where the column is, m.
+    point: Vector3<f64>,
+    /// The force on it, N.
+    force: Vector3<f64>,
+    /// The magnitude of its normal part, N.
+    normal: f64,
+    /// The force's slope in the point's velocity, N·s/m (for the implicit dampers).
+    damping: Matrix3<f64>,
+}
+
+/// Column `index` of half frame `f`, if it is in contact.
 fn column_force(
     model: &RoverModel,
     ground: &Ground,
     state: &State,
     f: &HalfFrame,
     index: usize,
-) -> Option<(Vector3<f64>, Vector3<f64>, f64)> {
+) -> Option<ColumnContact> {
     let c = &model.columns[index];
     let x = state.position + f.rot * c.at;
     if x.z >= ground.max_at(x.x, x.y) {
@@ -445,19 +478,28 @@ fn column_force(
         return None;
     }
     let v = state.point_velocity(&f.omega, &x);
-    let (force, normal) = match c.face {
+    let (force, normal, damping) = match c.face {
         None => {
             let (kc, dc) = model.column_vertical;
             let normal = (kc * depth - dc * v.z).max(0.0);
             // Coulomb friction along the sliding direction, regularised below 1 mm/s.
+            const CREEP: f64 = 1e-3;
             let slide = Vector3::new(v.x, v.y, 0.0);
             let speed = slide.norm();
-            let friction = if speed > 0.0 {
-                -slide / speed * (model.params.body_friction * normal * (speed / 1e-3).min(1.0))
+            let mu_n = model.params.body_friction * normal;
+            let (friction, c_slide) = if speed > CREEP {
+                // Coulomb: constant magnitude; its direction turns with the sideways velocity.
+                let e = slide / speed;
+                let across =
+                    Matrix3::identity() - e * e.transpose() - Matrix3::from_diagonal(&Vector3::z());
+                (-e * mu_n, across * (mu_n / speed))
             } else {
-                Vector3::zeros()
+                let horizontal = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 0.0));
+                (-slide * (mu_n / CREEP), horizontal * (mu_n / CREEP))
             };
-            (Vector3::new(0.0, 0.0, normal) + friction, normal)
+            let c_normal = if normal > 0.0 { dc } else { 0.0 };
+            let damping = c_slide + Matrix3::from_diagonal(&Vector3::new(0.0, 0.0, c_normal));
+            (Vector3::new(0.0, 0.0, normal) + friction, normal, damping)
         }
         Some(sx) => {
             // The end face pushes into relief ahead of it: depth measured along the face
@@ -467,10 +509,20 @@ fn column_force(
             let (kc, dc) = model.column_longitudinal;
             let pen = depth.min(0.02);
             let normal = (kc * pen + dc * v.dot(&horizontal)).max(0.0);
-            (-horizontal * normal, normal)
+            let c = if normal > 0.0 { dc } else { 0.0 };
+            (
+                -horizontal * normal,
+                normal,
+                horizontal * horizontal.transpose() * c,
+            )
         }
     };
-    Some((x, force, normal))
+    Some(ColumnContact {
+        point: x,
+        force,
+        normal,
+        damping,
+    })
 }
 
 /// Solves the equations of motion and advances the base and joint (semi-implicit Euler).
@@ -597,6 +649,7 @@ mod tests {
                 state.half(&model, Half::Front),
             ];
             let mut culled = Wrenches::default();
+            let mut culled_dampers = Vec::new();
             let total = body_contact(
                 &model,
                 &ground,
@@ -604,18 +657,32 @@ mod tests {
                 &frames,
                 (&mut kept, &mut columns),
                 &mut culled,
+                &mut culled_dampers,
             );
             let mut every = Wrenches::default();
             let mut every_total = 0.0;
+            let mut every_dampers = Vec::new();
             for (index, c) in model.columns.iter().enumerate() {
                 let k = c.half as usize;
                 let f = &frames[k];
-                if let Some((x, force, normal)) = column_force(&model, &ground, &state, f, index) {
+                if let Some(ColumnContact {
+                    point: x,
+                    force,
+                    normal,
+                    damping: c,
+                }) = column_force(&model, &ground, &state, f, index)
+                {
                     every_total += normal;
                     every.force[k] += force;
                     every.torque[k] += (x - f.com).cross(&force);
+                    every_dampers.push((k, x, c));
                 }
             }
+            let culled_dampers: Vec<_> = culled_dampers
+                .iter()
+                .map(|d| (d.half, d.point, d.c))
+                .collect();
+            assert_eq!(culled_dampers, every_dampers, "step {k}");
             assert_eq!(total.to_bits(), every_total.to_bits(), "step {k}");
             assert_eq!(
                 (culled.force, culled.torque),

@@ -6,4 +6,7 @@ mod trial;
 
 pub use dynamics::{Diverged, Scratch, State, StepReport, step};
 pub use model::{GRAVITY, RoverModel};
-pub use trial::{Outcome, Protocol, StartPose, TracePoint, TrialOutcome, run_trial};
+pub use trial::{
+    Cause, HIGH_CENTRED_SHARE, LOADED_SHARE, Outcome, Protocol, SPINNING_SLIP, StartPose,
+    TracePoint, TrialOutcome, Window, run_trial,
+};

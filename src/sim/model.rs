@@ -93,7 +93,7 @@ pub struct RoverModel {
     pub(crate) column_box: [(Vector3<f64>, Vector3<f64>); 2],
     /// Per half, the largest coordinate of its columns in the half's frame, m.
     pub(crate) column_reach: [f64; 2],
-    /// Stiffness and damping per vertical / longitudinal column.
+    /// Stiffness (N/m) and damping (N·s/m) of each vertical / longitudinal column.
     pub(crate) column_vertical: (f64, f64),
     pub(crate) column_longitudinal: (f64, f64),
     pub(crate) params: RoverParams,
@@ -155,8 +155,6 @@ impl RoverModel {
             nominal,
         );
         let columns = Self::columns(p, -h / 2.0);
-        let n_vertical = columns.iter().filter(|c| c.face.is_none()).count() as f64;
-        let n_long = (columns.len() as f64 - n_vertical) / 2.0;
         let column_box = [Half::Rear, Half::Front].map(|half| {
             let (mut lo, mut hi) = (
                 Vector3::repeat(f64::INFINITY),
@@ -182,16 +180,11 @@ impl RoverModel {
             }),
             columns,
             column_box,
-            // Totals as Table 2 gives them: K_bv for the whole underside pressed flat, K_bl for
-            // one end face pressed square.
-            column_vertical: (
-                p.body_vertical_stiffness / n_vertical,
-                p.body_vertical_damping / n_vertical,
-            ),
-            column_longitudinal: (
-                p.body_longitudinal_stiffness / n_long,
-                p.body_longitudinal_damping / n_long,
-            ),
+            // Eq 20–21 as printed: every column that touches is a K_bv (K_bl) spring. Dividing
+            // Table 2's value over the columns instead would make a body resting on one rock
+            // top a 24 N/m spring that sinks through the rock under a tenth of the weight.
+            column_vertical: (p.body_vertical_stiffness, p.body_vertical_damping),
+            column_longitudinal: (p.body_longitudinal_stiffness, p.body_longitudinal_damping),
             params: p.clone(),
             total_mass,
         }

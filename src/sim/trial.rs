@@ -10,7 +10,8 @@ use nalgebra::{UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::dynamics::{Diverged, Scratch, State, step};
+use super::dynamics::{Diverged, Scratch, State, StepReport, step};
+use super::model::GRAVITY;
 use super::model::RoverModel;
 use crate::terrain::{Ground, Heightmap};
 
@@ -81,6 +82,134 @@ impl Outcome {
     }
 }
 
+/// Why a stuck or timed-out rover stopped making progress, judged from the last stuck window
+/// (the paper's §5.4 account of its failures: small wheels stopped by the body on the ground).
+///
+/// The tests are taken in this order, the first that holds naming the cause:
+/// - **high-centred**: the body columns carried more than [`HIGH_CENTRED_SHARE`] of the weight
+///   on average over the window;
+/// - **wheel lift**: fewer than three wheels were loaded on average (a wheel is loaded while it
+///   carries more than [`LOADED_SHARE`] of a quarter of the weight);
+/// - **traction loss**: the loaded wheels' mean slip exceeded [`SPINNING_SLIP`] — the treads
+///   ran at least twice as fast as the hubs advanced;
+/// - **blocked**: none of these — loaded, rolling wheels held back by the ground ahead (a step
+///   the motors cannot climb at their stall torque, or a wheel wedged against an edge).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Cause {
+    /// The body bore weight: high-centred on the ground.
+    HighCentred,
+    /// Fewer than three wheels carried load.
+    WheelLift,
+    /// Loaded wheels spun without advancing.
+    TractionLoss,
+    /// Loaded wheels neither spinning nor advancing, the body clear.
+    Blocked,
+}
+
+impl Cause {
+    /// Every cause, in the order of the tests above.
+    pub const ALL: [Cause; 4] = [
+        Cause::HighCentred,
+        Cause::WheelLift,
+        Cause::TractionLoss,
+        Cause::Blocked,
+    ];
+
+    /// Name as written in results (kebab-case).
+    pub fn name(self) -> &'static str {
+        match self {
+            Cause::HighCentred => "high-centred",
+            Cause::WheelLift => "wheel-lift",
+            Cause::TractionLoss => "traction-loss",
+            Cause::Blocked => "blocked",
+        }
+    }
+
+    /// The cause named `name`, if any.
+    pub fn from_name(name: &str) -> Option<Cause> {
+        Cause::ALL.into_iter().find(|c| c.name() == name)
+    }
+}
+
+/// Share of the rover's weight the body must carry, on average over the stuck window, for a
+/// stop to count as high-centred (0.25: a quarter of the weight, one wheel's share).
+pub const HIGH_CENTRED_SHARE: f64 = 0.25;
+/// Share of a quarter of the weight above which a wheel counts as loaded (0.1).
+pub const LOADED_SHARE: f64 = 0.1;
+/// Mean slip of the loaded wheels above which they count as spinning (0.5).
+pub const SPINNING_SLIP: f64 = 0.5;
+
+/// What the rover did over a stretch of time, as means over its steps.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Window {
+    /// Mean normal load on the body columns, N.
+    pub body_load: f64,
+    /// Mean number of loaded wheels.
+    pub loaded_wheels: f64,
+    /// Mean slip of the loaded wheels (over loaded wheel-steps; 0 if none).
+    pub slip: f64,
+}
+
+impl Window {
+    /// The cause of a stop for a rover of weight `weight` (N) that did this over its last
+    /// stuck window.
+    pub fn cause(&self, weight: f64) -> Cause {
+        if self.body_load > HIGH_CENTRED_SHARE * weight {
+            Cause::HighCentred
+        } else if self.loaded_wheels < 3.0 {
+            Cause::WheelLift
+        } else if self.slip > SPINNING_SLIP {
+            Cause::TractionLoss
+        } else {
+            Cause::Blocked
+        }
+    }
+}
+
+/// Sums of per-step figures since the last history sample.
+#[derive(Debug, Clone, Copy, Default)]
+struct Sums {
+    steps: f64,
+    body_load: f64,
+    loaded: f64,
+    slip: f64,
+}
+
+impl Sums {
+    fn add(&mut self, report: &StepReport, loaded_above: f64) {
+        self.steps += 1.0;
+        self.body_load += report.body_load;
+        for (load, slip) in report.wheel_load.iter().zip(&report.wheel_slip) {
+            if *load > loaded_above {
+                self.loaded += 1.0;
+                self.slip += slip;
+            }
+        }
+    }
+
+    fn plus(self, o: Sums) -> Sums {
+        Sums {
+            steps: self.steps + o.steps,
+            body_load: self.body_load + o.body_load,
+            loaded: self.loaded + o.loaded,
+            slip: self.slip + o.slip,
+        }
+    }
+
+    fn window(&self) -> Window {
+        let steps = self.steps.max(1.0);
+        Window {
+            body_load: self.body_load / steps,
+            loaded_wheels: self.loaded / steps,
+            slip: if self.loaded > 0.0 {
+                self.slip / self.loaded
+            } else {
+                0.0
+            },
+        }
+    }
+}
+
 /// A start pose: J's position across the start area and the heading.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StartPose {
@@ -123,6 +252,10 @@ impl Protocol {
 pub struct TrialOutcome {
     /// How it ended.
     pub outcome: Outcome,
+    /// Why a stuck or timed-out rover stopped (`None` for the other outcomes).
+    pub cause: Option<Cause>,
+    /// What the rover did over the last stuck window before the end.
+    pub last_window: Window,
     /// Progress of J along x from the start, m.
     pub distance: f64,
     /// Driving time, s (settling excluded).
@@ -182,9 +315,18 @@ pub fn run_trial(
     let ((x0, x1), (y0, y1)) = ground.map().extent();
     let goal = protocol.goal_line(ground.map());
     let (t0, start_x) = (state.time, state.position.x);
-    let mut history = std::collections::VecDeque::from([(0.0, start_x)]);
+    let mut history = std::collections::VecDeque::from([Sample {
+        t: 0.0,
+        x: start_x,
+        sums: Sums::default(),
+    }]);
+    let mut sums = Sums::default();
+    let weight = model.mass() * GRAVITY;
+    let loaded_above = LOADED_SHARE * weight / 4.0;
     let mut out = TrialOutcome {
         outcome: Outcome::Timeout,
+        cause: None,
+        last_window: Window::default(),
         distance: 0.0,
         time: 0.0,
         energy: 0.0,
@@ -209,6 +351,7 @@ pub fn run_trial(
         if report.body_load > 0.0 {
             out.body_contact_time += dt;
         }
+        sums.add(&report, loaded_above);
         let wheels = wheel_centres(model, &state);
         if let Some(tr) = trace.as_deref_mut()
             && t >= next_trace
@@ -234,7 +377,7 @@ pub fn run_trial(
             Some(Outcome::Out)
         } else if roll.abs() > protocol.tip_angle || pitch.abs() > protocol.tip_angle {
             Some(Outcome::Tipped)
-        } else if stuck(&mut history, t, state.position.x, protocol) {
+        } else if stuck(&mut history, &mut sums, t, state.position.x, protocol) {
             Some(Outcome::Stuck)
         } else if t >= protocol.time_limit {
             Some(Outcome::Timeout)
@@ -243,29 +386,50 @@ pub fn run_trial(
         };
         if let Some(v) = verdict {
             out.outcome = v;
+            out.last_window = history
+                .iter()
+                .skip(1)
+                .fold(sums, |acc, h| acc.plus(h.sums))
+                .window();
+            if matches!(v, Outcome::Stuck | Outcome::Timeout) {
+                out.cause = Some(out.last_window.cause(weight));
+            }
             out.wheel_lift = lifted as f64 / samples.max(1) as f64;
             return Ok(out);
         }
     }
 }
 
-/// Keeps (t, x) samples over the stuck window; true once a full window shows too little
-/// progress.
+/// A history sample: time, J's x and the step sums since the sample before.
+#[derive(Debug, Clone, Copy)]
+struct Sample {
+    t: f64,
+    x: f64,
+    sums: Sums,
+}
+
+/// Keeps samples over the stuck window (moving the step sums `sums` into each new sample);
+/// true once a full window shows too little progress.
 fn stuck(
-    history: &mut std::collections::VecDeque<(f64, f64)>,
+    history: &mut std::collections::VecDeque<Sample>,
+    sums: &mut Sums,
     t: f64,
     x: f64,
     p: &Protocol,
 ) -> bool {
     const SAMPLE: f64 = 0.05;
-    if t - history.back().map_or(0.0, |h| h.0) >= SAMPLE {
-        history.push_back((t, x));
+    if t - history.back().map_or(0.0, |h| h.t) >= SAMPLE {
+        history.push_back(Sample {
+            t,
+            x,
+            sums: std::mem::take(sums),
+        });
     }
-    while history.len() > 1 && t - history[1].0 >= p.stuck_window {
+    while history.len() > 1 && t - history[1].t >= p.stuck_window {
         history.pop_front();
     }
-    let (t_old, x_old) = history[0];
-    t - t_old >= p.stuck_window && x - x_old < p.stuck_progress
+    let old = history[0];
+    t - old.t >= p.stuck_window && x - old.x < p.stuck_progress
 }
 
 fn wheel_centres(model: &RoverModel, state: &State) -> [Vector3<f64>; 4] {

@@ -240,7 +240,7 @@ pub fn summary_json(study: &Study, r: &CasesResult) -> String {
 /// The `cases.csv` text: both readings, one row per cell.
 pub fn cases_csv(r: &CasesResult) -> String {
     let mut s = String::from(
-        "reading,terrain,hurst,sigma,preset,joint,mass_kg,successes,trials,p_hat,ci_lo,ci_hi,lower_bound,out,stuck,timeout,tipped,mean_progress_m,energy_per_m_j\n",
+        "reading,terrain,hurst,sigma,preset,joint,mass_kg,successes,trials,p_hat,ci_lo,ci_hi,lower_bound,out,stuck,timeout,tipped,high_centred,wheel_lift,traction_loss,blocked,mean_progress_m,energy_per_m_j\n",
     );
     for (tag, reading) in std::iter::once(("argued", &r.reading))
         .chain(r.other_reading.as_ref().map(|o| ("other", o)))
@@ -249,7 +249,7 @@ pub fn cases_csv(r: &CasesResult) -> String {
             let e = &c.estimate;
             let f = &e.failures;
             s += &format!(
-                "{tag},{},{},{},{},{},{:.4},{},{},{:.4},{:.4},{:.4},{:.4},{},{},{},{},{:.4},{:.4}\n",
+                "{tag},{},{},{},{},{},{:.4},{},{},{:.4},{:.4},{:.4},{:.4},{},{},{},{},{},{},{},{},{:.4},{:.4}\n",
                 c.terrain,
                 c.hurst,
                 c.sigma,
@@ -266,6 +266,10 @@ pub fn cases_csv(r: &CasesResult) -> String {
                 f.stuck,
                 f.timeout,
                 f.tipped,
+                f.causes.high_centred,
+                f.causes.wheel_lift,
+                f.causes.traction_loss,
+                f.causes.blocked,
                 e.mean_progress,
                 e.energy_per_metre
             );

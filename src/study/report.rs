@@ -43,15 +43,15 @@ pub(super) fn series(r: &CasesResult) -> Vec<String> {
 
 fn table(out: &mut String, cases: &[CaseResult]) {
     out.push_str(
-        "| terrain | H | σ | rover | joint | k/n | p̂ | 95% interval | lower bound | out | stuck | timeout | tipped | mean progress [m] | energy [J/m] |\n\
-         | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
+        "| terrain | H | σ | rover | joint | k/n | p̂ | 95% interval | lower bound | out | stuck | timeout | tipped | high-centred | wheel lift | traction loss | blocked | mean progress [m] | energy [J/m] |\n\
+         | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
     );
     for c in cases {
         let e = &c.estimate;
         let f = &e.failures;
         let _ = writeln!(
             out,
-            "| {} | {} | {:.5} | {} | {} | {}/{} | {:.2} | [{:.2}, {:.2}] | {:.2} | {} | {} | {} | {} | {:.3} | {:.2} |",
+            "| {} | {} | {:.5} | {} | {} | {}/{} | {:.2} | [{:.2}, {:.2}] | {:.2} | {} | {} | {} | {} | {} | {} | {} | {} | {:.3} | {:.2} |",
             c.terrain,
             c.hurst,
             c.sigma,
@@ -67,6 +67,10 @@ fn table(out: &mut String, cases: &[CaseResult]) {
             f.stuck,
             f.timeout,
             f.tipped,
+            f.causes.high_centred,
+            f.causes.wheel_lift,
+            f.causes.traction_loss,
+            f.causes.blocked,
             e.mean_progress,
             e.energy_per_metre
         );

@@ -35,7 +35,7 @@ use crate::optimize::{
     feasible, hypervolume,
 };
 use crate::rover::{Design, Joint, MassLaw, RoverParams, TyreLaw};
-use crate::sim::{Outcome, RoverModel, TrialOutcome};
+use crate::sim::{Cause, Outcome, RoverModel, TrialOutcome, Window};
 
 /// The seed of the bank of fresh terrains on which front designs are re-estimated: derived
 /// from the study seed at an index the search never reaches, so its terrains are not the
@@ -253,8 +253,71 @@ struct Header {
 struct Entry {
     key: String,
     from: u64,
-    /// (outcome, distance m, energy J) per trial.
-    trials: Vec<(String, f64, f64)>,
+    trials: Vec<JournalTrial>,
+}
+
+/// A whole trial record, so that a resumed study reports every field an uninterrupted one
+/// does (floats round-trip exactly through serde_json's `float_roundtrip`).
+#[derive(Debug, Serialize, Deserialize)]
+struct JournalTrial {
+    outcome: String,
+    cause: Option<String>,
+    distance_m: f64,
+    time_s: f64,
+    energy_j: f64,
+    peak_pitch_rad: f64,
+    peak_roll_rad: f64,
+    wheel_lift: f64,
+    body_contact_s: f64,
+    /// The last window: body load N, loaded wheels, slip.
+    window: [f64; 3],
+}
+
+impl From<&TrialOutcome> for JournalTrial {
+    fn from(t: &TrialOutcome) -> Self {
+        Self {
+            outcome: t.outcome.name().to_owned(),
+            cause: t.cause.map(|c| c.name().to_owned()),
+            distance_m: t.distance,
+            time_s: t.time,
+            energy_j: t.energy,
+            peak_pitch_rad: t.peak_pitch,
+            peak_roll_rad: t.peak_roll,
+            wheel_lift: t.wheel_lift,
+            body_contact_s: t.body_contact_time,
+            window: [
+                t.last_window.body_load,
+                t.last_window.loaded_wheels,
+                t.last_window.slip,
+            ],
+        }
+    }
+}
+
+impl JournalTrial {
+    /// The record, or `None` if a name is not one this build writes.
+    fn outcome(&self) -> Option<TrialOutcome> {
+        let cause = match &self.cause {
+            Some(c) => Some(Cause::from_name(c)?),
+            None => None,
+        };
+        Some(TrialOutcome {
+            outcome: outcome_from(&self.outcome)?,
+            cause,
+            last_window: Window {
+                body_load: self.window[0],
+                loaded_wheels: self.window[1],
+                slip: self.window[2],
+            },
+            distance: self.distance_m,
+            time: self.time_s,
+            energy: self.energy_j,
+            peak_pitch: self.peak_pitch_rad,
+            peak_roll: self.peak_roll_rad,
+            wheel_lift: self.wheel_lift,
+            body_contact_time: self.body_contact_s,
+        })
+    }
 }
 
 fn outcome_from(name: &str) -> Option<Outcome> {
@@ -331,18 +394,7 @@ impl Journal {
                 if v.len() as u64 != e.from {
                     continue; // out of order: ignore
                 }
-                v.extend(e.trials.iter().filter_map(|(o, d, en)| {
-                    Some(TrialOutcome {
-                        outcome: outcome_from(o)?,
-                        distance: *d,
-                        time: 0.0,
-                        energy: *en,
-                        peak_pitch: 0.0,
-                        peak_roll: 0.0,
-                        wheel_lift: 0.0,
-                        body_contact_time: 0.0,
-                    })
-                }));
+                v.extend(e.trials.iter().filter_map(JournalTrial::outcome));
             }
         }
         let file = std::fs::OpenOptions::new()
@@ -374,10 +426,7 @@ impl Journal {
             let e = Entry {
                 key: key.to_owned(),
                 from,
-                trials: trials
-                    .iter()
-                    .map(|t| (t.outcome.name().to_owned(), t.distance, t.energy))
-                    .collect(),
+                trials: trials.iter().map(JournalTrial::from).collect(),
             };
             let line = serde_json::to_string(&e).expect("plain data") + "\n";
             f.write_all(line.as_bytes())
