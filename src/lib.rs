@@ -8,6 +8,7 @@
 #![warn(missing_docs)]
 #![deny(clippy::float_cmp)]
 
+pub mod calibrate;
 pub mod cli;
 pub mod estimate;
 mod fsutil;

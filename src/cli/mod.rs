@@ -8,6 +8,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod calibrate;
 mod simulate;
 mod study;
 mod terrain;
@@ -29,6 +30,9 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     /// Run a study file: its case table, with results in the study's results folder.
     Study(study::StudyArgs),
+    /// Calibrate the simulator against field trials: fit a calibration file's parameters to
+    /// its observed cells and predict every cell.
+    Calibrate(calibrate::CalibrateArgs),
     /// Sweep designs of a study over rougher ground (σ × factor) and report their σ margin.
     Robustness(study::RobustnessArgs),
 }
@@ -117,6 +121,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
         Command::Simulate(args) => simulate::run(args, &mut out)?,
         Command::Study(args) => study::run_study(args, &mut out)?,
         Command::Robustness(args) => study::run_robustness(args, &mut out)?,
+        Command::Calibrate(args) => calibrate::run(args, &mut out)?,
     }
     out.flush()?;
     Ok(())

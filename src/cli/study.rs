@@ -51,10 +51,10 @@ pub(super) struct RobustnessArgs {
 }
 
 /// An indicatif bar on stderr; hidden when stderr is not a terminal.
-struct Bar(ProgressBar);
+pub(super) struct Bar(ProgressBar);
 
 impl Bar {
-    fn new(total: Option<u64>, what: &str) -> Self {
+    pub(super) fn new(total: Option<u64>, what: &str) -> Self {
         let bar = ProgressBar::with_draw_target(total, ProgressDrawTarget::stderr());
         let template = if total.is_some() {
             "{msg} [{bar:30}] {pos}/{len} trials, {per_sec}, ETA {eta}"
@@ -84,7 +84,7 @@ impl Drop for Bar {
 }
 
 /// Runs `f` on a pool of `threads` workers (or rayon's default pool).
-fn with_threads<T: Send>(
+pub(super) fn with_threads<T: Send>(
     threads: Option<usize>,
     f: impl FnOnce() -> T + Send,
 ) -> Result<T, CliError> {
@@ -109,7 +109,7 @@ fn with_threads<T: Send>(
     }
 }
 
-fn load(path: &Path, out: &Option<PathBuf>) -> Result<Study, CliError> {
+pub(super) fn load(path: &Path, out: &Option<PathBuf>) -> Result<Study, CliError> {
     let mut s = study::load(path)?;
     if let Some(dir) = out {
         s.out_dir = dir.clone();

@@ -128,6 +128,53 @@ pub fn normal_quantile(p: f64) -> f64 {
     }
 }
 
+/// P(X > x) for X ~ χ² with `df` degrees of freedom: the regularised upper incomplete gamma
+/// Q(df/2, x/2), by its series below a + 1 and Lentz's continued fraction above.
+pub fn chi2_sf(x: f64, df: f64) -> f64 {
+    if x <= 0.0 {
+        return 1.0;
+    }
+    let (a, x) = (df / 2.0, x / 2.0);
+    let front = (a * x.ln() - x - ln_gamma(a)).exp();
+    if x < a + 1.0 {
+        // P(a, x) = front/a · Σ xⁿ / ((a+1)…(a+n))
+        let (mut term, mut sum) = (1.0 / a, 1.0 / a);
+        for n in 1..500 {
+            term *= x / (a + n as f64);
+            sum += term;
+            if term.abs() < sum.abs() * 1e-16 {
+                break;
+            }
+        }
+        (1.0 - front * sum).max(0.0)
+    } else {
+        let tiny = 1e-300;
+        let mut b = x + 1.0 - a;
+        let mut c = 1.0 / tiny;
+        let mut d = 1.0 / b;
+        let mut h = d;
+        for i in 1..500 {
+            let an = -(i as f64) * (i as f64 - a);
+            b += 2.0;
+            d = an * d + b;
+            if d.abs() < tiny {
+                d = tiny;
+            }
+            c = b + an / c;
+            if c.abs() < tiny {
+                c = tiny;
+            }
+            d = 1.0 / d;
+            let delta = d * c;
+            h *= delta;
+            if (delta - 1.0).abs() < 1e-16 {
+                break;
+            }
+        }
+        front * h
+    }
+}
+
 /// ln Γ(x) for x > 0 (Lanczos, g = 7, 9 terms; ~1e-15).
 fn ln_gamma(x: f64) -> f64 {
     const G: [f64; 9] = [
@@ -241,6 +288,14 @@ mod tests {
         assert_relative_eq!(w[1], 0.763_407, epsilon = 1e-5);
         // I_x(1, 1) = x; I_x(2, 1) = x².
         assert_relative_eq!(incomplete_beta(0.3, 1.0, 1.0), 0.3, epsilon = 1e-14);
+        // χ²: two degrees of freedom is exp(−x/2) exactly; 3.841459 is the 95% point of one
+        // (1.959964²), 11.070498 that of five (tables, e.g. Abramowitz & Stegun 26.8).
+        for x in [0.1, 1.0, 2.9, 3.1, 10.0, 40.0] {
+            assert_relative_eq!(chi2_sf(x, 2.0), (-x / 2.0).exp(), max_relative = 1e-12);
+        }
+        assert_relative_eq!(chi2_sf(3.841_459, 1.0), 0.05, epsilon = 1e-6);
+        assert_relative_eq!(chi2_sf(11.070_498, 5.0), 0.05, epsilon = 1e-6);
+        assert_relative_eq!(chi2_sf(0.0, 3.0), 1.0);
         assert_relative_eq!(incomplete_beta(0.3, 2.0, 1.0), 0.09, epsilon = 1e-14);
     }
 }

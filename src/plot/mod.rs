@@ -8,12 +8,14 @@ use plotters::prelude::*;
 
 use crate::fsutil::write_atomic;
 
+mod calibration;
 mod estimate;
 mod psd;
 mod run;
 mod search;
 mod terrain;
 
+pub use calibration::{ProfileCurve, profile_svg};
 pub use estimate::{Band, BarGroup, cases_svg, robustness_svg};
 pub use psd::psd_svg;
 pub use run::run_svg;

@@ -4,6 +4,9 @@
 //! Every value is checked before anything runs or is written; an error names the file, the line,
 //! the key, the value and what is allowed. Relative paths resolve against the study file.
 
+mod calibrate;
+mod calibrate_out;
+mod calibration;
 mod cases;
 mod report;
 mod robustness;
@@ -21,6 +24,12 @@ use crate::rover::{self, Design, Joint, Preset, RoverParams};
 use crate::sim::Protocol;
 use crate::terrain::{self, Band, FbmParams, FitOptions, GridSpec};
 
+pub use calibrate::{FieldSimulator, problem, run_calibration};
+pub use calibrate_out::{
+    CalibrationReport, CellReport, ParameterReport, calibrated_toml, calibration_markdown,
+    calibration_report, write_calibration,
+};
+pub use calibration::{CalibrateSpec, Included, Observed, Parameter, Target, read_observed_csv};
 pub use cases::{CaseResult, CasesResult, Reading, planned_trials, run_cases, write_cases};
 pub use cases::{joint_name, preset_name, summary_json};
 pub use robustness::{
@@ -281,6 +290,12 @@ pub struct Study {
     pub search: Option<SearchSpec>,
     /// Results folder.
     pub out_dir: PathBuf,
+    /// Field cells (to compare against, or to calibrate on).
+    pub observed: Vec<Observed>,
+    /// What `rover-opt calibrate` fits, if this is a calibration file.
+    pub calibrate: Option<CalibrateSpec>,
+    /// Calibrated values this study includes.
+    pub calibration: Option<Included>,
 }
 
 impl Study {
@@ -495,23 +510,50 @@ impl Validator<'_> {
             }
             terrains.push(spec);
         }
-        let rover = self.rover(raw.rover.as_ref(), raw.cases.as_ref())?;
+        if let (Some(c), Some(_)) = (&raw.calibration, &raw.calibrate) {
+            return Err(self.bad(
+                c.span(),
+                "calibration",
+                format!("{:?}", c.get_ref()),
+                "no included calibration in a file that has [calibrate] (it fits its own values)",
+            ));
+        }
+        let included = match &raw.calibration {
+            Some(f) => Some(self.included(f, &terrains)?),
+            None => None,
+        };
+        for (name, v) in included.iter().flat_map(|i| &i.values) {
+            if let Some(t) = name.strip_prefix("sigma_scale.") {
+                let i = terrains.iter().position(|x| x.name == t).expect("checked");
+                terrains[i].params.sigma *= v;
+            }
+        }
+        let mut rover = self.rover(raw.rover.as_ref(), raw.cases.as_ref())?;
+        if let Some(inc) = &included {
+            let set: Vec<_> = (inc.values.iter())
+                .filter(|(n, _)| !n.starts_with("sigma_scale"))
+                .cloned()
+                .collect();
+            for (k, v) in &set {
+                for preset in [Preset::PaperD90, Preset::PaperD60] {
+                    for joint in [Joint::Free, Joint::Fixed] {
+                        let (mut d, mut p) = preset.build(joint);
+                        rover::set(&mut d, &mut p, k, *v).map_err(|e| StudyError::Value {
+                            path: inc.path.clone(),
+                            line: 1,
+                            key: format!("values.{k}"),
+                            value: v.to_string(),
+                            allowed: e.to_string(),
+                        })?;
+                    }
+                }
+            }
+            // The file's own overrides come after, so they win.
+            rover.overrides.splice(0..0, set);
+        }
         let protocol = self.protocol(raw.protocol.unwrap_or_default())?;
         let estimator = self.estimator(&raw.estimator)?;
-        let find_terrain = |n: &S<String>, key: &str| -> Result<usize, StudyError> {
-            terrains
-                .iter()
-                .position(|t| &t.name == n.get_ref())
-                .ok_or_else(|| {
-                    let known: Vec<_> = terrains.iter().map(|t| t.name.as_str()).collect();
-                    self.bad(
-                        n.span(),
-                        key,
-                        format!("{:?}", n.get_ref()),
-                        format!("one of the [[terrain]] names: {}", known.join(", ")),
-                    )
-                })
-        };
+        let find_terrain = |n: &S<String>, key: &str| self.terrain_index(n, key, &terrains);
         let cases = match &raw.cases {
             None => None,
             Some(c) => {
@@ -529,20 +571,48 @@ impl Validator<'_> {
                         return Err(self.bad(0..0, key, "[]", "a non-empty list"));
                     }
                 }
-                let reading =
-                    |r: &schema::RawReading, key: &str| -> Result<ReadingSpec, StudyError> {
-                        Ok(ReadingSpec {
-                            label: r.label.clone(),
-                            sigma_scale: self.real(
-                                &r.sigma_scale,
-                                &format!("{key}.sigma_scale"),
-                                0.0,
-                                100.0,
-                                true,
-                            )?,
-                            why: r.why.clone(),
-                        })
-                    };
+                let reading = |r: &schema::RawReading,
+                               key: &str|
+                 -> Result<ReadingSpec, StudyError> {
+                    let calibrated = r.calibrated.as_ref().filter(|c| *c.get_ref());
+                    let sigma_scale = match (&r.sigma_scale, calibrated) {
+                            (Some(s), None) => {
+                                self.real(s, &format!("{key}.sigma_scale"), 0.0, 100.0, true)?
+                            }
+                            (None, Some(c)) => included
+                                .as_ref()
+                                .and_then(|i| i.get("sigma_scale"))
+                                .ok_or_else(|| {
+                                    self.bad(
+                                        c.span(),
+                                        &format!("{key}.calibrated"),
+                                        true,
+                                        "a study with `calibration = FILE` whose values include sigma_scale",
+                                    )
+                                })?,
+                            (Some(s), Some(_)) => {
+                                return Err(self.bad(
+                                    s.span(),
+                                    &format!("{key}.sigma_scale"),
+                                    s.get_ref(),
+                                    "either sigma_scale or calibrated = true, not both",
+                                ));
+                            }
+                            (None, None) => {
+                                return Err(self.bad(
+                                    0..0,
+                                    &format!("{key}.sigma_scale"),
+                                    "missing",
+                                    "sigma_scale = x, or calibrated = true",
+                                ));
+                            }
+                        };
+                    Ok(ReadingSpec {
+                        label: r.label.clone(),
+                        sigma_scale,
+                        why: r.why.clone(),
+                    })
+                };
                 Some(CasesSpec {
                     terrains,
                     presets: c.presets.iter().map(|p| *p.get_ref()).collect(),
@@ -627,6 +697,17 @@ impl Validator<'_> {
             Some(r) => Some(self.search(r, &robustness, &rover)?),
             None => None,
         };
+        let observed = self.observed(&raw.observed, raw.observed_csv.as_ref(), &terrains)?;
+        let calibrate = match &raw.calibrate {
+            Some(c) => {
+                let builds: Vec<_> = observed
+                    .iter()
+                    .map(|o| rover.build_with(o.preset, o.joint))
+                    .collect();
+                Some(self.calibrate(c, &terrains, &observed, &builds)?)
+            }
+            None => None,
+        };
         Ok(Study {
             path: self.path.to_owned(),
             text: self.text.to_owned(),
@@ -640,6 +721,9 @@ impl Validator<'_> {
             cases,
             robustness,
             out_dir,
+            observed,
+            calibrate,
+            calibration: included,
         })
     }
 

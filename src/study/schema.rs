@@ -27,6 +27,47 @@ pub(super) struct RawStudy {
     pub robustness: Option<RawRobustness>,
     pub search: Option<RawSearch>,
     pub output: Option<RawOutput>,
+    /// A `calibrated.toml` written by `rover-opt calibrate`, whose values this study uses.
+    pub calibration: Option<S<String>>,
+    /// Field counts as a CSV (terrain, preset, joint, successes, trials[, paper_sim_pct]).
+    pub observed_csv: Option<S<String>>,
+    #[serde(default)]
+    pub observed: Vec<RawObserved>,
+    pub calibrate: Option<RawCalibrate>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawObserved {
+    pub terrain: S<String>,
+    pub preset: S<Preset>,
+    pub joint: S<Joint>,
+    pub successes: Option<S<i64>>,
+    pub trials: Option<S<i64>>,
+    #[serde(default)]
+    pub set: BTreeMap<S<String>, S<f64>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawCalibrate {
+    pub parameter: Vec<RawParameter>,
+    pub grid: Option<S<i64>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawParameter {
+    pub name: S<String>,
+    pub range: S<[f64; 2]>,
+}
+
+/// `calibrated.toml`: the fitted values, by parameter name.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawCalibrated {
+    pub source: Option<String>,
+    pub values: BTreeMap<S<String>, S<f64>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -150,7 +191,9 @@ pub(super) struct RawCases {
 #[serde(deny_unknown_fields)]
 pub(super) struct RawReading {
     pub label: String,
-    pub sigma_scale: S<f64>,
+    pub sigma_scale: Option<S<f64>>,
+    /// Use the included calibration's `sigma_scale` instead.
+    pub calibrated: Option<S<bool>>,
     pub why: String,
 }
 

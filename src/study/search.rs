@@ -205,7 +205,7 @@ impl TrialRunner for Simulator<'_> {
 
 /// FNV-1a, 64 bit: a hash that is the same on every build and platform (std's is not promised
 /// to be), for journal fingerprints.
-struct Fnv(u64);
+pub(super) struct Fnv(pub(super) u64);
 
 impl Default for Fnv {
     fn default() -> Self {
@@ -214,7 +214,7 @@ impl Default for Fnv {
 }
 
 impl Fnv {
-    fn write(&mut self, bytes: &[u8]) {
+    pub(super) fn write(&mut self, bytes: &[u8]) {
         for &b in bytes {
             self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3);
         }
@@ -333,8 +333,8 @@ fn outcome_from(name: &str) -> Option<Outcome> {
 }
 
 /// Trials already run, by key, with an append-only journal file.
-struct Journal {
-    done: HashMap<String, Vec<TrialOutcome>>,
+pub(super) struct Journal {
+    pub(super) done: HashMap<String, Vec<TrialOutcome>>,
     /// The open journal and its path (none: keep results in memory only).
     file: Option<(std::fs::File, std::path::PathBuf)>,
 }
@@ -343,7 +343,7 @@ impl Journal {
     /// Opens `path` (creating it), loading what it holds when `resume`, else starting empty.
     /// A torn last line (a kill mid-write) is ignored; a journal whose header does not carry
     /// `fingerprint` is refused.
-    fn open(
+    pub(super) fn open(
         path: Option<&Path>,
         resume: bool,
         fingerprint: impl FnOnce() -> String,
@@ -419,7 +419,12 @@ impl Journal {
         })
     }
 
-    fn record(&mut self, key: &str, from: u64, trials: &[TrialOutcome]) -> Result<(), StudyError> {
+    pub(super) fn record(
+        &mut self,
+        key: &str,
+        from: u64,
+        trials: &[TrialOutcome],
+    ) -> Result<(), StudyError> {
         let v = self.done.entry(key.to_owned()).or_default();
         v.extend_from_slice(trials);
         if let Some((f, path)) = &mut self.file {

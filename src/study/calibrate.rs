@@ -1,0 +1,195 @@
+//! `rover-opt calibrate`: a study's field cells simulated at candidate parameter values, on the
+//! study's common random terrains, and fitted with [`crate::calibrate`].
+//!
+//! **Resume.** Every simulated cell is journalled (`journal.jsonl` in the results folder, the
+//! study search's journal format, keyed by the cell's full design, parameters, terrain model
+//! and σ scale); a resumed run replays it and simulates only what is missing, so an interrupted
+//! calibration finishes with bit-identical results.
+
+use std::path::Path;
+
+use rayon::prelude::*;
+
+use super::search::{Fnv, Journal, Simulator, TrialRunner};
+use super::{CalibrateSpec, Observed, Study, StudyError, Target};
+use crate::calibrate::{self, Calibration, CellSimulator, Memo, Problem};
+use crate::estimate::{Evaluator, Progress, TerrainBank};
+use crate::rover::{self, Design, RoverParams};
+use crate::sim::{Outcome, RoverModel, TrialOutcome};
+
+/// The study's simulator over its observed cells, parameters applied from θ.
+pub struct FieldSimulator<'a> {
+    study: &'a Study,
+    spec: &'a CalibrateSpec,
+    /// One bank per terrain kind, at the file's σ (θ scales it).
+    banks: Vec<TerrainBank>,
+    progress: &'a dyn Progress,
+    journal: Journal,
+    /// Cells simulated (not replayed) so far.
+    pub simulated: usize,
+}
+
+impl<'a> FieldSimulator<'a> {
+    /// A simulator for `study`'s cells, journalling to `journal` (resuming it if `resume`).
+    pub fn new(
+        study: &'a Study,
+        journal: Option<&Path>,
+        resume: bool,
+        progress: &'a dyn Progress,
+    ) -> Result<Self, StudyError> {
+        let spec = study.calibrate.as_ref().ok_or_else(|| StudyError::Value {
+            path: study.path.clone(),
+            line: 1,
+            key: "calibrate".into(),
+            value: "missing".into(),
+            allowed: "a [calibrate] table with [[calibrate.parameter]] entries".into(),
+        })?;
+        let banks = (0..study.terrains.len())
+            .map(|i| study.bank(i, 1.0, 0.0))
+            .collect();
+        let journal = Journal::open(journal, resume, || fingerprint(study, progress))?;
+        Ok(Self {
+            study,
+            spec,
+            banks,
+            progress,
+            journal,
+            simulated: 0,
+        })
+    }
+
+    /// Cell `c`'s rover and σ scale at `theta`.
+    pub fn cell(&self, c: &Observed, theta: &[f64]) -> (Design, RoverParams, f64) {
+        let (mut d, mut p) = self.study.rover.build_with(c.preset, c.joint);
+        for (k, v) in &c.overrides {
+            rover::set(&mut d, &mut p, k, *v).expect("validated at load");
+        }
+        let mut scale = 1.0;
+        for (par, &x) in self.spec.parameters.iter().zip(theta) {
+            match &par.target {
+                Target::Sigma => scale *= x,
+                Target::SigmaOf(t) if *t == c.terrain => scale *= x,
+                Target::SigmaOf(_) => {}
+                // The range was checked against every cell's rover at load; an interior value
+                // of a range whose ends are accepted is accepted too.
+                Target::Set(k) => rover::set(&mut d, &mut p, k, x).expect("validated range"),
+            }
+        }
+        (d, p, scale)
+    }
+}
+
+/// A journal key: everything a cell's outcomes depend on besides the fingerprint.
+fn key(d: &Design, p: &RoverParams, bank: &TerrainBank, scale: f64) -> String {
+    let mut h = Fnv::default();
+    h.write(format!("{d:?}|{p:?}|{:?}", bank.params()).as_bytes());
+    format!("cell:{:016x}:{:016x}", h.0, scale.to_bits())
+}
+
+/// The protocol, grid, seed and physics of the study: a journal under another is refused.
+fn fingerprint(study: &Study, progress: &dyn Progress) -> String {
+    let physics = Simulator { study, progress }.physics();
+    let mut h = Fnv::default();
+    let grids: Vec<_> = study.terrains.iter().map(|t| t.grid).collect();
+    h.write(format!("{:?}|{grids:?}|{}", study.protocol, study.estimator.seed).as_bytes());
+    h.write(&physics.to_le_bytes());
+    format!("{:016x}", h.0)
+}
+
+impl CellSimulator for FieldSimulator<'_> {
+    type Error = StudyError;
+
+    fn trials(&self) -> u64 {
+        self.study.estimator.trials
+    }
+
+    fn successes(&mut self, cells: &[usize], theta: &[f64]) -> Result<Vec<u64>, StudyError> {
+        let n = self.trials();
+        let plans: Vec<_> = cells
+            .iter()
+            .map(|&c| {
+                let cell = &self.study.observed[c];
+                let (d, p, scale) = self.cell(cell, theta);
+                let k = key(&d, &p, &self.banks[cell.terrain], scale);
+                (cell.terrain, RoverModel::new(&d, &p), scale, k)
+            })
+            .collect();
+        // Every missing trial of every cell in one parallel batch (cells differ in cost).
+        let jobs: Vec<(usize, u64)> = (plans.iter().enumerate())
+            .filter(|(_, pl)| {
+                self.journal
+                    .done
+                    .get(&pl.3)
+                    .is_none_or(|v| (v.len() as u64) < n)
+            })
+            .flat_map(|(i, pl)| {
+                let have = self.journal.done.get(&pl.3).map_or(0, |v| v.len() as u64);
+                (have..n).map(move |k| (i, k))
+            })
+            .collect();
+        let protocol = self.study.protocol;
+        let banks = &self.banks;
+        let progress = self.progress;
+        let ran: Vec<Result<TrialOutcome, StudyError>> = jobs
+            .par_iter()
+            .map(|&(i, k)| {
+                let (t, model, scale, _) = &plans[i];
+                let ev = Evaluator {
+                    bank: &banks[*t],
+                    scale: *scale,
+                    protocol,
+                };
+                let r = ev.trial(model, k).map(|r| r.outcome);
+                progress.advance(1);
+                r.map_err(StudyError::from)
+            })
+            .collect();
+        let mut ran = ran.into_iter().collect::<Result<Vec<_>, _>>()?.into_iter();
+        let mut jobs = jobs.iter().peekable();
+        for (i, pl) in plans.iter().enumerate() {
+            let mut new = Vec::new();
+            while jobs.peek().is_some_and(|j| j.0 == i) {
+                jobs.next();
+                new.push(ran.next().expect("one outcome per job"));
+            }
+            if !new.is_empty() {
+                let from = self.journal.done.get(&pl.3).map_or(0, |v| v.len() as u64);
+                self.journal.record(&pl.3, from, &new)?;
+                self.simulated += 1;
+            }
+        }
+        Ok(plans
+            .iter()
+            .map(|pl| {
+                self.journal.done[&pl.3][..n as usize]
+                    .iter()
+                    .filter(|o| o.outcome == Outcome::Success)
+                    .count() as u64
+            })
+            .collect())
+    }
+}
+
+/// The calibration problem of a study: its parameters' ranges, its cells' counts.
+pub fn problem(study: &Study) -> Option<Problem> {
+    let spec = study.calibrate.as_ref()?;
+    Some(Problem {
+        ranges: spec.parameters.iter().map(|p| p.range).collect(),
+        observed: study.observed.iter().map(|o| o.counts).collect(),
+        grid: spec.grid,
+    })
+}
+
+/// Runs the calibration of `study` (rayon's current pool; the result does not depend on its
+/// size), journalling to `journal`.
+pub fn run_calibration(
+    study: &Study,
+    journal: Option<&Path>,
+    resume: bool,
+    progress: &dyn Progress,
+) -> Result<Calibration, StudyError> {
+    let sim = FieldSimulator::new(study, journal, resume, progress)?;
+    let problem = problem(study).expect("FieldSimulator::new checked [calibrate]");
+    let mut memo = Memo::new(sim);
+    calibrate::calibrate(&mut memo, &problem)
+}
