@@ -2,6 +2,7 @@
 
 mod util;
 
+mod calibrate;
 mod estimate_intervals;
 mod estimate_trials;
 mod optimize_constraints;

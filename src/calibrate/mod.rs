@@ -1,6 +1,13 @@
-//! Calibration against field counts: the binomial likelihood of observed successes given the
-//! simulated success probabilities, maximised over one to three parameters, with profile
-//! intervals, a goodness-of-fit test and leave-one-cell-out predictions.
+//! Calibration against field counts: the likelihood of observed successes given the simulated
+//! ones, maximised over one to three parameters, with profile intervals, a goodness-of-fit test
+//! and leave-one-cell-out predictions.
+//!
+//! The simulated rate of a cell is itself an estimate from m trials, as uncertain as the field's
+//! own. So a field count k of n is scored by its posterior predictive given the simulation's s
+//! of m: binomial in p, with p ~ Beta(s + ½, m − s + ½) (Jeffreys' prior updated by the
+//! simulated trials) — a beta-binomial. It is finite at 0/m and m/m, and its profile
+//! intervals carry the simulation's noise as well as the field's (a plain binomial at
+//! p = s/m would treat the simulated rate as exact and give intervals too narrow to cover).
 //!
 //! The simulator is behind [`CellSimulator`]: at given parameter values it returns each cell's
 //! simulated successes on the same common random terrains, so the likelihood is a
@@ -14,7 +21,7 @@ use std::collections::HashMap;
 use argmin::core::{CostFunction, Error as ArgminError, Executor};
 use argmin::solver::brent::BrentOpt;
 
-use crate::estimate::chi2_sf;
+use crate::estimate::{chi2_sf, ln_gamma};
 
 /// Half the 95% point of χ² with one degree of freedom: a profile log-likelihood this far below
 /// its maximum bounds the 95% interval.
@@ -87,6 +94,15 @@ pub fn ln_binomial(k: u64, n: u64, p: f64) -> f64 {
     ln_choose + k as f64 * p.ln() + (n - k) as f64 * (1.0 - p).ln()
 }
 
+/// ln of the probability of k field successes in n given s simulated successes in m: the
+/// beta-binomial with α = s + ½, β = m − s + ½.
+pub fn ln_predictive(k: u64, n: u64, s: u64, m: u64) -> f64 {
+    let ln_beta = |a: f64, b: f64| ln_gamma(a) + ln_gamma(b) - ln_gamma(a + b);
+    let (a, b) = (s as f64 + 0.5, (m - s) as f64 + 0.5);
+    let ln_choose: f64 = (1..=k).map(|i| ((n - k + i) as f64 / i as f64).ln()).sum();
+    ln_choose + ln_beta(k as f64 + a, (n - k) as f64 + b) - ln_beta(a, b)
+}
+
 /// The deviance of counts `[k, n]` against probabilities `p`: twice the log-likelihood ratio
 /// of the saturated model (p = k/n per cell) to this one.
 pub fn deviance(observed: &[[u64; 2]], p: &[f64]) -> f64 {
@@ -139,7 +155,8 @@ pub struct Calibration {
     pub fit: Optimum,
     /// One profile per parameter.
     pub profiles: Vec<Profile>,
-    /// The deviance at the fit, over the observed cells.
+    /// The deviance at the fit, over the observed cells, of the binomial at the smoothed
+    /// simulated rates (simulation noise ignored, so the test is on the strict side).
     pub deviance: f64,
     /// Its degrees of freedom: observed cells − parameters.
     pub dof: i64,
@@ -169,7 +186,7 @@ fn log_likelihood<S: CellSimulator>(
         .zip(s)
         .map(|(c, s)| {
             let [k, n] = problem.observed[*c].expect("only observed cells are fitted");
-            ln_binomial(k, n, smoothed(s, m))
+            ln_predictive(k, n, s, m)
         })
         .sum())
 }

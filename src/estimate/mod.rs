@@ -14,6 +14,6 @@ pub use estimator::{
     Causes, Estimate, EstimateError, Evaluator, Failures, IntervalSpec, Progress, Sequential,
     Silent, StopReason, Stopping, TrialRecord,
 };
-pub use interval::{Method, chi2_sf, interval, lower_bound, normal_quantile};
+pub use interval::{Method, chi2_sf, interval, ln_gamma, lower_bound, normal_quantile};
 pub use paired::{Paired, mcnemar_exact, paired};
 pub use robustness::{RobustnessPoint, sigma_margin, sweep};

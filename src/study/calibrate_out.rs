@@ -64,7 +64,8 @@ pub struct CalibrationReport {
     pub parameters: Vec<ParameterReport>,
     /// Every cell.
     pub cells: Vec<CellReport>,
-    /// The binomial log-likelihood at the fit (Jeffreys-smoothed simulated probabilities).
+    /// The log-likelihood at the fit (beta-binomial predictive of each field count given the
+    /// simulated one).
     pub log_likelihood: f64,
     /// The deviance against the saturated model.
     pub deviance: f64,
@@ -134,7 +135,7 @@ pub fn calibration_report(study: &Study, c: &Calibration) -> CalibrationReport {
         deviance: c.deviance,
         dof: c.dof,
         p_value: c.p_value,
-        p_value_method: "chi-square on the deviance (asymptotic)",
+        p_value_method: "chi-square on the deviance (asymptotic; simulation noise ignored)",
         inside: count(&|c| c.inside),
         loo_inside: count(&|c| c.loo_inside),
         peer_inside: count(&peer),
@@ -184,9 +185,11 @@ pub fn calibration_markdown(study: &Study, r: &CalibrationReport) -> String {
     }
     s += &format!(
         "Every candidate was simulated on the same {} terrains a cell (seed {}); the objective \
-         is the binomial log-likelihood of the field counts given the simulated success \
-         probabilities, Jeffreys-smoothed ((s + ½)/(n + 1)). Intervals are 95% \
-         profile-likelihood intervals.\n\n",
+         is the log-likelihood of the field counts given the simulated ones: each field count \
+         is binomial in a rate that is Beta(s + ½, n − s + ½) after s simulated successes in \
+         n (Jeffreys' prior), so the simulation's own noise widens the intervals. Intervals \
+         are 95% profile-likelihood intervals; the deviance is the binomial one at the rates \
+         (s + ½)/(n + 1).\n\n",
         r.trials, study.estimator.seed
     );
     s += "| parameter | fitted | 95% interval | range searched |\n|---|---|---|---|\n";
