@@ -166,12 +166,11 @@ fn two_parameters_are_both_recovered() {
     };
     let mut memo = Memo::new(logistic(7, 30));
     let c = calibrate::calibrate(&mut memo, &problem).unwrap();
-    for j in 0..2 {
-        let [lo, hi] = c.profiles[j].ci;
+    for (j, (t, profile)) in truth.iter().zip(&c.profiles).enumerate() {
+        let [lo, hi] = profile.ci;
         assert!(
-            lo <= truth[j] && truth[j] <= hi,
-            "θ{j}* {} outside [{lo}, {hi}] (fit {:?})",
-            truth[j],
+            lo <= *t && *t <= hi,
+            "θ{j}* {t} outside [{lo}, {hi}] (fit {:?})",
             c.fit.theta
         );
     }
