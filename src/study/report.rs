@@ -4,7 +4,7 @@ use std::fmt::Write;
 
 use super::cases::{CaseResult, CasesResult, joint_name, preset_name};
 use super::{Study, TerrainSource};
-use crate::estimate::paired;
+use crate::estimate::{interval, paired};
 use crate::plot::BarGroup;
 use crate::rover::Joint;
 
@@ -143,8 +143,125 @@ pub(super) fn cases_report(study: &Study, r: &CasesResult) -> String {
         table(&mut s, &o.cases);
     }
     s.push_str("\n![success rates with 95% intervals](cases.svg)\n");
+    field_section(&mut s, study, r);
     paired_section(&mut s, study, r);
     s
+}
+
+/// Whether rate `p` lies in `ci`.
+fn within(p: f64, ci: [f64; 2]) -> bool {
+    p >= ci[0] - 1e-12 && p <= ci[1] + 1e-12
+}
+
+/// The field cells beside rover-opt's (and a peer simulator's) predictions of them, with how
+/// many fall inside the field's interval, and the stop causes of the cells that fail.
+fn field_section(out: &mut String, study: &Study, r: &CasesResult) {
+    if study.observed.is_empty() {
+        return;
+    }
+    let level = study.estimator.interval.level;
+    let method = study.estimator.interval.method;
+    let readings: Vec<_> = std::iter::once(&r.reading)
+        .chain(&r.other_reading)
+        .collect();
+    let _ = write!(
+        out,
+        "\n## Against the field trials\n\n\
+         The real rover's counts beside rover-opt's under each reading and the peer \
+         simulator's rate; \"inside\" means the predicted rate lies in the field's {pct}% \
+         {method:?} interval. Held-back cells have no observation: rover-opt predicts them.\n\n\
+         | terrain | rover | joint | field | field {pct}% | peer simulator |",
+        pct = 100.0 * level
+    );
+    for x in &readings {
+        let _ = write!(out, " rover-opt σ × {:.3} |", x.sigma_scale);
+    }
+    out.push_str("\n| --- | --- | --- | --- | --- | --- |");
+    out.push_str(&" --- |".repeat(readings.len()));
+    out.push('\n');
+    let mut inside = vec![0; readings.len()];
+    let (mut observed, mut peer_in, mut peer_n) = (0, 0, 0);
+    for o in &study.observed {
+        let name = &study.terrains[o.terrain].name;
+        let ci = o.counts.map(|[k, n]| interval(k, n, level, method));
+        let yes = |p: f64| match ci {
+            Some(ci) if within(p, ci) => " (inside)",
+            Some(_) => " (**outside**)",
+            None => "",
+        };
+        observed += usize::from(ci.is_some());
+        let peer = o.peer_pct.map_or("—".to_string(), |p| {
+            if ci.is_some() {
+                peer_n += 1;
+                peer_in += usize::from(ci.is_some_and(|ci| within(p / 100.0, ci)));
+            }
+            format!("{p}%{}", yes(p / 100.0))
+        });
+        let _ = write!(
+            out,
+            "| {name} | {} | {} | {} | {} | {peer} |",
+            preset_name(o.preset),
+            joint_name(o.joint),
+            o.counts
+                .map_or("held back".into(), |[k, n]| format!("{k}/{n}")),
+            ci.map_or("—".into(), |c| format!("[{:.2}, {:.2}]", c[0], c[1])),
+        );
+        for (i, x) in readings.iter().enumerate() {
+            let cell = (x.cases.iter()).find(|c| {
+                &c.terrain == name
+                    && c.preset == o.preset
+                    && c.joint == o.joint
+                    && o.overrides.is_empty()
+            });
+            match cell {
+                Some(c) => {
+                    let e = &c.estimate;
+                    inside[i] += usize::from(ci.is_some_and(|ci| within(e.p_hat, ci)));
+                    let _ = write!(out, " {}/{}{} |", e.successes, e.trials, yes(e.p_hat));
+                }
+                None => out.push_str(" not in the case table |"),
+            }
+        }
+        out.push('\n');
+    }
+    out.push('\n');
+    for (x, k) in readings.iter().zip(&inside) {
+        let _ = writeln!(
+            out,
+            "- {} (σ × {:.3}): {k} of {observed} observed cells inside.",
+            x.label, x.sigma_scale
+        );
+    }
+    if peer_n > 0 {
+        let _ = writeln!(out, "- the peer simulator: {peer_in} of {peer_n}.");
+    }
+    // §5.4: the small-wheel rover failed on brick because its body struck the terrain.
+    let _ = writeln!(
+        out,
+        "\nWhy the failing cells stop (argued reading; high-centred / wheel lift / traction loss \
+         / blocked, of the stuck or timed-out trials):\n"
+    );
+    for c in r
+        .reading
+        .cases
+        .iter()
+        .filter(|c| c.estimate.successes < c.estimate.trials)
+    {
+        let k = c.estimate.failures.causes;
+        let stops: u64 = k.counts().iter().sum();
+        let _ = writeln!(
+            out,
+            "- {} {} {}: {} of {} failed; stops {} ({} of {} high-centred).",
+            c.terrain,
+            preset_name(c.preset),
+            joint_name(c.joint),
+            c.estimate.trials - c.estimate.successes,
+            c.estimate.trials,
+            k,
+            k.high_centred,
+            stops
+        );
+    }
 }
 
 /// FREE against FIXED on the same terrains, per terrain and rover: what common random numbers
