@@ -84,8 +84,18 @@ fn the_shipped_paper_study_validates_with_its_two_readings() {
         (2, 2, 2)
     );
     assert_eq!(s.estimator.trials, 30);
-    assert_eq!(c.reading.sigma_scale, 0.5);
-    assert_eq!(c.other_reading.as_ref().unwrap().sigma_scale, 1.0);
+    // The argued reading is the calibrated σ scale, read from the calibration's output.
+    let calibrated = s.calibration.as_ref().unwrap();
+    assert!(
+        calibrated
+            .path
+            .ends_with("results/paper_calibration/calibrated.toml")
+    );
+    assert_eq!(Some(c.reading.sigma_scale), calibrated.get("sigma_scale"));
+    assert_eq!(c.other_reading.as_ref().unwrap().sigma_scale, 0.5);
+    // The field cells: six observed, the small wheels on gravel held back.
+    assert_eq!(s.observed.len(), 8);
+    assert_eq!(s.observed.iter().filter(|o| o.counts.is_some()).count(), 6);
     assert!(s.out_dir.ends_with("results/paper_lab"), "{:?}", s.out_dir);
     assert!(!s.out_dir.to_string_lossy().contains(".."));
 }
@@ -152,6 +162,35 @@ fn study_writes_its_results_and_out_overrides_the_folder() {
         .filter(|n| n.contains("tmp"))
         .collect();
     assert!(left.is_empty(), "{left:?}");
+}
+
+#[test]
+fn robustness_at_factor_one_repeats_the_case_table_trial_for_trial() {
+    // Rough enough that the small wheels sometimes fail: the comparison has power.
+    let text = SMALL
+        .replace("sigma = 0.0035", "sigma = 0.008")
+        .replace("presets = [\"paper-d90\"]", "presets = [\"paper-d60\"]")
+        .replace("sigma_scale = 0.5", "sigma_scale = 1.3")
+        .replace("trials = 3\n\n[cases]", "trials = 8\n\n[cases]")
+        .replace(
+            "factors = [1.0, 2.0]\ntrials = 3",
+            "factors = [1.0]\ntrials = 8",
+        );
+    let s = study::parse(Path::new("small.toml"), &text).unwrap();
+    let cases = study::run_cases(&s, &Silent).unwrap().unwrap();
+    let designs: Vec<_> = (cases.reading.cases.iter())
+        .map(|c| {
+            let (d, p) = s.rover.build_with(c.preset, c.joint);
+            (study::joint_name(c.joint).to_string(), d, p)
+        })
+        .collect();
+    let r = study::run_robustness(&s, &designs, &Silent).unwrap();
+    let mut failed = 0;
+    for (c, row) in cases.reading.cases.iter().zip(&r.rows) {
+        assert_eq!(row.points[0].estimate, c.estimate, "{}", row.label);
+        failed += c.estimate.trials - c.estimate.successes;
+    }
+    assert!(failed > 0, "every trial succeeded: no power");
 }
 
 #[test]

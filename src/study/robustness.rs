@@ -46,24 +46,32 @@ pub fn run_robustness(
     progress: &dyn Progress,
 ) -> Result<RobustnessResult, StudyError> {
     let spec = &study.robustness;
-    // Factor 1 is the ground of the reading the study argues for.
+    // Factor 1 is the ground of the reading the study argues for. The bank stays at the file's
+    // σ and the reading's scale multiplies the factor, exactly as the case table scales it:
+    // heights scaled after synthesis, not synthesised at another σ, so factor 1 repeats the
+    // case table's trials bit for bit (a chaotic run would otherwise diverge on rounding).
     let scale = study.sigma_scale();
-    let bank = study.bank(spec.terrain, scale, 0.0);
+    let bank = study.bank(spec.terrain, 1.0, 0.0);
     let rough_bank =
-        (spec.hurst_delta > 0.0).then(|| study.bank(spec.terrain, scale, spec.hurst_delta));
+        (spec.hurst_delta > 0.0).then(|| study.bank(spec.terrain, 1.0, spec.hurst_delta));
+    let factors: Vec<f64> = spec.factors.iter().map(|f| f * scale).collect();
     let mut rows = Vec::new();
     for (label, design, params) in designs {
         let model = RoverModel::new(design, params);
-        let run = |b| {
-            sweep(
+        let run = |b| -> Result<Vec<RobustnessPoint>, StudyError> {
+            let mut points = sweep(
                 &model,
                 b,
                 &study.protocol,
-                &spec.factors,
+                &factors,
                 spec.trials,
                 study.estimator.interval,
                 progress,
-            )
+            )?;
+            for (p, f) in points.iter_mut().zip(&spec.factors) {
+                p.factor = *f;
+            }
+            Ok(points)
         };
         let points = run(&bank)?;
         let rougher_h = match &rough_bank {
