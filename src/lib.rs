@@ -1,7 +1,7 @@
 //! rover-opt: traversability-driven design of planetary-rover wheels and bodies on fractal
 //! terrain, after Yokokohji, Chaen & Yoshikawa (fBm terrain, Monte Carlo traversability).
 //!
-//! The library is organised as the pipeline of `DESIGN.md`: [`terrain`] (height maps, fBm
+//! The library is organised as the pipeline of `docs/design.md`: [`terrain`] (height maps, fBm
 //! synthesis and fitting, file formats) and [`plot`] (SVG figures); the binary's command line
 //! lives in [`cli`].
 

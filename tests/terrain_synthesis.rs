@@ -33,7 +33,7 @@ fn rms_height_matches_the_spectrum_sum_within_sampling_error() {
 
 #[test]
 fn paper_gravel_and_brick_have_the_rms_heights_of_the_design_notes() {
-    // DESIGN.md: σ 0.0035, H 0.33 → about 12 mm; σ 0.0080, H 0.36 → about 27 mm (1 m, N 256).
+    // docs/design.md: σ 0.0035, H 0.33 → about 12 mm; σ 0.0080, H 0.36 → about 27 mm (1 m, N 256).
     let g = GridSpec::new(256, 256, 1.0, 1.0).unwrap();
     let rms = |h, s| {
         FbmParams::new(h, s, Band::ALL)

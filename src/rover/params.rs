@@ -154,7 +154,7 @@ pub struct RoverParams {
     pub radial_damping: f64,
     /// Motor gain K_p on the motor side, N·m·s/rad (> 0). Table 2: 0.002.
     pub motor_gain: f64,
-    /// Gear ratio G (≥ 1): the wheel-side gain is K_p G². Default 16 (`DESIGN.md`: a general
+    /// Gear ratio G (≥ 1): the wheel-side gain is K_p G². Default 16 (`docs/design.md`: a general
     /// engine needed about 0.5 N·m·s/rad at the wheel to hold ω_d on rough ground).
     pub gear_ratio: f64,
     /// Stall torque at the wheel, N·m (> 0). Default 0.5.

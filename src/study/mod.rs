@@ -253,7 +253,7 @@ pub struct SearchSpec {
     pub joints: Vec<Joint>,
     /// Bounds of the continuous variables.
     pub space: crate::optimize::DesignSpace,
-    /// Wheel mass law ρ_A, kg/m² (m = ρ_A D w; DESIGN.md's fit of Table 2 is 20).
+    /// Wheel mass law ρ_A, kg/m² (m = ρ_A D w; docs/design.md's fit of Table 2 is 20).
     pub wheel_areal_density: f64,
     /// Mass budget and envelope.
     pub constraints: crate::optimize::Constraints,

@@ -1,4 +1,4 @@
-//! Spectral synthesis of fBm height fields (paper §3.2, eqs 4–6, σ per `DESIGN.md`).
+//! Spectral synthesis of fBm height fields (paper §3.2, eqs 4–6, σ per `docs/design.md`).
 //!
 //! Each bin of one half plane gets a complex Gaussian coefficient of uniformly random phase and
 //! mean power `(nx·ny)² S(f)`; its conjugate partner gets the conjugate, so the field is real.
@@ -18,7 +18,7 @@ use super::{Band, Heightmap, TerrainError};
 pub struct FbmParams {
     /// Hurst exponent H, in (0, 1): 0.5 is Brownian, lower is rougher at small scales.
     pub hurst: f64,
-    /// Amplitude σ in the per-bin convention of `DESIGN.md`, m·m^(H) (> 0); gravel ≈ 0.0035.
+    /// Amplitude σ in the per-bin convention of `docs/design.md`, m·m^(H) (> 0); gravel ≈ 0.0035.
     pub sigma: f64,
     /// Frequencies outside this band get no power (default: [`Band::ALL`]).
     pub band: Band,

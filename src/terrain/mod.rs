@@ -2,7 +2,7 @@
 //!
 //! Implements section 3 of Yokokohji, Chaen & Yoshikawa, "Evaluation of uneven terrain
 //! traversability for wheeled mobile robots by fractal terrain model" (eqs 4–8), in the σ
-//! convention of `DESIGN.md`: with `Z_lm` the unnormalised DFT of the `nx × ny` heights of a
+//! convention of `docs/design.md`: with `Z_lm` the unnormalised DFT of the `nx × ny` heights of a
 //! patch of area `A`, the expected power per DFT bin is
 //!
 //! ```text

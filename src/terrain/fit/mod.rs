@@ -118,7 +118,7 @@ impl fmt::Display for FitWarning {
 pub struct FitReport {
     /// Hurst exponent H (reported even when outside (0, 1); see `warnings`).
     pub hurst: f64,
-    /// σ in the convention of `DESIGN.md`.
+    /// σ in the convention of `docs/design.md`.
     pub sigma: f64,
     /// 95% confidence interval of H.
     pub hurst_ci: [f64; 2],
