@@ -11,6 +11,7 @@
 pub mod calibrate;
 pub mod cli;
 pub mod estimate;
+mod fnv;
 mod fsutil;
 pub mod optimize;
 pub mod plot;

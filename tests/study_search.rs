@@ -332,7 +332,7 @@ fn the_real_search_is_bit_identical_on_one_and_two_threads() {
             .unwrap();
         pool.install(|| {
             let sim = Simulator {
-                study: &s,
+                protocol: s.protocol,
                 progress: &rover_opt::estimate::Silent,
             };
             let r = study::run_search(&s, true, &sim, None, false).unwrap();

@@ -11,6 +11,7 @@ mod sim_cli;
 mod sim_convergence;
 mod sim_failure_modes;
 mod sim_flat_ground;
+mod sim_golden;
 mod sim_mobility;
 mod sim_protocol;
 mod study_cases;

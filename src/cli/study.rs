@@ -182,7 +182,7 @@ fn run_search(study: &Study, a: &StudyArgs, out: &mut dyn Write) -> Result<(), C
     let bar = Bar::new(None, &format!("{} search", study.name));
     let journal = study.out_dir.join("journal.jsonl");
     let sim = study::Simulator {
-        study,
+        protocol: study.protocol,
         progress: &bar,
     };
     let r = with_threads(a.threads, || {

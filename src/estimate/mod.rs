@@ -8,6 +8,7 @@ mod estimator;
 mod interval;
 mod paired;
 mod robustness;
+mod runner;
 
 pub use bank::{DEFAULT_CACHE_BYTES, TerrainBank, terrain_seed};
 pub use estimator::{
@@ -17,3 +18,4 @@ pub use estimator::{
 pub use interval::{Method, chi2_sf, interval, ln_gamma, lower_bound, normal_quantile};
 pub use paired::{Paired, mcnemar_exact, paired};
 pub use robustness::{RobustnessPoint, sigma_margin, sweep};
+pub use runner::{Simulator, TrialRunner};

@@ -1,10 +1,13 @@
 //! Time stepping of the rover on a terrain (paper §4.3, eq 23) and the trial protocol (§5.3).
 
+mod body;
 mod dynamics;
+mod fingerprint;
 mod model;
 mod trial;
 
 pub use dynamics::{Diverged, Scratch, State, StepReport, step};
+pub use fingerprint::physics_fingerprint;
 pub use model::{GRAVITY, RoverModel};
 pub use trial::{
     Cause, HIGH_CENTRED_SHARE, LOADED_SHARE, Outcome, Protocol, SPINNING_SLIP, StartPose,

@@ -10,10 +10,11 @@ use std::path::Path;
 
 use rayon::prelude::*;
 
-use super::search::{Fnv, Journal, Simulator, TrialRunner};
+use super::journal::Journal;
 use super::{CalibrateSpec, Observed, Study, StudyError, Target};
 use crate::calibrate::{self, Calibration, CellSimulator, Memo, Problem};
 use crate::estimate::{Evaluator, Progress, TerrainBank};
+use crate::fnv::Fnv;
 use crate::rover::{self, Design, RoverParams};
 use crate::sim::{Outcome, RoverModel, TrialOutcome};
 
@@ -47,7 +48,7 @@ impl<'a> FieldSimulator<'a> {
         let banks = (0..study.terrains.len())
             .map(|i| study.bank(i, 1.0, 0.0))
             .collect();
-        let journal = Journal::open(journal, resume, || fingerprint(study, progress))?;
+        let journal = Journal::open(journal, resume, || fingerprint(study))?;
         Ok(Self {
             study,
             spec,
@@ -87,8 +88,8 @@ fn key(d: &Design, p: &RoverParams, bank: &TerrainBank, scale: f64) -> String {
 }
 
 /// The protocol, grid, seed and physics of the study: a journal under another is refused.
-fn fingerprint(study: &Study, progress: &dyn Progress) -> String {
-    let physics = Simulator { study, progress }.physics();
+fn fingerprint(study: &Study) -> String {
+    let physics = crate::sim::physics_fingerprint(&study.protocol);
     let mut h = Fnv::default();
     let grids: Vec<_> = study.terrains.iter().map(|t| t.grid).collect();
     h.write(format!("{:?}|{grids:?}|{}", study.protocol, study.estimator.seed).as_bytes());

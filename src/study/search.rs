@@ -20,22 +20,21 @@
 //! journal with another fingerprint is refused, never mixed in.
 
 use std::collections::HashMap;
-use std::io::{BufRead, Write};
 use std::ops::Range;
 use std::path::Path;
 
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
+use super::journal::Journal;
 use super::{SearchEffort, SearchSpec, Study, StudyError};
-use crate::estimate::{
-    Estimate, EstimateError, Evaluator, IntervalSpec, Progress, TerrainBank, terrain_seed,
-};
+use crate::estimate::{Estimate, IntervalSpec, TerrainBank, TrialRunner, terrain_seed};
+use crate::fnv::Fnv;
 use crate::optimize::{
     self, Archive, ArchivePoint, ClimbCapability, DIM, Derived, climb_capability, derived,
     feasible, hypervolume,
 };
 use crate::rover::{Design, Joint, MassLaw, RoverParams, TyreLaw};
-use crate::sim::{Cause, Outcome, RoverModel, TrialOutcome, Window};
+use crate::sim::{Outcome, TrialOutcome};
 
 /// The seed of the bank of fresh terrains on which front designs are re-estimated: derived
 /// from the study seed at an index the search never reaches, so its terrains are not the
@@ -115,112 +114,6 @@ pub struct SearchResult {
     pub effort: SearchEffort,
 }
 
-/// Runs trials for the search: the real simulator, or a stand-in in tests.
-pub trait TrialRunner: Sync {
-    /// Outcomes of `params`/`design` on trials `ks` of `bank` at σ × `scale`.
-    fn run(
-        &self,
-        design: &Design,
-        params: &RoverParams,
-        bank: &TerrainBank,
-        scale: f64,
-        ks: Range<u64>,
-    ) -> Result<Vec<TrialOutcome>, EstimateError>;
-
-    /// A fingerprint of the runner's physics, which changes whenever the code would give
-    /// different outcomes: a journal written under another one is not resumed.
-    fn physics(&self) -> u64;
-}
-
-/// The simulator, under a study's protocol.
-pub struct Simulator<'a> {
-    /// The study.
-    pub study: &'a Study,
-    /// Where finished trials are reported.
-    pub progress: &'a dyn Progress,
-}
-
-impl TrialRunner for Simulator<'_> {
-    /// The bits of one short reference trial (paper-d90 on a small rough patch, the study's
-    /// protocol with a 0.5 s drive): a run on rough ground is chaotic, so any change to the
-    /// simulator's arithmetic shows in it, while changes that keep every result (culling)
-    /// do not.
-    fn physics(&self) -> u64 {
-        let grid = crate::terrain::GridSpec::new(64, 64, 0.5, 0.5).expect("valid grid");
-        let fbm = crate::terrain::FbmParams::new(0.36, 0.008, crate::terrain::Band::ALL)
-            .expect("valid fBm");
-        let map = crate::terrain::generate(&fbm, &grid, 1);
-        let (d, p) = crate::rover::Preset::PaperD90.build(Joint::Free);
-        let protocol = crate::sim::Protocol {
-            time_limit: 0.5,
-            ..self.study.protocol
-        };
-        let start = crate::sim::StartPose {
-            x: 0.1,
-            y: 0.25,
-            yaw: 0.05,
-        };
-        let outcome = crate::sim::run_trial(
-            &RoverModel::new(&d, &p),
-            &crate::terrain::Ground::new(&map),
-            start,
-            &protocol,
-            p.omega_desired,
-            None,
-        );
-        let mut h = Fnv::default();
-        match outcome {
-            Ok(o) => {
-                h.write(o.outcome.name().as_bytes());
-                for v in [o.distance, o.time, o.energy, o.peak_pitch, o.peak_roll] {
-                    h.write(&v.to_bits().to_le_bytes());
-                }
-            }
-            Err(e) => h.write(e.to_string().as_bytes()),
-        }
-        h.0
-    }
-
-    fn run(
-        &self,
-        design: &Design,
-        params: &RoverParams,
-        bank: &TerrainBank,
-        scale: f64,
-        ks: Range<u64>,
-    ) -> Result<Vec<TrialOutcome>, EstimateError> {
-        let ev = Evaluator {
-            bank,
-            scale,
-            protocol: self.study.protocol,
-        };
-        let model = RoverModel::new(design, params);
-        Ok(ev
-            .trials(&model, ks, self.progress)?
-            .into_iter()
-            .map(|r| r.outcome)
-            .collect())
-    }
-}
-
-/// FNV-1a, 64 bit: a hash that is the same on every build and platform (std's is not promised
-/// to be), for journal fingerprints.
-pub(super) struct Fnv(pub(super) u64);
-
-impl Default for Fnv {
-    fn default() -> Self {
-        Self(0xcbf2_9ce4_8422_2325)
-    }
-}
-
-impl Fnv {
-    pub(super) fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3);
-        }
-    }
-}
-
 /// What a journal's outcomes depend on besides the design and the bank (both in every key):
 /// the terrain model, the rover parameters, the protocol and the runner's physics.
 fn fingerprint(
@@ -240,209 +133,6 @@ fn fingerprint(
     h.write(settings.as_bytes());
     h.write(&runner.physics().to_le_bytes());
     format!("{:016x}", h.0)
-}
-
-/// The first line of a journal.
-#[derive(Debug, Serialize, Deserialize)]
-struct Header {
-    fingerprint: String,
-}
-
-/// One journal line: a batch of trials of one design on one bank.
-#[derive(Debug, Serialize, Deserialize)]
-struct Entry {
-    key: String,
-    from: u64,
-    trials: Vec<JournalTrial>,
-}
-
-/// A whole trial record, so that a resumed study reports every field an uninterrupted one
-/// does (floats round-trip exactly through serde_json's `float_roundtrip`).
-#[derive(Debug, Serialize, Deserialize)]
-struct JournalTrial {
-    outcome: String,
-    cause: Option<String>,
-    distance_m: f64,
-    time_s: f64,
-    energy_j: f64,
-    peak_pitch_rad: f64,
-    peak_roll_rad: f64,
-    wheel_lift: f64,
-    body_contact_s: f64,
-    /// The last window: body load N, loaded wheels, slip.
-    window: [f64; 3],
-}
-
-impl From<&TrialOutcome> for JournalTrial {
-    fn from(t: &TrialOutcome) -> Self {
-        Self {
-            outcome: t.outcome.name().to_owned(),
-            cause: t.cause.map(|c| c.name().to_owned()),
-            distance_m: t.distance,
-            time_s: t.time,
-            energy_j: t.energy,
-            peak_pitch_rad: t.peak_pitch,
-            peak_roll_rad: t.peak_roll,
-            wheel_lift: t.wheel_lift,
-            body_contact_s: t.body_contact_time,
-            window: [
-                t.last_window.body_load,
-                t.last_window.loaded_wheels,
-                t.last_window.slip,
-            ],
-        }
-    }
-}
-
-impl JournalTrial {
-    /// The record, or `None` if a name is not one this build writes.
-    fn outcome(&self) -> Option<TrialOutcome> {
-        let cause = match &self.cause {
-            Some(c) => Some(Cause::from_name(c)?),
-            None => None,
-        };
-        Some(TrialOutcome {
-            outcome: outcome_from(&self.outcome)?,
-            cause,
-            last_window: Window {
-                body_load: self.window[0],
-                loaded_wheels: self.window[1],
-                slip: self.window[2],
-            },
-            distance: self.distance_m,
-            time: self.time_s,
-            energy: self.energy_j,
-            peak_pitch: self.peak_pitch_rad,
-            peak_roll: self.peak_roll_rad,
-            wheel_lift: self.wheel_lift,
-            body_contact_time: self.body_contact_s,
-        })
-    }
-}
-
-fn outcome_from(name: &str) -> Option<Outcome> {
-    [
-        Outcome::Success,
-        Outcome::Out,
-        Outcome::Stuck,
-        Outcome::Timeout,
-        Outcome::Tipped,
-    ]
-    .into_iter()
-    .find(|o| o.name() == name)
-}
-
-/// Trials already run, by key, with an append-only journal file.
-pub(super) struct Journal {
-    pub(super) done: HashMap<String, Vec<TrialOutcome>>,
-    /// The open journal and its path (none: keep results in memory only).
-    file: Option<(std::fs::File, std::path::PathBuf)>,
-}
-
-impl Journal {
-    /// Opens `path` (creating it), loading what it holds when `resume`, else starting empty.
-    /// A torn last line (a kill mid-write) is ignored; a journal whose header does not carry
-    /// `fingerprint` is refused.
-    pub(super) fn open(
-        path: Option<&Path>,
-        resume: bool,
-        fingerprint: impl FnOnce() -> String,
-    ) -> Result<Self, StudyError> {
-        let mut done: HashMap<String, Vec<TrialOutcome>> = HashMap::new();
-        let Some(path) = path else {
-            return Ok(Self { done, file: None });
-        };
-        let io = |source| StudyError::Write {
-            path: path.to_owned(),
-            source,
-        };
-        if let Some(dir) = path.parent() {
-            std::fs::create_dir_all(dir).map_err(io)?;
-        }
-        let mut valid = 0u64;
-        // Only a journal needs the fingerprint (its reference trial costs a few milliseconds).
-        let fingerprint = fingerprint();
-        let fingerprint = fingerprint.as_str();
-        let header = serde_json::to_string(&Header {
-            fingerprint: fingerprint.to_owned(),
-        })
-        .expect("plain data")
-            + "\n";
-        let resuming = resume && path.metadata().is_ok_and(|m| m.len() > 0);
-        if resuming {
-            let f = std::fs::File::open(path).map_err(io)?;
-            let mut lines = std::io::BufReader::new(f).lines();
-            let first = lines.next().transpose().map_err(io)?.unwrap_or_default();
-            let found = serde_json::from_str::<Header>(&first)
-                .ok()
-                .map(|h| h.fingerprint);
-            if found.as_deref() != Some(fingerprint) {
-                return Err(StudyError::JournalMismatch {
-                    path: path.to_owned(),
-                    found: found.unwrap_or_else(|| "none".into()),
-                    expected: fingerprint.to_owned(),
-                });
-            }
-            valid = first.len() as u64 + 1;
-            for line in lines {
-                let line = line.map_err(io)?;
-                let Ok(e) = serde_json::from_str::<Entry>(&line) else {
-                    break; // torn tail: everything after it is redone
-                };
-                valid += line.len() as u64 + 1;
-                let v = done.entry(e.key).or_default();
-                if v.len() as u64 != e.from {
-                    continue; // out of order: ignore
-                }
-                v.extend(e.trials.iter().filter_map(JournalTrial::outcome));
-            }
-        }
-        let file = std::fs::OpenOptions::new()
-            .create(true)
-            .write(true)
-            .truncate(false)
-            .open(path)
-            .map_err(io)?;
-        // Cut a torn tail (or everything, when not resuming) before appending.
-        file.set_len(valid).map_err(io)?;
-        let mut file = file;
-        use std::io::Seek;
-        file.seek(std::io::SeekFrom::End(0)).map_err(io)?;
-        if !resuming {
-            file.write_all(header.as_bytes())
-                .and_then(|_| file.sync_data())
-                .map_err(io)?;
-        }
-        Ok(Self {
-            done,
-            file: Some((file, path.to_owned())),
-        })
-    }
-
-    pub(super) fn record(
-        &mut self,
-        key: &str,
-        from: u64,
-        trials: &[TrialOutcome],
-    ) -> Result<(), StudyError> {
-        let v = self.done.entry(key.to_owned()).or_default();
-        v.extend_from_slice(trials);
-        if let Some((f, path)) = &mut self.file {
-            let e = Entry {
-                key: key.to_owned(),
-                from,
-                trials: trials.iter().map(JournalTrial::from).collect(),
-            };
-            let line = serde_json::to_string(&e).expect("plain data") + "\n";
-            f.write_all(line.as_bytes())
-                .and_then(|_| f.sync_data())
-                .map_err(|source| StudyError::Write {
-                    path: path.clone(),
-                    source,
-                })?;
-        }
-        Ok(())
-    }
 }
 
 /// The search's rover parameters: the study's rover with the search's mass law and Table 2's

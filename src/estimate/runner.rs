@@ -1,0 +1,59 @@
+//! The trial runner behind searches and calibrations: the simulator, or a stand-in in tests.
+
+use std::ops::Range;
+
+use super::{EstimateError, Evaluator, Progress, TerrainBank};
+use crate::rover::{Design, RoverParams};
+use crate::sim::{Protocol, RoverModel, TrialOutcome};
+
+/// Runs trials for a search or a calibration: the real simulator, or a stand-in in tests.
+pub trait TrialRunner: Sync {
+    /// Outcomes of `params`/`design` on trials `ks` of `bank` at σ × `scale`.
+    fn run(
+        &self,
+        design: &Design,
+        params: &RoverParams,
+        bank: &TerrainBank,
+        scale: f64,
+        ks: Range<u64>,
+    ) -> Result<Vec<TrialOutcome>, EstimateError>;
+
+    /// A fingerprint of the runner's physics, which changes whenever the code would give
+    /// different outcomes: a journal written under another one is not resumed.
+    fn physics(&self) -> u64;
+}
+
+/// The simulator, under a protocol.
+pub struct Simulator<'a> {
+    /// The trial protocol.
+    pub protocol: Protocol,
+    /// Where finished trials are reported.
+    pub progress: &'a dyn Progress,
+}
+
+impl TrialRunner for Simulator<'_> {
+    fn physics(&self) -> u64 {
+        crate::sim::physics_fingerprint(&self.protocol)
+    }
+
+    fn run(
+        &self,
+        design: &Design,
+        params: &RoverParams,
+        bank: &TerrainBank,
+        scale: f64,
+        ks: Range<u64>,
+    ) -> Result<Vec<TrialOutcome>, EstimateError> {
+        let ev = Evaluator {
+            bank,
+            scale,
+            protocol: self.protocol,
+        };
+        let model = RoverModel::new(design, params);
+        Ok(ev
+            .trials(&model, ks, self.progress)?
+            .into_iter()
+            .map(|r| r.outcome)
+            .collect())
+    }
+}

@@ -1,0 +1,45 @@
+//! A fingerprint of the simulator's arithmetic, for journals: a result journalled under another
+//! fingerprint came from different physics and is not resumed.
+
+use super::{Protocol, RoverModel, StartPose, run_trial};
+use crate::fnv::Fnv;
+use crate::rover::{Joint, Preset};
+use crate::terrain::{Band, FbmParams, GridSpec, Ground, generate};
+
+/// The bits of one short reference trial (paper-d90 on a small rough patch, `protocol` with a
+/// 0.5 s drive): a run on rough ground is chaotic, so any change to the simulator's arithmetic
+/// shows in it, while changes that keep every result (culling) do not.
+pub fn physics_fingerprint(protocol: &Protocol) -> u64 {
+    let grid = GridSpec::new(64, 64, 0.5, 0.5).expect("valid grid");
+    let fbm = FbmParams::new(0.36, 0.008, Band::ALL).expect("valid fBm");
+    let map = generate(&fbm, &grid, 1);
+    let (d, p) = Preset::PaperD90.build(Joint::Free);
+    let protocol = Protocol {
+        time_limit: 0.5,
+        ..*protocol
+    };
+    let start = StartPose {
+        x: 0.1,
+        y: 0.25,
+        yaw: 0.05,
+    };
+    let outcome = run_trial(
+        &RoverModel::new(&d, &p),
+        &Ground::new(&map),
+        start,
+        &protocol,
+        p.omega_desired,
+        None,
+    );
+    let mut h = Fnv::default();
+    match outcome {
+        Ok(o) => {
+            h.write(o.outcome.name().as_bytes());
+            for v in [o.distance, o.time, o.energy, o.peak_pitch, o.peak_roll] {
+                h.write(&v.to_bits().to_le_bytes());
+            }
+        }
+        Err(e) => h.write(e.to_string().as_bytes()),
+    }
+    h.0
+}

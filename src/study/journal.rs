@@ -1,0 +1,215 @@
+//! The journal of finished trials: one JSON line per batch, flushed, under a header carrying
+//! the fingerprint of everything else the outcomes depend on. A resumed run replays it; a torn
+//! last line is cut; a journal with another fingerprint is refused, never mixed in.
+
+use std::collections::HashMap;
+use std::io::{BufRead, Write};
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use super::StudyError;
+use crate::sim::{Cause, Outcome, TrialOutcome, Window};
+
+/// The first line of a journal.
+#[derive(Debug, Serialize, Deserialize)]
+struct Header {
+    fingerprint: String,
+}
+
+/// One journal line: a batch of trials of one design on one bank.
+#[derive(Debug, Serialize, Deserialize)]
+struct Entry {
+    key: String,
+    from: u64,
+    trials: Vec<JournalTrial>,
+}
+
+/// A whole trial record, so that a resumed study reports every field an uninterrupted one
+/// does (floats round-trip exactly through serde_json's `float_roundtrip`).
+#[derive(Debug, Serialize, Deserialize)]
+struct JournalTrial {
+    outcome: String,
+    cause: Option<String>,
+    distance_m: f64,
+    time_s: f64,
+    energy_j: f64,
+    peak_pitch_rad: f64,
+    peak_roll_rad: f64,
+    wheel_lift: f64,
+    body_contact_s: f64,
+    /// The last window: body load N, loaded wheels, slip.
+    window: [f64; 3],
+}
+
+impl From<&TrialOutcome> for JournalTrial {
+    fn from(t: &TrialOutcome) -> Self {
+        Self {
+            outcome: t.outcome.name().to_owned(),
+            cause: t.cause.map(|c| c.name().to_owned()),
+            distance_m: t.distance,
+            time_s: t.time,
+            energy_j: t.energy,
+            peak_pitch_rad: t.peak_pitch,
+            peak_roll_rad: t.peak_roll,
+            wheel_lift: t.wheel_lift,
+            body_contact_s: t.body_contact_time,
+            window: [
+                t.last_window.body_load,
+                t.last_window.loaded_wheels,
+                t.last_window.slip,
+            ],
+        }
+    }
+}
+
+impl JournalTrial {
+    /// The record, or `None` if a name is not one this build writes.
+    fn outcome(&self) -> Option<TrialOutcome> {
+        let cause = match &self.cause {
+            Some(c) => Some(Cause::from_name(c)?),
+            None => None,
+        };
+        Some(TrialOutcome {
+            outcome: outcome_from(&self.outcome)?,
+            cause,
+            last_window: Window {
+                body_load: self.window[0],
+                loaded_wheels: self.window[1],
+                slip: self.window[2],
+            },
+            distance: self.distance_m,
+            time: self.time_s,
+            energy: self.energy_j,
+            peak_pitch: self.peak_pitch_rad,
+            peak_roll: self.peak_roll_rad,
+            wheel_lift: self.wheel_lift,
+            body_contact_time: self.body_contact_s,
+        })
+    }
+}
+
+fn outcome_from(name: &str) -> Option<Outcome> {
+    [
+        Outcome::Success,
+        Outcome::Out,
+        Outcome::Stuck,
+        Outcome::Timeout,
+        Outcome::Tipped,
+    ]
+    .into_iter()
+    .find(|o| o.name() == name)
+}
+
+/// Trials already run, by key, with an append-only journal file.
+pub(crate) struct Journal {
+    pub(crate) done: HashMap<String, Vec<TrialOutcome>>,
+    /// The open journal and its path (none: keep results in memory only).
+    file: Option<(std::fs::File, std::path::PathBuf)>,
+}
+
+impl Journal {
+    /// Opens `path` (creating it), loading what it holds when `resume`, else starting empty.
+    /// A torn last line (a kill mid-write) is ignored; a journal whose header does not carry
+    /// `fingerprint` is refused.
+    pub(crate) fn open(
+        path: Option<&Path>,
+        resume: bool,
+        fingerprint: impl FnOnce() -> String,
+    ) -> Result<Self, StudyError> {
+        let mut done: HashMap<String, Vec<TrialOutcome>> = HashMap::new();
+        let Some(path) = path else {
+            return Ok(Self { done, file: None });
+        };
+        let io = |source| StudyError::Write {
+            path: path.to_owned(),
+            source,
+        };
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir).map_err(io)?;
+        }
+        let mut valid = 0u64;
+        // Only a journal needs the fingerprint (its reference trial costs a few milliseconds).
+        let fingerprint = fingerprint();
+        let fingerprint = fingerprint.as_str();
+        let header = serde_json::to_string(&Header {
+            fingerprint: fingerprint.to_owned(),
+        })
+        .expect("plain data")
+            + "\n";
+        let resuming = resume && path.metadata().is_ok_and(|m| m.len() > 0);
+        if resuming {
+            let f = std::fs::File::open(path).map_err(io)?;
+            let mut lines = std::io::BufReader::new(f).lines();
+            let first = lines.next().transpose().map_err(io)?.unwrap_or_default();
+            let found = serde_json::from_str::<Header>(&first)
+                .ok()
+                .map(|h| h.fingerprint);
+            if found.as_deref() != Some(fingerprint) {
+                return Err(StudyError::JournalMismatch {
+                    path: path.to_owned(),
+                    found: found.unwrap_or_else(|| "none".into()),
+                    expected: fingerprint.to_owned(),
+                });
+            }
+            valid = first.len() as u64 + 1;
+            for line in lines {
+                let line = line.map_err(io)?;
+                let Ok(e) = serde_json::from_str::<Entry>(&line) else {
+                    break; // torn tail: everything after it is redone
+                };
+                valid += line.len() as u64 + 1;
+                let v = done.entry(e.key).or_default();
+                if v.len() as u64 != e.from {
+                    continue; // out of order: ignore
+                }
+                v.extend(e.trials.iter().filter_map(JournalTrial::outcome));
+            }
+        }
+        let file = std::fs::OpenOptions::new()
+            .create(true)
+            .write(true)
+            .truncate(false)
+            .open(path)
+            .map_err(io)?;
+        // Cut a torn tail (or everything, when not resuming) before appending.
+        file.set_len(valid).map_err(io)?;
+        let mut file = file;
+        use std::io::Seek;
+        file.seek(std::io::SeekFrom::End(0)).map_err(io)?;
+        if !resuming {
+            file.write_all(header.as_bytes())
+                .and_then(|_| file.sync_data())
+                .map_err(io)?;
+        }
+        Ok(Self {
+            done,
+            file: Some((file, path.to_owned())),
+        })
+    }
+
+    pub(crate) fn record(
+        &mut self,
+        key: &str,
+        from: u64,
+        trials: &[TrialOutcome],
+    ) -> Result<(), StudyError> {
+        let v = self.done.entry(key.to_owned()).or_default();
+        v.extend_from_slice(trials);
+        if let Some((f, path)) = &mut self.file {
+            let e = Entry {
+                key: key.to_owned(),
+                from,
+                trials: trials.iter().map(JournalTrial::from).collect(),
+            };
+            let line = serde_json::to_string(&e).expect("plain data") + "\n";
+            f.write_all(line.as_bytes())
+                .and_then(|_| f.sync_data())
+                .map_err(|source| StudyError::Write {
+                    path: path.clone(),
+                    source,
+                })?;
+        }
+        Ok(())
+    }
+}

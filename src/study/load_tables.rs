@@ -1,0 +1,414 @@
+//! Validation of the study file's tables: terrain, rover, protocol, estimator and search.
+
+use super::load::ProtocolField;
+use super::schema::{self, RawTerrain, S};
+use super::*;
+use crate::estimate::{DEFAULT_CACHE_BYTES, IntervalSpec, Method, Stopping};
+use crate::rover::{self, Joint, Preset};
+use crate::sim::Protocol;
+use crate::terrain::{self, Band, FbmParams, FitOptions, GridSpec};
+
+impl Validator<'_> {
+    pub(super) fn search(
+        &self,
+        r: &schema::RawSearch,
+        robustness: &RobustnessSpec,
+        rover: &RoverSpec,
+    ) -> Result<SearchSpec, StudyError> {
+        use crate::optimize::{Constraints, DesignSpace};
+        if r.joints.is_empty() {
+            return Err(self.bad(0..0, "search.joints", "[]", "a non-empty list"));
+        }
+        let space = DesignSpace {
+            diameter: self.range(&r.diameter_m, "search.diameter_m", 0.02, 0.5)?,
+            width: self.range(&r.width_m, "search.width_m", 0.005, 0.3)?,
+            clearance: self.range(&r.clearance_m, "search.clearance_m", 0.01, 0.7)?,
+            stiffness: self.range(&r.stiffness_n_per_m, "search.stiffness_n_per_m", 100.0, 1e6)?,
+        };
+        if space.clearance[1] < space.diameter[0] / 2.0 {
+            return Err(self.bad(
+                r.clearance_m.span(),
+                "search.clearance_m",
+                format!("{:?}", space.clearance),
+                "a range reaching at least half the smallest diameter (gear units above the hub)",
+            ));
+        }
+        let env = *r.envelope_m.get_ref();
+        if !env.iter().all(|v| v.is_finite() && *v > 0.0 && *v <= 10.0) {
+            return Err(self.bad(
+                r.envelope_m.span(),
+                "search.envelope_m",
+                format!("{env:?}"),
+                "[length, width, height] in (0, 10] m",
+            ));
+        }
+        let effort = |b: &S<i64>,
+                      p: &S<i64>,
+                      si: &S<i64>,
+                      nm: &S<i64>,
+                      f: &S<i64>,
+                      full: &S<i64>,
+                      fin: &S<i64>,
+                      rob: u64,
+                      prefix: &str|
+         -> Result<SearchEffort, StudyError> {
+            let k = |name: &str| format!("{prefix}.{name}");
+            let first_trials = self.count(f, &k("first_trials"), 1, 100_000)?;
+            Ok(SearchEffort {
+                budgets: self.count(b, &k("budgets"), 1, 50)? as usize,
+                swarm_particles: self.count(p, &k("swarm_particles"), 2, 200)? as usize,
+                swarm_iterations: self.count(si, &k("swarm_iterations"), 0, 1000)?,
+                nelder_mead_iterations: self.count(nm, &k("nelder_mead_iterations"), 0, 10_000)?,
+                first_trials,
+                full_trials: self.count(full, &k("full_trials"), first_trials as i64, 100_000)?,
+                final_trials: self.count(fin, &k("final_trials"), 1, 100_000)?,
+                robustness_trials: rob,
+            })
+        };
+        let main = effort(
+            &r.budgets,
+            &r.swarm_particles,
+            &r.swarm_iterations,
+            &r.nelder_mead_iterations,
+            &r.first_trials,
+            &r.full_trials,
+            &r.final_trials,
+            robustness.trials,
+            "search",
+        )?;
+        let quick = match &r.quick {
+            None => None,
+            Some(q) => Some(effort(
+                &q.budgets,
+                &q.swarm_particles,
+                &q.swarm_iterations,
+                &q.nelder_mead_iterations,
+                &q.first_trials,
+                &q.full_trials,
+                &q.final_trials,
+                self.count(
+                    &q.robustness_trials,
+                    "search.quick.robustness_trials",
+                    1,
+                    100_000,
+                )?,
+                "search.quick",
+            )?),
+        };
+        let density = self.real(
+            &r.wheel_areal_density_kg_per_m2,
+            "search.wheel_areal_density_kg_per_m2",
+            0.0,
+            1e4,
+            true,
+        )?;
+        let budget = self.real(&r.mass_budget_kg, "search.mass_budget_kg", 0.0, 1e4, true)?;
+        // Something must be feasible: the smallest design must fit the budget and envelope.
+        let (_, p) = rover.build();
+        let lightest =
+            2.0 * p.half_mass + p.link_mass + 4.0 * density * space.diameter[0] * space.width[0];
+        if budget <= lightest {
+            return Err(self.bad(
+                r.mass_budget_kg.span(),
+                "search.mass_budget_kg",
+                budget,
+                format!("more than the lightest design in the space, {lightest:.3} kg"),
+            ));
+        }
+        let smallest = [
+            p.body_length.max(p.wheelbase + space.diameter[0]),
+            p.body_width.max(p.track + space.width[0]),
+            space.diameter[0].max(space.clearance[0].max(space.diameter[0] / 2.0) + p.body_height),
+        ];
+        if (0..3).any(|i| smallest[i] > env[i]) {
+            return Err(self.bad(
+                r.envelope_m.span(),
+                "search.envelope_m",
+                format!("{env:?}"),
+                format!(
+                    "at least the smallest design's size, [{:.3}, {:.3}, {:.3}] m",
+                    smallest[0], smallest[1], smallest[2]
+                ),
+            ));
+        }
+        Ok(SearchSpec {
+            joints: r.joints.iter().map(|j| *j.get_ref()).collect(),
+            space,
+            wheel_areal_density: density,
+            constraints: Constraints {
+                mass: budget,
+                envelope: env,
+            },
+            effort: main,
+            quick,
+        })
+    }
+
+    pub(super) fn terrain(&self, i: usize, t: &RawTerrain) -> Result<TerrainSpec, StudyError> {
+        let key = |k: &str| format!("terrain[{i}].{k}");
+        let size = match &t.size_m {
+            Some(s) => Some(self.real(s, &key("size_m"), 0.0, 1e4, true)?),
+            None => None,
+        };
+        let samples = match &t.samples {
+            Some(n) => Some(self.count(n, &key("samples"), 16, 4096)? as usize),
+            None => None,
+        };
+        let band = match &t.band_per_m {
+            None => None,
+            Some(b) => {
+                let [lo, hi] = *b.get_ref();
+                Some(Band::new(lo, hi).map_err(|_| {
+                    self.bad(
+                        b.span(),
+                        &key("band_per_m"),
+                        format!("[{lo}, {hi}]"),
+                        "[fmin, fmax] cycles/m with 0 ≤ fmin < fmax",
+                    )
+                })?)
+            }
+        };
+        let (params, grid, source) = match (&t.hurst, &t.sigma, &t.scan) {
+            (Some(h), Some(s), None) => {
+                let hurst = self.real(h, &key("hurst"), 0.0, 1.0, true)?;
+                let sigma = self.real(s, &key("sigma"), 0.0, 1.0, true)?;
+                let l = size.unwrap_or(1.0);
+                let n = samples.unwrap_or(256);
+                let params = FbmParams::new(hurst, sigma, band.unwrap_or(Band::ALL))
+                    .expect("H and σ checked above");
+                let grid = GridSpec::new(n, n, l, l).expect("size and samples checked above");
+                (params, grid, TerrainSource::Given)
+            }
+            (None, None, Some(scan)) => {
+                let file = self.resolve(scan.get_ref());
+                let scan_error = |msg: String| {
+                    self.bad(
+                        scan.span(),
+                        &key("scan"),
+                        format!("{:?}", scan.get_ref()),
+                        msg,
+                    )
+                };
+                let map = terrain::io::read(&file, None)
+                    .map_err(|e| scan_error(format!("a readable height map ({e})")))?;
+                let options = FitOptions {
+                    band,
+                    ..FitOptions::default()
+                };
+                let fit = terrain::fit(&map, &options)
+                    .map_err(|e| scan_error(format!("a scan that can be fitted ({e})")))?;
+                if !(fit.hurst > 0.0 && fit.hurst < 1.0) {
+                    return Err(scan_error(format!(
+                        "a scan whose fitted H lies in (0, 1) (got {:.3})",
+                        fit.hurst
+                    )));
+                }
+                let ((x0, x1), (y0, y1)) = map.extent();
+                let (lx, ly) = (x1 - x0, y1 - y0);
+                let l = size.unwrap_or(lx.min(ly));
+                let n = samples.unwrap_or(((l / map.dx()).round() as usize).max(16));
+                let params =
+                    FbmParams::new(fit.hurst, fit.sigma, fit.band).expect("fitted in range");
+                let grid = GridSpec::new(n, n, l, l).expect("size and samples checked above");
+                let source = TerrainSource::Fitted {
+                    scan: file,
+                    hurst_ci: fit.hurst_ci,
+                    sigma_ci: fit.sigma_ci,
+                };
+                (params, grid, source)
+            }
+            _ => {
+                return Err(self.bad(
+                    t.name.span(),
+                    &format!("terrain[{i}]"),
+                    format!("{:?}", t.name.get_ref()),
+                    "either `hurst` and `sigma`, or `scan` (a file to fit), not both",
+                ));
+            }
+        };
+        Ok(TerrainSpec {
+            name: t.name.get_ref().clone(),
+            params,
+            grid,
+            source,
+        })
+    }
+
+    pub(super) fn rover(
+        &self,
+        raw: Option<&schema::RawRover>,
+        cases: Option<&schema::RawCases>,
+    ) -> Result<RoverSpec, StudyError> {
+        let preset = raw
+            .and_then(|r| r.preset.as_ref())
+            .map(|p| *p.get_ref())
+            .unwrap_or(Preset::PaperD90);
+        let joint = raw
+            .and_then(|r| r.joint.as_ref())
+            .map(|j| *j.get_ref())
+            .unwrap_or(Joint::Free);
+        let mut overrides = Vec::new();
+        // Overrides must hold for every preset and joint the study will build.
+        let mut presets = vec![preset];
+        let mut joints = vec![joint];
+        if let Some(c) = cases {
+            presets.extend(c.presets.iter().map(|p| *p.get_ref()));
+            joints.extend(c.joints.iter().map(|j| *j.get_ref()));
+        }
+        let set = raw.map(|r| &r.set);
+        let mut builds: Vec<_> = presets
+            .iter()
+            .flat_map(|&p| joints.iter().map(move |&j| p.build(j)))
+            .collect();
+        for (k, v) in set.into_iter().flatten() {
+            let key = format!("rover.set.{}", k.get_ref());
+            for (d, p) in &mut builds {
+                rover::set(d, p, k.get_ref(), *v.get_ref()).map_err(|e| {
+                    let allowed = match &e {
+                        rover::RoverError::UnknownKey { known, .. } => {
+                            format!("a rover parameter key ({known})")
+                        }
+                        other => other.to_string(),
+                    };
+                    self.bad(v.span(), &key, v.get_ref(), allowed)
+                })?;
+            }
+            overrides.push((k.get_ref().clone(), *v.get_ref()));
+        }
+        Ok(RoverSpec {
+            preset,
+            joint,
+            overrides,
+        })
+    }
+
+    pub(super) fn protocol(&self, raw: schema::RawProtocol) -> Result<Protocol, StudyError> {
+        let mut p = Protocol::default();
+        // (value, key, field, lowest, highest, unit factor to SI)
+        let fields: [ProtocolField; 9] = [
+            (&raw.start_x, "start_x", &mut p.start_x, 0.0, 1.0, 1.0),
+            (
+                &raw.start_half_width,
+                "start_half_width",
+                &mut p.start_half_width,
+                0.0,
+                0.45,
+                1.0,
+            ),
+            (
+                &raw.start_yaw_deg,
+                "start_yaw_deg",
+                &mut p.start_yaw,
+                0.0,
+                90.0,
+                1f64.to_radians(),
+            ),
+            (&raw.goal_x, "goal_x", &mut p.goal_x, 0.0, 1.0, 1.0),
+            (
+                &raw.stuck_window_s,
+                "stuck_window_s",
+                &mut p.stuck_window,
+                0.05,
+                60.0,
+                1.0,
+            ),
+            (
+                &raw.stuck_progress_m,
+                "stuck_progress_m",
+                &mut p.stuck_progress,
+                0.0,
+                1.0,
+                1.0,
+            ),
+            (
+                &raw.time_limit_s,
+                "time_limit_s",
+                &mut p.time_limit,
+                0.1,
+                3600.0,
+                1.0,
+            ),
+            (
+                &raw.tip_angle_deg,
+                "tip_angle_deg",
+                &mut p.tip_angle,
+                1.0,
+                180.0,
+                1f64.to_radians(),
+            ),
+            (&raw.settle_s, "settle_s", &mut p.settle, 0.0, 10.0, 1.0),
+        ];
+        for (v, key, field, lo, hi, unit) in fields {
+            if let Some(v) = v {
+                *field = self.real(v, &format!("protocol.{key}"), lo, hi, false)? * unit;
+            }
+        }
+        if p.goal_x <= p.start_x {
+            let span = raw.goal_x.as_ref().map(|g| g.span()).unwrap_or(0..0);
+            return Err(self.bad(
+                span,
+                "protocol.goal_x",
+                p.goal_x,
+                format!("beyond start_x = {}", p.start_x),
+            ));
+        }
+        Ok(p)
+    }
+
+    pub(super) fn estimator(
+        &self,
+        raw: &schema::RawEstimator,
+    ) -> Result<EstimatorSpec, StudyError> {
+        let seed = self.count(&raw.seed, "estimator.seed", 0, i64::MAX)?;
+        let trials = self.count(&raw.trials, "estimator.trials", 1, 1_000_000)?;
+        let method: Method = raw
+            .interval
+            .as_ref()
+            .map_or(Method::Wilson, |m| (*m.get_ref()).into());
+        let level = match &raw.level {
+            Some(l) => self.real(l, "estimator.level", 0.5, 1.0, true)?,
+            None => 0.95,
+        };
+        let required = match &raw.required {
+            Some(r) => self.real(r, "estimator.required", 0.0, 1.0, false)?,
+            None => 0.8,
+        };
+        let cache_bytes = match &raw.cache_mb {
+            Some(c) => (self.real(c, "estimator.cache_mb", 0.0, 1e6, false)? * 1e6) as usize,
+            None => DEFAULT_CACHE_BYTES,
+        };
+        let stopping = match &raw.stopping {
+            None => None,
+            Some(s) => {
+                let batch = self.count(&s.batch, "estimator.stopping.batch", 1, 1_000_000)?;
+                let half_width = self.real(
+                    &s.half_width,
+                    "estimator.stopping.half_width",
+                    0.0,
+                    0.5,
+                    true,
+                )?;
+                let max_trials = self.count(
+                    &s.max_trials,
+                    "estimator.stopping.max_trials",
+                    batch as i64,
+                    1_000_000,
+                )?;
+                Some(Stopping {
+                    batch,
+                    half_width,
+                    required: raw.required.as_ref().map(|_| required),
+                    max_trials,
+                })
+            }
+        };
+        Ok(EstimatorSpec {
+            seed,
+            trials,
+            interval: IntervalSpec { method, level },
+            required,
+            cache_bytes,
+            stopping,
+        })
+    }
+}

@@ -1,0 +1,219 @@
+//! A validated study: the typed form of every table of a study file.
+
+use std::path::PathBuf;
+
+use super::{CalibrateSpec, Included, Observed};
+use crate::estimate::{IntervalSpec, Stopping, TerrainBank};
+use crate::rover::{self, Design, Joint, Preset, RoverParams};
+use crate::sim::Protocol;
+use crate::terrain::{FbmParams, GridSpec};
+
+/// Where a terrain model came from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TerrainSource {
+    /// H and σ given in the study.
+    Given,
+    /// Fitted to a scan.
+    Fitted {
+        /// The scan.
+        scan: PathBuf,
+        /// 95% interval of H.
+        hurst_ci: [f64; 2],
+        /// 95% interval of σ.
+        sigma_ci: [f64; 2],
+    },
+}
+
+/// One terrain kind of a study.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TerrainSpec {
+    /// Its name in the study.
+    pub name: String,
+    /// The fBm model.
+    pub params: FbmParams,
+    /// The grid terrains are generated on.
+    pub grid: GridSpec,
+    /// Given or fitted.
+    pub source: TerrainSource,
+}
+
+/// The baseline rover of a study: a preset, a joint mode and overrides.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RoverSpec {
+    /// The preset.
+    pub preset: Preset,
+    /// The body joint.
+    pub joint: Joint,
+    /// `key = value` overrides, SI, applied in order after the preset.
+    pub overrides: Vec<(String, f64)>,
+}
+
+impl RoverSpec {
+    /// The design and parameters of `preset` with `joint` and this spec's overrides (which the
+    /// study validated against every preset it uses).
+    pub fn build_with(&self, preset: Preset, joint: Joint) -> (Design, RoverParams) {
+        let (mut d, mut p) = preset.build(joint);
+        for (k, v) in &self.overrides {
+            rover::set(&mut d, &mut p, k, *v).expect("overrides validated at load");
+        }
+        (d, p)
+    }
+
+    /// The baseline design and parameters.
+    pub fn build(&self) -> (Design, RoverParams) {
+        self.build_with(self.preset, self.joint)
+    }
+}
+
+/// Estimator settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EstimatorSpec {
+    /// The study seed: terrain k and start k derive from (seed, k).
+    pub seed: u64,
+    /// Trials per estimate (the first batch limit when `stopping` is set).
+    pub trials: u64,
+    /// Interval method and level.
+    pub interval: IntervalSpec,
+    /// Required success rate, for decisions and the σ margin.
+    pub required: f64,
+    /// Terrain cache budget, bytes.
+    pub cache_bytes: usize,
+    /// Sequential stopping, if asked for.
+    pub stopping: Option<Stopping>,
+}
+
+/// The case table: every terrain × preset × joint.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CasesSpec {
+    /// Indices into [`Study::terrains`].
+    pub terrains: Vec<usize>,
+    /// The presets.
+    pub presets: Vec<Preset>,
+    /// The joint modes.
+    pub joints: Vec<Joint>,
+    /// The σ reading the study argues for (scale 1 unless stated).
+    pub reading: ReadingSpec,
+    /// Another reading of σ, run beside it.
+    pub other_reading: Option<ReadingSpec>,
+}
+
+/// A reading of the terrains' σ: the scale applied to it and the argument for it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReadingSpec {
+    /// A short label.
+    pub label: String,
+    /// σ used = σ in the file × this.
+    pub sigma_scale: f64,
+    /// Why (for the report).
+    pub why: String,
+}
+
+/// The robustness sweep.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobustnessSpec {
+    /// σ factors, ascending, ≥ 1 first.
+    pub factors: Vec<f64>,
+    /// Hurst offset of an extra, rougher-at-short-wavelength series (0: none).
+    pub hurst_delta: f64,
+    /// Trials per point.
+    pub trials: u64,
+    /// The terrain swept (index into [`Study::terrains`]).
+    pub terrain: usize,
+}
+
+/// How hard the search works (the file's values, or its `[search.quick]` ones).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SearchEffort {
+    /// Mass budgets of the ε-constraint sweep.
+    pub budgets: usize,
+    /// Particles of the global swarm pass.
+    pub swarm_particles: usize,
+    /// Iterations of the swarm pass.
+    pub swarm_iterations: u64,
+    /// Nelder–Mead iterations per budget.
+    pub nelder_mead_iterations: u64,
+    /// Trials every candidate gets first.
+    pub first_trials: u64,
+    /// Trials a candidate gets if it may beat the incumbent.
+    pub full_trials: u64,
+    /// Fresh trials of each front design (and the baseline).
+    pub final_trials: u64,
+    /// Trials per robustness point.
+    pub robustness_trials: u64,
+}
+
+/// The design search.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SearchSpec {
+    /// Joint modes, each searched.
+    pub joints: Vec<Joint>,
+    /// Bounds of the continuous variables.
+    pub space: crate::optimize::DesignSpace,
+    /// Wheel mass law ρ_A, kg/m² (m = ρ_A D w; docs/design.md's fit of Table 2 is 20).
+    pub wheel_areal_density: f64,
+    /// Mass budget and envelope.
+    pub constraints: crate::optimize::Constraints,
+    /// Default effort.
+    pub effort: SearchEffort,
+    /// `--quick` effort.
+    pub quick: Option<SearchEffort>,
+}
+
+/// A validated study.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Study {
+    /// The study file.
+    pub path: PathBuf,
+    /// Its text, copied into the results as run.
+    pub text: String,
+    /// Study name (default: the file stem).
+    pub name: String,
+    /// What it is for.
+    pub description: String,
+    /// Terrain kinds, in file order.
+    pub terrains: Vec<TerrainSpec>,
+    /// The baseline rover.
+    pub rover: RoverSpec,
+    /// The trial protocol.
+    pub protocol: Protocol,
+    /// Estimator settings.
+    pub estimator: EstimatorSpec,
+    /// The case table, if any.
+    pub cases: Option<CasesSpec>,
+    /// The robustness sweep (defaults when the file has none).
+    pub robustness: RobustnessSpec,
+    /// The design search, if any.
+    pub search: Option<SearchSpec>,
+    /// Results folder.
+    pub out_dir: PathBuf,
+    /// Field cells (to compare against, or to calibrate on).
+    pub observed: Vec<Observed>,
+    /// What `rover-opt calibrate` fits, if this is a calibration file.
+    pub calibrate: Option<CalibrateSpec>,
+    /// Calibrated values this study includes.
+    pub calibration: Option<Included>,
+}
+
+impl Study {
+    /// The σ scale of the reading the study argues for (1 without a case table).
+    pub fn sigma_scale(&self) -> f64 {
+        self.cases.as_ref().map_or(1.0, |c| c.reading.sigma_scale)
+    }
+
+    /// A terrain bank of terrain kind `i`, its σ scaled by `sigma_scale` (H shifted by
+    /// `hurst_delta`).
+    pub fn bank(&self, i: usize, sigma_scale: f64, hurst_delta: f64) -> TerrainBank {
+        let t = &self.terrains[i];
+        let params = FbmParams {
+            hurst: t.params.hurst - hurst_delta,
+            sigma: t.params.sigma * sigma_scale,
+            band: t.params.band,
+        };
+        TerrainBank::new(
+            params,
+            t.grid,
+            self.estimator.seed,
+            self.estimator.cache_bytes,
+        )
+    }
+}
