@@ -13,6 +13,7 @@ pub mod cli;
 pub mod estimate;
 mod fnv;
 mod fsutil;
+pub mod names;
 pub mod optimize;
 pub mod plot;
 pub mod rover;

@@ -41,7 +41,7 @@ fn the_stop_cause_follows_the_stated_order_of_tests() {
     assert_eq!(w(9.9, 3.0, 0.51).cause(weight), Cause::TractionLoss);
     assert_eq!(w(0.0, 4.0, 0.49).cause(weight), Cause::Blocked);
     for c in Cause::ALL {
-        assert_eq!(Cause::from_name(c.name()), Some(c));
+        assert_eq!(c.name().parse::<Cause>(), Ok(c));
     }
 }
 

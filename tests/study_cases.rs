@@ -181,7 +181,7 @@ fn robustness_at_factor_one_repeats_the_case_table_trial_for_trial() {
     let designs: Vec<_> = (cases.reading.cases.iter())
         .map(|c| {
             let (d, p) = s.rover.build_with(c.preset, c.joint);
-            (study::joint_name(c.joint).to_string(), d, p)
+            (c.joint.name().to_string(), d, p)
         })
         .collect();
     let r = study::run_robustness(&s, &designs, &Silent).unwrap();

@@ -4,7 +4,7 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use clap::{Args, ValueEnum};
+use clap::Args;
 use serde::Serialize;
 
 use super::{CliError, parse_pair, print_json};
@@ -14,20 +14,10 @@ use crate::rover::{self, Joint, Preset};
 use crate::sim::{Protocol, RoverModel, TracePoint, run_trial};
 use crate::terrain::{self, Band, FbmParams, GridSpec, Ground, io};
 
-#[derive(Debug, Clone, Copy, ValueEnum)]
-enum PresetArg {
-    /// The paper's rover with D = 90 mm wheels (Table 2).
-    PaperD90,
-    /// The paper's rover with D = 60 mm wheels (Table 2).
-    PaperD60,
-}
-
-#[derive(Debug, Clone, Copy, ValueEnum)]
-enum JointArg {
-    /// Front and rear halves roll freely about the centre link.
-    Free,
-    /// One rigid body.
-    Fixed,
+/// A name parsed by its `FromStr` (one spelling for files and flags alike).
+fn parse_name<T: std::str::FromStr<Err = crate::names::UnknownName>>(s: &str) -> Result<T, String> {
+    s.parse()
+        .map_err(|e: crate::names::UnknownName| e.to_string())
 }
 
 /// `key=value`, the value a number in SI units.
@@ -44,12 +34,13 @@ fn parse_setting(s: &str) -> Result<(String, f64), String> {
 
 #[derive(Debug, Args)]
 pub(super) struct SimulateArgs {
-    /// The rover.
-    #[arg(long, value_enum)]
-    preset: PresetArg,
-    /// Body joint.
-    #[arg(long, value_enum, default_value = "free")]
-    joint: JointArg,
+    /// The rover: paper-d90 or paper-d60 (the paper's rover with D = 90 or 60 mm wheels,
+    /// Table 2).
+    #[arg(long, value_parser = parse_name::<Preset>)]
+    preset: Preset,
+    /// Body joint: free (the halves roll about the centre link) or fixed (one rigid body).
+    #[arg(long, value_parser = parse_name::<Joint>, default_value = "free")]
+    joint: Joint,
     /// Override a parameter, SI units (e.g. wheel_diameter=0.1); repeatable. Keys: see README.
     #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_setting)]
     settings: Vec<(String, f64)>,
@@ -110,14 +101,7 @@ struct LastWindow {
 }
 
 pub(super) fn run(a: SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
-    let preset = match a.preset {
-        PresetArg::PaperD90 => Preset::PaperD90,
-        PresetArg::PaperD60 => Preset::PaperD60,
-    };
-    let joint = match a.joint {
-        JointArg::Free => Joint::Free,
-        JointArg::Fixed => Joint::Fixed,
-    };
+    let (preset, joint) = (a.preset, a.joint);
     let (mut design, mut params) = preset.build(joint);
     for (key, value) in &a.settings {
         rover::set(&mut design, &mut params, key, *value).map_err(|e| CliError::Flag {

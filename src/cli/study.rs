@@ -162,8 +162,8 @@ pub(super) fn run_study(a: StudyArgs, out: &mut dyn Write) -> Result<(), CliErro
                     out,
                     "  {:<8} {:<10} {:<6} {:>6} {:>6.2} {:>15} {:>6.2}  {:<24}  {}",
                     c.terrain,
-                    study::preset_name(c.preset),
-                    study::joint_name(c.joint),
+                    c.preset.name(),
+                    c.joint.name(),
                     format!("{}/{}", e.successes, e.trials),
                     e.p_hat,
                     format!("[{:.2}, {:.2}]", e.ci[0], e.ci[1]),
@@ -227,7 +227,7 @@ fn run_search(study: &Study, a: &StudyArgs, out: &mut dyn Write) -> Result<(), C
             out,
             "  {:<9} {:<6} {:>6.1} {:>6.1} {:>6.1} {:>6.0} {:>7.3} {:>7} {:>15} {:>7}",
             label,
-            study::joint_name(d.joint),
+            d.joint.name(),
             1000.0 * d.wheel_diameter,
             1000.0 * d.wheel_width,
             1000.0 * d.clearance(),
@@ -265,16 +265,10 @@ fn parse_design(spec: &str) -> Result<(String, Design, RoverParams), CliError> {
     let mut parts = spec.split(',');
     let head = parts.next().unwrap_or("").trim();
     let (preset, joint) = head.split_once(':').unwrap_or((head, "free"));
-    let preset: Preset = serde_plain(preset).ok_or_else(|| {
-        bad(format!(
-            "`{preset}` in `{spec}` is not a preset (paper-d90, paper-d60)"
-        ))
-    })?;
-    let joint: Joint = serde_plain(joint).ok_or_else(|| {
-        bad(format!(
-            "`{joint}` in `{spec}` is not a joint (free, fixed)"
-        ))
-    })?;
+    let preset: Preset =
+        (preset.trim().parse()).map_err(|e| bad(format!("{e} in `{spec}` (a preset)")))?;
+    let joint: Joint =
+        (joint.trim().parse()).map_err(|e| bad(format!("{e} in `{spec}` (a joint)")))?;
     let (mut d, mut p) = preset.build(joint);
     for kv in parts {
         let (k, v) = kv
@@ -290,10 +284,6 @@ fn parse_design(spec: &str) -> Result<(String, Design, RoverParams), CliError> {
 }
 
 /// A kebab-case enum value parsed through serde.
-fn serde_plain<T: serde::de::DeserializeOwned>(s: &str) -> Option<T> {
-    T::deserialize(serde::de::value::StrDeserializer::<serde::de::value::Error>::new(s.trim())).ok()
-}
-
 pub(super) fn run_robustness(a: RobustnessArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let study = load(&a.study, &a.out)?;
     let designs: Vec<_> = if a.design.is_empty() {
@@ -304,11 +294,7 @@ pub(super) fn run_robustness(a: RobustnessArgs, out: &mut dyn Write) -> Result<(
                 .flat_map(|&p| c.joints.iter().map(move |&j| (p, j)))
                 .map(|(p, j)| {
                     let (d, params) = study.rover.build_with(p, j);
-                    (
-                        format!("{} {}", study::preset_name(p), study::joint_name(j)),
-                        d,
-                        params,
-                    )
+                    (format!("{} {}", p.name(), j.name()), d, params)
                 })
                 .collect(),
             None => {

@@ -7,13 +7,32 @@
 use super::tyre::TyreParams;
 
 /// The body joint between the front and rear halves.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Joint {
     /// The halves roll freely about the longitudinal axis through the centre link.
     Free,
     /// The halves are one rigid body.
     Fixed,
+}
+
+impl Joint {
+    /// Both modes.
+    pub const ALL: [Joint; 2] = [Joint::Free, Joint::Fixed];
+
+    /// The name in files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Joint::Free => "free",
+            Joint::Fixed => "fixed",
+        }
+    }
+}
+
+impl std::str::FromStr for Joint {
+    type Err = crate::names::UnknownName;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        crate::names::parse(&Joint::ALL, Joint::name, s)
+    }
 }
 
 /// The design variables.
@@ -210,8 +229,7 @@ pub enum RoverError {
 }
 
 /// A named preset: the paper's rover with one of its two wheels.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Preset {
     /// D = 90 mm wheels (Table 2, right column).
     PaperD90,
@@ -219,7 +237,25 @@ pub enum Preset {
     PaperD60,
 }
 
+impl std::str::FromStr for Preset {
+    type Err = crate::names::UnknownName;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        crate::names::parse(&Preset::ALL, Preset::name, s)
+    }
+}
+
 impl Preset {
+    /// Both presets.
+    pub const ALL: [Preset; 2] = [Preset::PaperD90, Preset::PaperD60];
+
+    /// The name in files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Preset::PaperD90 => "paper-d90",
+            Preset::PaperD60 => "paper-d60",
+        }
+    }
+
     /// The preset's design and parameters, reproducing Table 2.
     pub fn build(self, joint: Joint) -> (Design, RoverParams) {
         let (diameter, width, stiffness, mass, tyre) = match self {

@@ -80,6 +80,29 @@ impl Outcome {
             Outcome::Tipped => "tipped",
         }
     }
+
+    /// Every outcome.
+    pub const ALL: [Outcome; 5] = [
+        Outcome::Success,
+        Outcome::Out,
+        Outcome::Stuck,
+        Outcome::Timeout,
+        Outcome::Tipped,
+    ];
+}
+
+impl std::str::FromStr for Outcome {
+    type Err = crate::names::UnknownName;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        crate::names::parse(&Outcome::ALL, Outcome::name, s)
+    }
+}
+
+impl std::str::FromStr for Cause {
+    type Err = crate::names::UnknownName;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        crate::names::parse(&Cause::ALL, Cause::name, s)
+    }
 }
 
 /// Why a stuck or timed-out rover stopped making progress, judged from the last stuck window
@@ -123,11 +146,6 @@ impl Cause {
             Cause::TractionLoss => "traction-loss",
             Cause::Blocked => "blocked",
         }
-    }
-
-    /// The cause named `name`, if any.
-    pub fn from_name(name: &str) -> Option<Cause> {
-        Cause::ALL.into_iter().find(|c| c.name() == name)
     }
 }
 

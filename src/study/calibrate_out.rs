@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use super::{Study, StudyError, joint_name, preset_name};
+use super::{Study, StudyError};
 use crate::calibrate::{Calibration, PROFILE_DROP};
 use crate::estimate::{Method, interval};
 use crate::fsutil::write_atomic;
@@ -100,8 +100,8 @@ pub fn calibration_report(study: &Study, c: &Calibration) -> CalibrationReport {
             let rate = |s: u64| s as f64 / m as f64;
             CellReport {
                 terrain: study.terrains[o.terrain].name.clone(),
-                preset: preset_name(o.preset),
-                joint: joint_name(o.joint),
+                preset: o.preset.name(),
+                joint: o.joint.name(),
                 observed: o.counts,
                 observed_ci,
                 predicted: [c.predicted[i], m],

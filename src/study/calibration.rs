@@ -9,13 +9,9 @@
 use std::path::{Path, PathBuf};
 
 use super::schema::{RawCalibrate, RawCalibrated, RawObserved, S};
-use super::{StudyError, TerrainSpec, Validator, joint_name, preset_name};
+use super::{StudyError, TerrainSpec, Validator};
+use crate::names::UnknownName;
 use crate::rover::{self, Design, Joint, Preset, RoverParams};
-
-/// Every preset, for names read from CSV.
-const PRESETS: [Preset; 2] = [Preset::PaperD90, Preset::PaperD60];
-/// Every joint mode.
-const JOINTS: [Joint; 2] = [Joint::Free, Joint::Fixed];
 
 /// One field cell: a terrain, a rover and, unless held back, what the real rover did.
 #[derive(Debug, Clone, PartialEq)]
@@ -118,7 +114,7 @@ impl Validator<'_> {
                 }
             };
             let mut overrides = Vec::new();
-            let (preset, joint) = (*t.preset.get_ref(), *t.joint.get_ref());
+            let (preset, joint) = (t.preset.get_ref().0, t.joint.get_ref().0);
             for (k, v) in &t.set {
                 let (mut d, mut p) = preset.build(joint);
                 rover::set(&mut d, &mut p, k.get_ref(), *v.get_ref()).map_err(|e| {
@@ -361,14 +357,12 @@ pub fn read_observed_csv(
                     format!("one of the [[terrain]] names: {}", known.join(", ")),
                 )
             })?;
-        let preset = PRESETS
-            .into_iter()
-            .find(|p| preset_name(*p) == field(1))
-            .ok_or_else(|| bad(line, "preset", field(1), "paper-d90 or paper-d60".into()))?;
-        let joint = JOINTS
-            .into_iter()
-            .find(|j| joint_name(*j) == field(2))
-            .ok_or_else(|| bad(line, "joint", field(2), "free or fixed".into()))?;
+        let preset: Preset = (field(1).parse()).map_err(|e: UnknownName| {
+            bad(line, "preset", field(1), format!("one of {}", e.allowed))
+        })?;
+        let joint: Joint = (field(2).parse()).map_err(|e: UnknownName| {
+            bad(line, "joint", field(2), format!("one of {}", e.allowed))
+        })?;
         let count = |i: usize, lo: u64| -> Result<Option<u64>, StudyError> {
             let s = field(i);
             if s.is_empty() {

@@ -139,22 +139,6 @@ fn case(
     })
 }
 
-/// The name a preset has in study files and results.
-pub fn preset_name(p: Preset) -> &'static str {
-    match p {
-        Preset::PaperD90 => "paper-d90",
-        Preset::PaperD60 => "paper-d60",
-    }
-}
-
-/// The name a joint mode has in study files and results.
-pub fn joint_name(j: Joint) -> &'static str {
-    match j {
-        Joint::Free => "free",
-        Joint::Fixed => "fixed",
-    }
-}
-
 #[derive(Serialize)]
 struct CaseJson<'a> {
     terrain: &'a str,
@@ -182,8 +166,8 @@ impl<'a> From<&'a CaseResult> for CaseJson<'a> {
             terrain: &c.terrain,
             hurst: c.hurst,
             sigma: c.sigma,
-            preset: preset_name(c.preset),
-            joint: joint_name(c.joint),
+            preset: c.preset.name(),
+            joint: c.joint.name(),
             mass_kg: c.mass,
             successes: e.successes,
             trials: e.trials,
@@ -253,8 +237,8 @@ pub fn cases_csv(r: &CasesResult) -> String {
                 c.terrain,
                 c.hurst,
                 c.sigma,
-                preset_name(c.preset),
-                joint_name(c.joint),
+                c.preset.name(),
+                c.joint.name(),
                 c.mass,
                 e.successes,
                 e.trials,

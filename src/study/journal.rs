@@ -67,11 +67,11 @@ impl JournalTrial {
     /// The record, or `None` if a name is not one this build writes.
     fn outcome(&self) -> Option<TrialOutcome> {
         let cause = match &self.cause {
-            Some(c) => Some(Cause::from_name(c)?),
+            Some(c) => Some(c.parse::<Cause>().ok()?),
             None => None,
         };
         Some(TrialOutcome {
-            outcome: outcome_from(&self.outcome)?,
+            outcome: self.outcome.parse::<Outcome>().ok()?,
             cause,
             last_window: Window {
                 body_load: self.window[0],
@@ -87,18 +87,6 @@ impl JournalTrial {
             body_contact_time: self.body_contact_s,
         })
     }
-}
-
-fn outcome_from(name: &str) -> Option<Outcome> {
-    [
-        Outcome::Success,
-        Outcome::Out,
-        Outcome::Stuck,
-        Outcome::Timeout,
-        Outcome::Tipped,
-    ]
-    .into_iter()
-    .find(|o| o.name() == name)
 }
 
 /// Trials already run, by key, with an append-only journal file.

@@ -308,8 +308,8 @@ impl Validator<'_> {
                 };
                 Some(CasesSpec {
                     terrains,
-                    presets: c.presets.iter().map(|p| *p.get_ref()).collect(),
-                    joints: c.joints.iter().map(|j| *j.get_ref()).collect(),
+                    presets: c.presets.iter().map(|p| p.get_ref().0).collect(),
+                    joints: c.joints.iter().map(|j| j.get_ref().0).collect(),
                     reading: match &c.reading {
                         Some(r) => reading(r, "cases.reading")?,
                         None => ReadingSpec {

@@ -132,7 +132,7 @@ impl Validator<'_> {
             ));
         }
         Ok(SearchSpec {
-            joints: r.joints.iter().map(|j| *j.get_ref()).collect(),
+            joints: r.joints.iter().map(|j| j.get_ref().0).collect(),
             space,
             wheel_areal_density: density,
             constraints: Constraints {
@@ -241,19 +241,19 @@ impl Validator<'_> {
     ) -> Result<RoverSpec, StudyError> {
         let preset = raw
             .and_then(|r| r.preset.as_ref())
-            .map(|p| *p.get_ref())
+            .map(|p| p.get_ref().0)
             .unwrap_or(Preset::PaperD90);
         let joint = raw
             .and_then(|r| r.joint.as_ref())
-            .map(|j| *j.get_ref())
+            .map(|j| j.get_ref().0)
             .unwrap_or(Joint::Free);
         let mut overrides = Vec::new();
         // Overrides must hold for every preset and joint the study will build.
         let mut presets = vec![preset];
         let mut joints = vec![joint];
         if let Some(c) = cases {
-            presets.extend(c.presets.iter().map(|p| *p.get_ref()));
-            joints.extend(c.joints.iter().map(|j| *j.get_ref()));
+            presets.extend(c.presets.iter().map(|p| p.get_ref().0));
+            joints.extend(c.joints.iter().map(|j| j.get_ref().0));
         }
         let set = raw.map(|r| &r.set);
         let mut builds: Vec<_> = presets

@@ -35,8 +35,8 @@ pub use calibrate_out::{
     calibration_report, write_calibration,
 };
 pub use calibration::{CalibrateSpec, Included, Observed, Parameter, Target, read_observed_csv};
+pub use cases::summary_json;
 pub use cases::{CaseResult, CasesResult, Reading, planned_trials, run_cases, write_cases};
-pub use cases::{joint_name, preset_name, summary_json};
 pub use robustness::{
     RobustnessResult, RobustnessRow, margin_text, run_robustness, write_robustness,
 };

@@ -2,7 +2,7 @@
 
 use std::fmt::Write;
 
-use super::cases::{CaseResult, CasesResult, joint_name, preset_name};
+use super::cases::{CaseResult, CasesResult};
 use super::{Study, TerrainSource};
 use crate::estimate::{interval, paired};
 use crate::plot::BarGroup;
@@ -24,8 +24,8 @@ pub(super) fn bar_groups(r: &CasesResult) -> Vec<BarGroup> {
                 label: format!(
                     "{} {} {}",
                     c.terrain,
-                    preset_name(c.preset).trim_start_matches("paper-"),
-                    joint_name(c.joint)
+                    c.preset.name().trim_start_matches("paper-"),
+                    c.joint.name()
                 ),
                 bars,
             }
@@ -55,8 +55,8 @@ fn table(out: &mut String, cases: &[CaseResult]) {
             c.terrain,
             c.hurst,
             c.sigma,
-            preset_name(c.preset),
-            joint_name(c.joint),
+            c.preset.name(),
+            c.joint.name(),
             e.successes,
             e.trials,
             e.p_hat,
@@ -200,8 +200,8 @@ fn field_section(out: &mut String, study: &Study, r: &CasesResult) {
         let _ = write!(
             out,
             "| {name} | {} | {} | {} | {} | {peer} |",
-            preset_name(o.preset),
-            joint_name(o.joint),
+            o.preset.name(),
+            o.joint.name(),
             o.counts
                 .map_or("held back".into(), |[k, n]| format!("{k}/{n}")),
             ci.map_or("—".into(), |c| format!("[{:.2}, {:.2}]", c[0], c[1])),
@@ -253,8 +253,8 @@ fn field_section(out: &mut String, study: &Study, r: &CasesResult) {
             out,
             "- {} {} {}: {} of {} failed; stops {} ({} of {} high-centred).",
             c.terrain,
-            preset_name(c.preset),
-            joint_name(c.joint),
+            c.preset.name(),
+            c.joint.name(),
             c.estimate.trials - c.estimate.successes,
             c.estimate.trials,
             k,
@@ -285,7 +285,7 @@ fn paired_section(out: &mut String, study: &Study, r: &CasesResult) {
                 "| σ × {} | {} | {} | {}/{}/{}/{} | {:+.2} | [{:+.2}, {:+.2}] | [{:+.2}, {:+.2}] | {:.3} |",
                 reading.sigma_scale,
                 a.terrain,
-                preset_name(a.preset),
+                a.preset.name(),
                 p.both,
                 p.only_a,
                 p.only_b,

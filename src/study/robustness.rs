@@ -3,7 +3,6 @@
 
 use serde::Serialize;
 
-use super::cases::joint_name;
 use super::{Study, StudyError};
 use crate::estimate::{Progress, RobustnessPoint, sigma_margin, sweep};
 use crate::fsutil::write_atomic;
@@ -169,7 +168,7 @@ pub fn write_robustness(
                 wheel_width_m: row.design.wheel_width,
                 clearance_m: row.design.clearance(),
                 radial_stiffness_n_per_m: row.design.radial_stiffness,
-                joint: joint_name(row.design.joint),
+                joint: row.design.joint.name(),
                 sigma_margin: row.margin,
                 points: points_json(&row.points, r.sigma),
                 rougher_h: points_json(&row.rougher_h, r.sigma),

@@ -14,6 +14,18 @@ use crate::rover::{Joint, Preset};
 
 pub(super) type S<T> = Spanned<T>;
 
+/// A value spelled by its name (`paper-d90`, `free`): read through its `FromStr`, so the
+/// library types carry no serde and every name has one spelling.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Name<T>(pub T);
+
+impl<'de, T: std::str::FromStr<Err = crate::names::UnknownName>> Deserialize<'de> for Name<T> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        s.parse().map(Name).map_err(serde::de::Error::custom)
+    }
+}
+
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawStudy {
@@ -40,8 +52,8 @@ pub(super) struct RawStudy {
 #[serde(deny_unknown_fields)]
 pub(super) struct RawObserved {
     pub terrain: S<String>,
-    pub preset: S<Preset>,
-    pub joint: S<Joint>,
+    pub preset: S<Name<Preset>>,
+    pub joint: S<Name<Joint>>,
     pub successes: Option<S<i64>>,
     pub trials: Option<S<i64>>,
     #[serde(default)]
@@ -73,7 +85,7 @@ pub(super) struct RawCalibrated {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawSearch {
-    pub joints: Vec<S<Joint>>,
+    pub joints: Vec<S<Name<Joint>>>,
     pub diameter_m: S<[f64; 2]>,
     pub width_m: S<[f64; 2]>,
     pub clearance_m: S<[f64; 2]>,
@@ -119,8 +131,8 @@ pub(super) struct RawTerrain {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawRover {
-    pub preset: Option<S<Preset>>,
-    pub joint: Option<S<Joint>>,
+    pub preset: Option<S<Name<Preset>>>,
+    pub joint: Option<S<Name<Joint>>>,
     #[serde(default)]
     pub set: BTreeMap<S<String>, S<f64>>,
 }
@@ -181,8 +193,8 @@ pub(super) struct RawStopping {
 #[serde(deny_unknown_fields)]
 pub(super) struct RawCases {
     pub terrains: Vec<S<String>>,
-    pub presets: Vec<S<Preset>>,
-    pub joints: Vec<S<Joint>>,
+    pub presets: Vec<S<Name<Preset>>>,
+    pub joints: Vec<S<Name<Joint>>>,
     pub reading: Option<RawReading>,
     pub other_reading: Option<RawReading>,
 }

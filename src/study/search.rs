@@ -55,6 +55,17 @@ pub enum Status {
     Screened,
 }
 
+impl Status {
+    /// The name in result files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Full => "full",
+            Status::RacedOut => "raced_out",
+            Status::Screened => "screened",
+        }
+    }
+}
+
 /// One evaluated design.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Evaluated {
@@ -149,10 +160,7 @@ pub fn search_params(study: &Study, spec: &SearchSpec) -> RoverParams {
 fn key(d: &Design, bank: &TerrainBank, scale: f64) -> String {
     format!(
         "{}:{:016x}:{:016x}:{:016x}:{:016x}:{:016x}:{:016x}",
-        match d.joint {
-            Joint::Free => "free",
-            Joint::Fixed => "fixed",
-        },
+        d.joint.name(),
         d.wheel_diameter.to_bits(),
         d.wheel_width.to_bits(),
         d.gear_offset.to_bits(),

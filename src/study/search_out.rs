@@ -5,7 +5,6 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use super::cases::joint_name;
 use super::robustness::margin_text;
 use super::search::{Evaluated, FrontDesign, SearchResult, Status};
 use super::{Study, StudyError};
@@ -18,7 +17,7 @@ fn design_columns(e: &Evaluated) -> String {
     let x = &e.derived;
     format!(
         "{},{:.6},{:.6},{:.6},{:.6},{:.1},{:.4},{:.4},{:.4},{:.4},{:.3},{:.5}",
-        joint_name(d.joint),
+        d.joint.name(),
         d.wheel_diameter,
         d.wheel_width,
         d.clearance(),
@@ -34,14 +33,6 @@ fn design_columns(e: &Evaluated) -> String {
 }
 
 const DESIGN_HEADER: &str = "joint,wheel_diameter_m,wheel_width_m,clearance_m,gear_offset_m,radial_stiffness_n_per_m,mass_kg,length_m,width_m,height_m,slope_limit_deg,step_limit_m";
-
-fn status_name(s: Status) -> &'static str {
-    match s {
-        Status::Full => "full",
-        Status::RacedOut => "raced_out",
-        Status::Screened => "screened",
-    }
-}
 
 /// `designs.csv`: every evaluated design.
 pub fn designs_csv(r: &SearchResult) -> String {
@@ -68,7 +59,7 @@ pub fn designs_csv(r: &SearchResult) -> String {
             "{},{},{},{:.4},{}",
             e.id,
             design_columns(e),
-            status_name(e.status),
+            Status::name(e.status),
             e.budget,
             stats
         );
@@ -180,7 +171,7 @@ fn design_json(label: String, f: &FrontDesign) -> DesignJson {
     let d = &e.design;
     DesignJson {
         label,
-        joint: joint_name(d.joint),
+        joint: d.joint.name(),
         wheel_diameter_m: d.wheel_diameter,
         wheel_width_m: d.wheel_width,
         clearance_m: d.clearance(),
@@ -284,7 +275,7 @@ fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
         let _ = writeln!(
             s,
             "| {label} | {} | {:.1} | {:.1} | {:.1} | {:.0} | {:.3} | {:.0}×{:.0}×{:.0} | {:.1} | {:.1} | {}/{} | {}/{} | {:.2} [{:.2}, {:.2}] | {} | {:.2} |",
-            joint_name(d.joint),
+            d.joint.name(),
             1000.0 * d.wheel_diameter,
             1000.0 * d.wheel_width,
             1000.0 * d.clearance(),
