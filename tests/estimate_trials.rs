@@ -102,7 +102,13 @@ fn two_designs_meet_the_same_terrain_and_start_on_each_trial() {
     let ev = Evaluator {
         bank: &b,
         scale: 1.0,
-        protocol: Protocol::default(),
+        // The terrain and start of a trial are fixed before it runs: a 10 ms drive without
+        // settling shows them at a fraction of a full trial's cost.
+        protocol: Protocol {
+            settle: 0.0,
+            time_limit: 0.01,
+            ..Protocol::default()
+        },
     };
     let big = ev
         .trials(&model(Preset::PaperD90, Joint::Free, &[]), 0..6, &Silent)

@@ -50,9 +50,11 @@ fn time_to_goal_on_gravel_changes_by_under_2_percent_with_half_the_step_or_twice
     );
 }
 
-/// Successes of the D90 rover over `n` brick terrains (128², trial k on terrain k).
+/// Successes of the D60 rover over `n` brick terrains (128², trial k on terrain k): on brick it
+/// gets across about half the time, so a change in the physics can show (the D90 rover gets
+/// across every time whatever changes).
 fn successes(overrides: &[(&str, f64)], n: u64) -> usize {
-    let m = model(Preset::PaperD90, overrides);
+    let m = model(Preset::PaperD60, overrides);
     let proto = Protocol::default();
     (0..n)
         .into_par_iter()
@@ -73,6 +75,10 @@ fn successes(overrides: &[(&str, f64)], n: u64) -> usize {
 fn success_counts_on_brick_agree_within_their_noise_across_step_and_element_counts() {
     let n = 40;
     let base = successes(&[], n) as f64;
+    assert!(
+        (8.0..=32.0).contains(&base),
+        "{base} of {n}: no power to see a change"
+    );
     // Paired on the same terrains and starts, the counts may differ only through trials that
     // sit on a knife edge; allow the 95% half-width of the base estimate's binomial interval.
     let p = base / n as f64;

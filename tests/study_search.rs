@@ -374,7 +374,19 @@ fn a_killed_study_resumes_from_its_journal_to_the_same_files() {
     }
     child.kill().unwrap();
     let _ = child.wait();
-    assert!(!d.path("b/designs.csv").exists() || d.path("b/journal.jsonl").exists());
+    let text = std::fs::read_to_string(&journal).unwrap();
+    let lines = text.lines().count();
+    assert!(lines >= 2, "killed before any trial was journalled");
+    if d.path("b/designs.csv").exists() {
+        // The run finished before the kill reached it: cut the journal to its first half and
+        // tear its last line, so the resume still has trials to redo.
+        let keep: Vec<&str> = text.lines().take(lines.div_ceil(2)).collect();
+        let torn = &text.lines().nth(keep.len()).unwrap_or("{")[..1];
+        std::fs::write(&journal, keep.join("\n") + "\n" + torn).unwrap();
+        for f in ["designs.csv", "pareto.csv", "summary.json"] {
+            std::fs::remove_file(d.path("b").join(f)).unwrap();
+        }
+    }
     let resumed = d.run(&["study", "tiny.toml", "--quick", "--out", "b", "--resume"]);
     assert!(resumed.status.success(), "{}", stderr(&resumed));
     for f in ["designs.csv", "pareto.csv", "summary.json"] {
