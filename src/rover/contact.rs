@@ -7,12 +7,9 @@
 //! contiguous penetrating sectors of one disk form a *contact section*, to which the tyre model
 //! of STEP 1–3 applies.
 //!
-//! **Culling.** Most elements are far from the ground, and an element is only computed when it
-//! may touch: a disk is skipped while its lowest point clears a kept bound of the ground under
-//! its rim, and each disk keeps *candidate* sectors — those that can reach the ground while it
-//! stays within `RIM_SLACK` of where they were taken — each skipped while its height above the
-//! surface there exceeds how far it has moved times the local slopes. The culls are exact:
-//! they never drop an element that touches.
+//! **Phases.** Which elements may touch is the broad phase (`rover/cull.rs`: exact culls kept
+//! from step to step, [`ContactCache`]); the element's geometry (R_m, h, ḣ) is here; its force
+//! is the wheel's [`NormalLaw`] (the narrow phase, `rover/ground_law.rs`).
 //!
 //! **Normalisation.** Read literally, eq 11 gives every element the whole wheel's K_v, so the
 //! wheel's stiffness would grow with N·M. The element stiffness `k` is instead set so that the
@@ -23,11 +20,17 @@
 
 use nalgebra::Vector3;
 
-use crate::terrain::{CellPoint, Ground, Heightmap, KeptMax, ROUNDING_MARGIN};
+pub use super::cull::ContactCache;
+use super::cull::RIM_SLACK;
+use super::ground_law::NormalLaw;
+use super::surface::surface_distance;
+use crate::terrain::Ground;
+#[cfg(test)]
+use crate::terrain::Heightmap;
 
 /// Sector rays pointing up by more than this (the sine of their elevation) never touch: ground
 /// there would have buried the axle first.
-const MAX_RAY_RISE: f64 = 0.3;
+pub(super) const MAX_RAY_RISE: f64 = 0.3;
 
 /// Geometry and element laws of one wheel.
 #[derive(Debug, Clone, PartialEq)]
@@ -41,10 +44,10 @@ pub struct WheelContactModel {
     /// two rays a sector converged more slowly in M: a gravel run's time to goal moved 1% from
     /// 72 to 144 sectors, against 0.1% for the centre ray.)
     rays: Vec<(f64, f64)>,
-    /// Element stiffness, N/m.
-    stiffness: f64,
-    /// Element damping, N·s/m.
-    damping: f64,
+    /// Each sector's centre-ray angle θ from straight down, forward positive, in (−π, π].
+    angles: Vec<f64>,
+    /// The element law.
+    law: NormalLaw,
 }
 
 /// One contact section: a run of contiguous penetrating sectors of one disk.
@@ -59,143 +62,11 @@ pub struct Section {
     pub normal: Vector3<f64>,
     /// Force-weighted contact point on the surface, m (world frame).
     pub point: Vector3<f64>,
-}
-
-/// What one wheel's contact keeps between calls: a ground bound under each disk's rim, and
-/// each disk's candidate sectors with what bounds their gaps to the ground. A disk moves a
-/// fraction of a millimetre per step, so bounds taken with a little slack stand for many
-/// steps; they are only culls, so reusing them changes no force.
-#[derive(Debug, Clone, Default)]
-pub struct ContactCache {
-    ground: u64,
-    disks: Vec<DiskCache>,
-    /// The penetrating elements of the disk being gathered, with their sector indices.
-    elements: Vec<(usize, Element)>,
-}
-
-/// One disk's bounds.
-#[derive(Debug, Clone, Default)]
-struct DiskCache {
-    /// The highest ground under the disk's rim.
-    top: KeptMax,
-    /// Where the disk was (centre, forward, up) when `candidates` were taken.
-    anchor: Option<[Vector3<f64>; 3]>,
-    /// The sectors that may touch while the disk stays within `RIM_SLACK` of the anchor, in
-    /// ascending order. The others cannot: their rim points were too high above the ground to
-    /// reach it, or their rays point too far up.
-    candidates: Vec<Candidate>,
-}
-
-/// A sector that may touch, and what bounds its gap to the ground while the disk stays near
-/// the anchor: a rim point moved by d from `rim` is at least
-/// `gap − |d_z| − slopes_x |d_x| − slopes_y |d_y|` above the surface.
-#[derive(Debug, Clone, Copy)]
-struct Candidate {
-    sector: usize,
-    /// The rim point at the anchor, m.
-    rim: Vector3<f64>,
-    /// Its height above the surface there, m.
-    gap: f64,
-    /// The largest |∂z/∂x| and |∂z/∂y| of the ground within `RIM_SLACK` of it.
-    slopes: [f64; 2],
-}
-
-impl Candidate {
-    /// Whether the rim point, now at `rim`, is certainly above the ground.
-    #[inline]
-    fn clear(&self, rim: Vector3<f64>) -> bool {
-        self.clear_after((rim - self.rim).abs())
-    }
-
-    /// Whether the rim point is certainly above the ground after moving by at most `moved`
-    /// along each axis.
-    #[inline]
-    fn clear_after(&self, moved: Vector3<f64>) -> bool {
-        let [sx, sy] = self.slopes;
-        self.gap - moved.z - sx * moved.x - sy * moved.y > ROUNDING_MARGIN
-    }
-}
-
-/// How far (m) a disk footprint may move beyond the one its bound was taken over.
-const BOUND_SLACK: f64 = 0.004;
-/// How far (m, in x, y and z) a rim point may move from where its bound was taken.
-const RIM_SLACK: f64 = 0.0015;
-
-impl ContactCache {
-    /// Forgets every bound if they were taken on another ground, and makes room for `disks`.
-    fn bind(&mut self, ground: &Ground, disks: usize) {
-        if self.ground != ground.id() {
-            self.ground = ground.id();
-            self.disks.clear();
-        }
-        if self.disks.len() < disks {
-            self.disks.resize(disks, DiskCache::default());
-        }
-    }
-
-    /// An upper bound of the ground over [x0, x1] × [y0, y1], for disk `disk`.
-    fn top(&mut self, ground: &Ground, disk: usize, x: (f64, f64), y: (f64, f64)) -> f64 {
-        self.disks[disk].top.get(ground, x, y, BOUND_SLACK)
-    }
-
-    /// The sectors of disk `disk` that may touch: the disk's centre is `frame[0]`, its plane
-    /// (forward, up) = `frame[1..]`, and `top` bounds the ground within `RIM_SLACK` of its
-    /// rim's footprint.
-    fn candidates(
-        &mut self,
-        ground: &Ground,
-        disk: usize,
-        frame: [Vector3<f64>; 3],
-        top: f64,
-        model: &WheelContactModel,
-    ) -> (&[Candidate], Vector3<f64>) {
-        let b = &mut self.disks[disk];
-        let radius = model.radius;
-        // A rim point c + R(−up cos θ + forward sin θ) has moved along axis i by at most
-        // |Δc_i| + R √(Δup_i² + Δforward_i²) since the anchor, and its ray's elevation by at
-        // most √(Δup_z² + Δforward_z²): all within the slack, or the candidates are retaken.
-        let moved = b.anchor.map(|[c0, f0, u0]| {
-            let [c, f, u] = frame;
-            let (dc, df, du) = (c - c0, f - f0, u - u0);
-            Vector3::from_fn(|i, _| dc[i].abs() + radius * (du[i] * du[i] + df[i] * df[i]).sqrt())
-        });
-        let within = moved.is_some_and(|d| d.max() <= RIM_SLACK);
-        if !within {
-            let [c, forward, up] = frame;
-            let terrain = ground.map();
-            let w = RIM_SLACK + ROUNDING_MARGIN;
-            b.candidates.clear();
-            for (j, &(cos, sin)) in model.rays.iter().enumerate() {
-                let e = -up * cos + forward * sin;
-                if e.z - w / radius > MAX_RAY_RISE {
-                    continue; // `element` rejects it wherever the disk goes meanwhile
-                }
-                let rim = c + e * radius;
-                if rim.z - w >= top {
-                    continue; // stays above all the ground it can reach meanwhile
-                }
-                let gap = rim.z - terrain.height(rim.x, rim.y);
-                let slopes = ground.slopes_near(rim.x, rim.y, w);
-                let candidate = Candidate {
-                    sector: j,
-                    rim,
-                    gap,
-                    slopes,
-                };
-                // Clear however it moves within the slack: not a candidate.
-                if !candidate.clear(rim + Vector3::repeat(RIM_SLACK)) {
-                    b.candidates.push(candidate);
-                }
-            }
-            b.anchor = Some(frame);
-        }
-        let moved = if within {
-            moved.unwrap_or_default()
-        } else {
-            Vector3::zeros()
-        };
-        (&b.candidates, moved)
-    }
+    /// The arc it spans: the angles (rad from straight down, forward positive) of its
+    /// front-most (entry, for a wheel rolling forward) and rear-most (exit) sector rays.
+    pub entry: f64,
+    /// See `entry`.
+    pub exit: f64,
 }
 
 /// The state of a wheel's carrier that the contact needs (world frame).
@@ -228,6 +99,16 @@ impl WheelContactModel {
         let rays = (0..sectors)
             .map(|j| ((phi * j as f64).cos(), (phi * j as f64).sin()))
             .collect();
+        let angles = (0..sectors)
+            .map(|j| {
+                let a = phi * j as f64;
+                if a > std::f64::consts::PI {
+                    a - std::f64::consts::TAU
+                } else {
+                    a
+                }
+            })
+            .collect();
         let radius = diameter / 2.0;
         let mut model = Self {
             radius,
@@ -235,14 +116,35 @@ impl WheelContactModel {
             width,
             disks,
             rays,
-            stiffness: 1.0,
-            damping: 0.0,
+            angles,
+            law: NormalLaw::Elastic {
+                stiffness: 1.0,
+                damping: 0.0,
+            },
         };
         let deflection = nominal_load / radial_stiffness;
         let unit_load = model.flat_load(deflection);
-        model.stiffness = nominal_load / unit_load;
-        model.damping = radial_damping * model.stiffness / radial_stiffness;
+        let stiffness = nominal_load / unit_load;
+        model.law = NormalLaw::Elastic {
+            stiffness,
+            damping: radial_damping * stiffness / radial_stiffness,
+        };
         model
+    }
+
+    /// The wheel's radius, m.
+    pub fn radius(&self) -> f64 {
+        self.radius
+    }
+
+    /// Each sector's centre ray (cos θ, sin θ), θ from straight down.
+    pub(super) fn rays(&self) -> &[(f64, f64)] {
+        &self.rays
+    }
+
+    /// The element law.
+    pub fn law(&self) -> NormalLaw {
+        self.law
     }
 
     /// Vertical load on flat ground at `deflection` (m) per unit element stiffness.
@@ -315,7 +217,7 @@ impl WheelContactModel {
                 if c.clear(centre + e_r) {
                     continue;
                 }
-                if let Some(el) = self.element(ground, pose, centre, (e, e_r)) {
+                if let Some(el) = self.element(ground, pose, centre, (e, e_r), c.sector) {
                     elements.push((c.sector, el));
                 }
             }
@@ -363,6 +265,7 @@ impl WheelContactModel {
         pose: &WheelPose,
         centre: Vector3<f64>,
         (e, e_r): (Vector3<f64>, Vector3<f64>),
+        sector: usize,
     ) -> Option<Element> {
         if e.z > MAX_RAY_RISE {
             // Pointing well above horizontal: ground there would have buried the axle.
@@ -397,12 +300,13 @@ impl WheelContactModel {
             grazing(length2)
         };
         let h_dot = r_m * self.inv_radius * n.dot(&v) / along;
-        let elastic = self.stiffness * h;
+        let (magnitude, elastic) = self.law.force(h, h_dot);
         Some(Element {
             ray: e,
-            magnitude: (elastic + self.damping * h_dot).max(0.0),
+            magnitude,
             elastic,
             point,
+            angle: self.angles[sector],
         })
     }
 }
@@ -422,20 +326,39 @@ fn grazing(length2: f64) -> f64 {
 /// One penetrating element: it pushes along −`ray` with `magnitude` N, of which `elastic` N
 /// is the spring's, at `point` on the surface.
 #[derive(Debug, Clone, Copy)]
-struct Element {
+pub(super) struct Element {
     ray: Vector3<f64>,
     magnitude: f64,
     elastic: f64,
     point: Vector3<f64>,
+    /// Its sector's ray angle, rad.
+    angle: f64,
 }
 
 /// A run of contiguous elements being gathered into a section.
-#[derive(Debug, Default)]
+#[derive(Debug)]
 struct Run {
     force: Vector3<f64>,
     elastic: Vector3<f64>,
     weighted: Vector3<f64>,
     weight: f64,
+    /// The largest and smallest ray angles, rad (a run never reaches the top of the wheel,
+    /// so the angles do not wrap within it).
+    entry: f64,
+    exit: f64,
+}
+
+impl Default for Run {
+    fn default() -> Self {
+        Self {
+            force: Vector3::zeros(),
+            elastic: Vector3::zeros(),
+            weighted: Vector3::zeros(),
+            weight: 0.0,
+            entry: f64::NEG_INFINITY,
+            exit: f64::INFINITY,
+        }
+    }
 }
 
 impl Run {
@@ -444,6 +367,8 @@ impl Run {
         self.elastic -= e.ray * e.elastic;
         self.weighted += e.point * e.elastic;
         self.weight += e.elastic;
+        self.entry = self.entry.max(e.angle);
+        self.exit = self.exit.min(e.angle);
     }
 
     fn push(self, out: &mut Vec<Section>, disk: usize) {
@@ -453,83 +378,17 @@ impl Run {
                 force: self.force,
                 normal,
                 point: self.weighted / self.weight,
+                entry: self.entry,
+                exit: self.exit,
             });
         }
     }
 }
 
-/// Distance from `origin` along unit `dir` to the terrain surface, capped at `max`, with
-/// `rim` = origin + max·dir located: a Newton step from the rim, falling back to a bracketed
-/// search ([`bracketed`]) if it strays.
-fn surface_distance(
-    terrain: &Heightmap,
-    rim: CellPoint,
-    origin: Vector3<f64>,
-    dir: Vector3<f64>,
-    max: f64,
-) -> f64 {
-    let gap_from =
-        |z: f64, (h, [gx, gy]): (f64, [f64; 2])| (z - h, dir.z - gx * dir.x - gy * dir.y);
-    let gap = |r: f64| {
-        let p = origin + dir * r;
-        gap_from(p.z, terrain.height_gradient(p.x, p.y))
-    };
-    let (g_max, slope) = gap_from((origin + dir * max).z, terrain.surface(rim));
-    if g_max >= 0.0 {
-        return max;
-    }
-    // One Newton step from the rim: the surface is planar within a terrain cell, and the
-    // penetration (millimetres) rarely reaches across one, so this is exact on a plane and
-    // second-order accurate elsewhere. Grazing rays and steps out of range take the bracket.
-    if slope < -0.05 {
-        let r = max - g_max / slope;
-        if (0.0..=max).contains(&r) {
-            return r;
-        }
-    }
-    bracketed(gap, max, g_max)
-}
-
-/// Root of `gap` (value and slope) on [0, max], given g_max = gap(max) < 0: Newton steps kept
-/// inside a shrinking bracket, bisecting when a step would leave it (quadratic on a smooth
-/// stretch, and a kink at the root — a ray crossing a crease between cells — costs a few
-/// halvings at most). 0 if the origin is below ground.
-fn bracketed(gap: impl Fn(f64) -> (f64, f64), max: f64, g_max: f64) -> f64 {
-    let (g_lo, _) = gap(0.0);
-    if g_lo <= 0.0 {
-        return 0.0; // the axis itself is under ground: fully compressed
-    }
-    let (mut lo, mut hi) = (0.0, max);
-    let mut r = max * g_lo / (g_lo - g_max); // the secant through both ends
-    for _ in 0..MAX_ROOT_STEPS {
-        let (g, slope) = gap(r);
-        if g.abs() < ROOT_TOLERANCE {
-            return r;
-        }
-        if g > 0.0 {
-            lo = r;
-        } else {
-            hi = r;
-        }
-        let newton = r - g / slope;
-        r = if newton > lo && newton < hi {
-            newton
-        } else {
-            0.5 * (lo + hi)
-        };
-    }
-    0.5 * (lo + hi)
-}
-
-/// A root is taken when the gap is below this, m.
-const ROOT_TOLERANCE: f64 = 1e-8;
-/// Steps of the bracketed search before it settles for the bracket's middle (bisection alone
-/// would shrink a 45 mm bracket to 0.2 µm).
-const MAX_ROOT_STEPS: usize = 18;
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::rover::surface::bracketed;
     use approx::assert_relative_eq;
 
     fn plane(slope_x: f64) -> Heightmap {
@@ -651,10 +510,10 @@ mod tests {
         let mut out = Vec::new();
         for disk in 0..model.disks {
             let centre = pose.centre + a * ((disk as f64 + 0.5) * slice - model.width / 2.0);
-            let elements: Vec<_> = (model.rays.iter())
-                .map(|&(cos, sin)| {
+            let elements: Vec<_> = (model.rays.iter().enumerate())
+                .map(|(j, &(cos, sin))| {
                     let e = -up * cos + forward * sin;
-                    model.element(ground, pose, centre, (e, e * model.radius))
+                    model.element(ground, pose, centre, (e, e * model.radius), j)
                 })
                 .collect();
             rim_walk(&elements, disk, &mut out);
@@ -732,6 +591,31 @@ mod tests {
         }
         // The axis under ground.
         assert_eq!(bracketed(|r| (-0.01 - r, -1.0), 0.045, -0.055).to_bits(), 0);
+    }
+
+    #[test]
+    fn a_section_carries_the_arc_it_spans() {
+        // A wheel pressed 4 mm into flat ground: the rays below it reach out to the half-angle
+        // of the chord, acos((R − δ)/R) = 24.3°, symmetric fore and aft; the last penetrating
+        // sector lies within one sector (5°) of it.
+        let model = WheelContactModel::new(0.09, 0.05, 5, 72, 3000.0, 0.0, 10.0);
+        let (r, depth) = (0.045, 0.004);
+        let mut s = Vec::new();
+        let flat = plane(0.0);
+        let ground = Ground::new(&flat);
+        model.sections(
+            &ground,
+            &pose(r - depth),
+            &mut ContactCache::default(),
+            &mut s,
+        );
+        assert_eq!(s.len(), 5, "one section a disk");
+        let half = ((r - depth) / r).acos();
+        let step = std::f64::consts::TAU / 72.0;
+        for sec in &s {
+            assert!((sec.entry + sec.exit).abs() < 1e-12, "{sec:?}");
+            assert!(sec.entry <= half && sec.entry > half - step, "{sec:?}");
+        }
     }
 
     #[test]

@@ -3,10 +3,14 @@
 //! dynamics (eq 23), the body contact (eqs 20–22) and the trial protocol are in [`crate::sim`].
 
 mod contact;
+mod cull;
+mod ground_law;
 mod params;
+mod surface;
 mod tyre;
 
 pub use contact::{ContactCache, Section, WheelContactModel, WheelPose};
+pub use ground_law::NormalLaw;
 pub use params::{
     Design, Joint, MassLaw, Preset, RoverError, RoverParams, TABLE2_D60, TABLE2_D90, TyreLaw,
     WheelModel, keys, set,

@@ -1,0 +1,154 @@
+//! The broad phase of wheel contact: which elements of a wheel may touch. A disk is skipped
+//! while its lowest point clears a kept bound of the ground under its rim, and each disk keeps
+//! *candidate* sectors — those that can reach the ground while it stays within `RIM_SLACK` of
+//! where they were taken — each skipped while its height above the surface there exceeds how
+//! far it has moved times the local slopes. The culls are exact: they never drop an element
+//! that touches, whatever law ([`super::NormalLaw`]) then gives its force.
+
+use nalgebra::Vector3;
+
+use super::contact::{Element, MAX_RAY_RISE, WheelContactModel};
+use crate::terrain::{Ground, KeptMax, ROUNDING_MARGIN};
+
+/// What one wheel's contact keeps between calls: a ground bound under each disk's rim, and
+/// each disk's candidate sectors with what bounds their gaps to the ground. A disk moves a
+/// fraction of a millimetre per step, so bounds taken with a little slack stand for many
+/// steps; they are only culls, so reusing them changes no force.
+#[derive(Debug, Clone, Default)]
+pub struct ContactCache {
+    ground: u64,
+    disks: Vec<DiskCache>,
+    /// The penetrating elements of the disk being gathered, with their sector indices.
+    pub(super) elements: Vec<(usize, Element)>,
+}
+
+/// One disk's bounds.
+#[derive(Debug, Clone, Default)]
+struct DiskCache {
+    /// The highest ground under the disk's rim.
+    top: KeptMax,
+    /// Where the disk was (centre, forward, up) when `candidates` were taken.
+    anchor: Option<[Vector3<f64>; 3]>,
+    /// The sectors that may touch while the disk stays within `RIM_SLACK` of the anchor, in
+    /// ascending order. The others cannot: their rim points were too high above the ground to
+    /// reach it, or their rays point too far up.
+    candidates: Vec<Candidate>,
+}
+
+/// A sector that may touch, and what bounds its gap to the ground while the disk stays near
+/// the anchor: a rim point moved by d from `rim` is at least
+/// `gap − |d_z| − slopes_x |d_x| − slopes_y |d_y|` above the surface.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Candidate {
+    pub(super) sector: usize,
+    /// The rim point at the anchor, m.
+    rim: Vector3<f64>,
+    /// Its height above the surface there, m.
+    gap: f64,
+    /// The largest |∂z/∂x| and |∂z/∂y| of the ground within `RIM_SLACK` of it.
+    slopes: [f64; 2],
+}
+
+impl Candidate {
+    /// Whether the rim point, now at `rim`, is certainly above the ground.
+    #[inline]
+    pub(super) fn clear(&self, rim: Vector3<f64>) -> bool {
+        self.clear_after((rim - self.rim).abs())
+    }
+
+    /// Whether the rim point is certainly above the ground after moving by at most `moved`
+    /// along each axis.
+    #[inline]
+    pub(super) fn clear_after(&self, moved: Vector3<f64>) -> bool {
+        let [sx, sy] = self.slopes;
+        self.gap - moved.z - sx * moved.x - sy * moved.y > ROUNDING_MARGIN
+    }
+}
+
+/// How far (m) a disk footprint may move beyond the one its bound was taken over.
+const BOUND_SLACK: f64 = 0.004;
+/// How far (m, in x, y and z) a rim point may move from where its bound was taken.
+pub(super) const RIM_SLACK: f64 = 0.0015;
+
+impl ContactCache {
+    /// Forgets every bound if they were taken on another ground, and makes room for `disks`.
+    pub(super) fn bind(&mut self, ground: &Ground, disks: usize) {
+        if self.ground != ground.id() {
+            self.ground = ground.id();
+            self.disks.clear();
+        }
+        if self.disks.len() < disks {
+            self.disks.resize(disks, DiskCache::default());
+        }
+    }
+
+    /// An upper bound of the ground over [x0, x1] × [y0, y1], for disk `disk`.
+    pub(super) fn top(
+        &mut self,
+        ground: &Ground,
+        disk: usize,
+        x: (f64, f64),
+        y: (f64, f64),
+    ) -> f64 {
+        self.disks[disk].top.get(ground, x, y, BOUND_SLACK)
+    }
+
+    /// The sectors of disk `disk` that may touch: the disk's centre is `frame[0]`, its plane
+    /// (forward, up) = `frame[1..]`, and `top` bounds the ground within `RIM_SLACK` of its
+    /// rim's footprint.
+    pub(super) fn candidates(
+        &mut self,
+        ground: &Ground,
+        disk: usize,
+        frame: [Vector3<f64>; 3],
+        top: f64,
+        model: &WheelContactModel,
+    ) -> (&[Candidate], Vector3<f64>) {
+        let b = &mut self.disks[disk];
+        let radius = model.radius();
+        // A rim point c + R(−up cos θ + forward sin θ) has moved along axis i by at most
+        // |Δc_i| + R √(Δup_i² + Δforward_i²) since the anchor, and its ray's elevation by at
+        // most √(Δup_z² + Δforward_z²): all within the slack, or the candidates are retaken.
+        let moved = b.anchor.map(|[c0, f0, u0]| {
+            let [c, f, u] = frame;
+            let (dc, df, du) = (c - c0, f - f0, u - u0);
+            Vector3::from_fn(|i, _| dc[i].abs() + radius * (du[i] * du[i] + df[i] * df[i]).sqrt())
+        });
+        let within = moved.is_some_and(|d| d.max() <= RIM_SLACK);
+        if !within {
+            let [c, forward, up] = frame;
+            let terrain = ground.map();
+            let w = RIM_SLACK + ROUNDING_MARGIN;
+            b.candidates.clear();
+            for (j, &(cos, sin)) in model.rays().iter().enumerate() {
+                let e = -up * cos + forward * sin;
+                if e.z - w / radius > MAX_RAY_RISE {
+                    continue; // `element` rejects it wherever the disk goes meanwhile
+                }
+                let rim = c + e * radius;
+                if rim.z - w >= top {
+                    continue; // stays above all the ground it can reach meanwhile
+                }
+                let gap = rim.z - terrain.height(rim.x, rim.y);
+                let slopes = ground.slopes_near(rim.x, rim.y, w);
+                let candidate = Candidate {
+                    sector: j,
+                    rim,
+                    gap,
+                    slopes,
+                };
+                // Clear however it moves within the slack: not a candidate.
+                if !candidate.clear(rim + Vector3::repeat(RIM_SLACK)) {
+                    b.candidates.push(candidate);
+                }
+            }
+            b.anchor = Some(frame);
+        }
+        let moved = if within {
+            moved.unwrap_or_default()
+        } else {
+            Vector3::zeros()
+        };
+        (&b.candidates, moved)
+    }
+}
