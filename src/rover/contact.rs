@@ -35,15 +35,15 @@ pub(super) const MAX_RAY_RISE: f64 = 0.3;
 /// Geometry and element laws of one wheel.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WheelContactModel {
-    radius: f64,
+    pub(super) radius: f64,
     /// 1 / radius, 1/m.
     inv_radius: f64,
-    width: f64,
-    disks: usize,
+    pub(super) width: f64,
+    pub(super) disks: usize,
     /// (cos θ, sin θ) of each sector's centre ray, θ from straight down. (Averaging R_m² over
     /// two rays a sector converged more slowly in M: a gravel run's time to goal moved 1% from
     /// 72 to 144 sectors, against 0.1% for the centre ray.)
-    rays: Vec<(f64, f64)>,
+    pub(super) rays: Vec<(f64, f64)>,
     /// Each sector's centre-ray angle θ from straight down, forward positive, in (−π, π].
     angles: Vec<f64>,
     /// The element law.
@@ -137,11 +137,6 @@ impl WheelContactModel {
         self.radius
     }
 
-    /// Each sector's centre ray (cos θ, sin θ), θ from straight down.
-    pub(super) fn rays(&self) -> &[(f64, f64)] {
-        &self.rays
-    }
-
     /// The element law.
     pub fn law(&self) -> NormalLaw {
         self.law
@@ -230,7 +225,12 @@ impl WheelContactModel {
     /// into runs of contiguous sectors, the sections. They are listed, and each summed, in the
     /// order of a walk round the rim from its first free sector at or after θ = 0, so that a
     /// run through sector 0 is one section, not two.
-    fn gather(elements: &[(usize, Element)], m: usize, disk: usize, out: &mut Vec<Section>) {
+    pub(super) fn gather(
+        elements: &[(usize, Element)],
+        m: usize,
+        disk: usize,
+        out: &mut Vec<Section>,
+    ) {
         // The first free sector: the first index missing from the ascending list.
         let start = elements
             .iter()
@@ -259,7 +259,7 @@ impl WheelContactModel {
 
     /// Force on the wheel from one element and its contact point, if it penetrates.
     #[inline]
-    fn element(
+    pub(super) fn element(
         &self,
         ground: &Ground,
         pose: &WheelPose,
@@ -337,7 +337,7 @@ pub(super) struct Element {
 
 /// A run of contiguous elements being gathered into a section.
 #[derive(Debug)]
-struct Run {
+pub(super) struct Run {
     force: Vector3<f64>,
     elastic: Vector3<f64>,
     weighted: Vector3<f64>,
@@ -362,7 +362,7 @@ impl Default for Run {
 }
 
 impl Run {
-    fn add(&mut self, e: &Element) {
+    pub(super) fn add(&mut self, e: &Element) {
         self.force -= e.ray * e.magnitude;
         self.elastic -= e.ray * e.elastic;
         self.weighted += e.point * e.elastic;
@@ -371,7 +371,7 @@ impl Run {
         self.exit = self.exit.min(e.angle);
     }
 
-    fn push(self, out: &mut Vec<Section>, disk: usize) {
+    pub(super) fn push(self, out: &mut Vec<Section>, disk: usize) {
         if let (true, Some(normal)) = (self.weight > 0.0, self.elastic.try_normalize(1e-300)) {
             out.push(Section {
                 disk,
@@ -386,12 +386,11 @@ impl Run {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
-    use crate::rover::surface::bracketed;
     use approx::assert_relative_eq;
 
-    fn plane(slope_x: f64) -> Heightmap {
+    pub(in crate::rover) fn plane(slope_x: f64) -> Heightmap {
         let n = 81;
         let z = (0..n * n)
             .map(|k| slope_x * ((k % n) as f64 * 0.01 - 0.4))
@@ -399,7 +398,7 @@ mod tests {
         Heightmap::new(n, n, (0.01, 0.01), (-0.4, -0.4), z).unwrap()
     }
 
-    fn pose(height: f64) -> WheelPose {
+    pub(in crate::rover) fn pose(height: f64) -> WheelPose {
         WheelPose {
             centre: Vector3::new(0.0, 0.0, height),
             axle: Vector3::y(),
@@ -419,7 +418,7 @@ mod tests {
         s.iter().map(|s| s.force).sum()
     }
 
-    const W4: f64 = 4.13 * 9.81 / 4.0; // a quarter of the paper rover's weight, N
+    pub(in crate::rover) const W4: f64 = 4.13 * 9.81 / 4.0; // a quarter of the paper rover's weight, N
 
     #[test]
     fn nominal_load_deflects_the_wheel_by_load_over_k_for_any_discretisation() {
@@ -476,121 +475,6 @@ mod tests {
             ..pose(0.029)
         };
         assert!(load(&model, &flat, &falling).z > still.z);
-    }
-
-    /// Gathers the elements of a whole rim into sections, walking from a sector out of contact
-    /// (the reference the sparse gathering must agree with).
-    fn rim_walk(elements: &[Option<Element>], disk: usize, out: &mut Vec<Section>) {
-        let m = elements.len();
-        let start = elements.iter().position(Option::is_none).unwrap_or(0);
-        let mut run: Option<Run> = None;
-        for k in 0..m {
-            match (elements[(start + k) % m], run.as_mut()) {
-                (Some(e), Some(acc)) => acc.add(&e),
-                (Some(e), None) => {
-                    let mut r = Run::default();
-                    r.add(&e);
-                    run = Some(r);
-                }
-                (None, Some(_)) => run.take().expect("open run").push(out, disk),
-                (None, None) => {}
-            }
-        }
-        if let Some(r) = run {
-            r.push(out, disk);
-        }
-    }
-
-    /// Every section, with no culling at all: every sector of every disk, in rim order.
-    fn unculled(model: &WheelContactModel, ground: &Ground, pose: &WheelPose) -> Vec<Section> {
-        let a = pose.axle;
-        let forward = a.cross(&Vector3::z()).normalize();
-        let up = forward.cross(&a);
-        let slice = model.width / model.disks as f64;
-        let mut out = Vec::new();
-        for disk in 0..model.disks {
-            let centre = pose.centre + a * ((disk as f64 + 0.5) * slice - model.width / 2.0);
-            let elements: Vec<_> = (model.rays.iter().enumerate())
-                .map(|(j, &(cos, sin))| {
-                    let e = -up * cos + forward * sin;
-                    model.element(ground, pose, centre, (e, e * model.radius), j)
-                })
-                .collect();
-            rim_walk(&elements, disk, &mut out);
-        }
-        out
-    }
-
-    #[test]
-    fn culling_and_bounds_kept_between_calls_never_change_the_sections() {
-        use crate::terrain::{Band, FbmParams, GridSpec, generate};
-        // Rougher than the paper's brick, so that contact comes and goes along the path.
-        let fbm = FbmParams::new(0.36, 0.012, Band::ALL).unwrap();
-        let map = generate(&fbm, &GridSpec::new(128, 128, 0.5, 0.5).unwrap(), 3);
-        let ground = Ground::new(&map);
-        let model = WheelContactModel::new(0.09, 0.055, 5, 36, 3000.0, 200.0, W4);
-        let mut cache = ContactCache::default();
-        let mut out = Vec::new();
-        let (mut touching, mut sections) = (0, 0);
-        for k in 0..4000 {
-            let t = k as f64 * 5e-4;
-            // Rolling along x at 0.14 m/s with a jump every 0.5 s, weaving, bobbing about
-            // the local ground, yawing and rolling.
-            let x = -0.2 + 0.14 * t + 0.05 * (k / 1000) as f64;
-            let y = 0.03 * (2.0 * t).sin();
-            let z = map.height(x, y) + 0.045 - 0.006 + 0.01 * (7.0 * t).sin();
-            let (yaw, roll) = (0.4 * (0.5 * t).sin(), 0.3 * (1.3 * t).sin());
-            let axle = Vector3::new(-yaw.sin(), yaw.cos() * roll.cos(), roll.sin());
-            let pose = WheelPose {
-                centre: Vector3::new(x, y, z),
-                axle: axle.normalize(),
-                velocity: Vector3::new(0.14, 0.0, 0.01),
-                angular_velocity: Vector3::new(0.1, 0.0, 0.2),
-            };
-            model.sections(&ground, &pose, &mut cache, &mut out);
-            assert_eq!(out, unculled(&model, &ground, &pose), "step {k}");
-            touching += usize::from(!out.is_empty());
-            sections += out.len();
-        }
-        assert!(
-            touching > 2000 && sections > 2 * touching,
-            "{touching} {sections}"
-        );
-    }
-
-    #[test]
-    fn the_bracketed_root_search_converges_in_a_few_steps_on_smooth_and_kinked_gaps() {
-        let count = std::cell::Cell::new(0);
-        let counted = |f: fn(f64) -> (f64, f64)| {
-            let c = &count;
-            move |r: f64| {
-                c.set(c.get() + 1);
-                f(r)
-            }
-        };
-        // A ray entering a crease: the gap falls steeply, then slowly past the root at 30 mm.
-        let kinked = |r: f64| {
-            if r < 0.03 {
-                (2.0 * (0.03 - r), -2.0)
-            } else {
-                (0.05 * (0.03 - r), -0.05)
-            }
-        };
-        // A curved surface: gap = (0.02 − r)(1 + 10 r), root at 20 mm.
-        let curved = |r: f64| {
-            (
-                (0.02 - r) * (1.0 + 10.0 * r),
-                -(1.0 + 10.0 * r) + 10.0 * (0.02 - r),
-            )
-        };
-        for (f, root) in [(kinked as fn(f64) -> (f64, f64), 0.03), (curved, 0.02)] {
-            count.set(0);
-            let r = bracketed(counted(f), 0.045, f(0.045).0);
-            assert!((r - root).abs() < 1e-7, "{r} vs {root}");
-            assert!(count.get() <= 8, "{} evaluations", count.get());
-        }
-        // The axis under ground.
-        assert_eq!(bracketed(|r| (-0.01 - r, -1.0), 0.045, -0.055).to_bits(), 0);
     }
 
     #[test]

@@ -120,7 +120,7 @@ impl ContactCache {
             let terrain = ground.map();
             let w = RIM_SLACK + ROUNDING_MARGIN;
             b.candidates.clear();
-            for (j, &(cos, sin)) in model.rays().iter().enumerate() {
+            for (j, &(cos, sin)) in model.rays.iter().enumerate() {
                 let e = -up * cos + forward * sin;
                 if e.z - w / radius > MAX_RAY_RISE {
                     continue; // `element` rejects it wherever the disk goes meanwhile
@@ -150,5 +150,94 @@ impl ContactCache {
             Vector3::zeros()
         };
         (&b.candidates, moved)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::Vector3;
+
+    use super::*;
+    use crate::rover::contact::tests::W4;
+    use crate::rover::contact::{Run, Section, WheelPose};
+
+    /// Gathers the elements of a whole rim into sections, walking from a sector out of contact
+    /// (the reference the sparse gathering must agree with).
+    fn rim_walk(elements: &[Option<Element>], disk: usize, out: &mut Vec<Section>) {
+        let m = elements.len();
+        let start = elements.iter().position(Option::is_none).unwrap_or(0);
+        let mut run: Option<Run> = None;
+        for k in 0..m {
+            match (elements[(start + k) % m], run.as_mut()) {
+                (Some(e), Some(acc)) => acc.add(&e),
+                (Some(e), None) => {
+                    let mut r = Run::default();
+                    r.add(&e);
+                    run = Some(r);
+                }
+                (None, Some(_)) => run.take().expect("open run").push(out, disk),
+                (None, None) => {}
+            }
+        }
+        if let Some(r) = run {
+            r.push(out, disk);
+        }
+    }
+
+    /// Every section, with no culling at all: every sector of every disk, in rim order.
+    fn unculled(model: &WheelContactModel, ground: &Ground, pose: &WheelPose) -> Vec<Section> {
+        let a = pose.axle;
+        let forward = a.cross(&Vector3::z()).normalize();
+        let up = forward.cross(&a);
+        let slice = model.width / model.disks as f64;
+        let mut out = Vec::new();
+        for disk in 0..model.disks {
+            let centre = pose.centre + a * ((disk as f64 + 0.5) * slice - model.width / 2.0);
+            let elements: Vec<_> = (model.rays.iter().enumerate())
+                .map(|(j, &(cos, sin))| {
+                    let e = -up * cos + forward * sin;
+                    model.element(ground, pose, centre, (e, e * model.radius), j)
+                })
+                .collect();
+            rim_walk(&elements, disk, &mut out);
+        }
+        out
+    }
+
+    #[test]
+    fn culling_and_bounds_kept_between_calls_never_change_the_sections() {
+        use crate::terrain::{Band, FbmParams, GridSpec, generate};
+        // Rougher than the paper's brick, so that contact comes and goes along the path.
+        let fbm = FbmParams::new(0.36, 0.012, Band::ALL).unwrap();
+        let map = generate(&fbm, &GridSpec::new(128, 128, 0.5, 0.5).unwrap(), 3);
+        let ground = Ground::new(&map);
+        let model = WheelContactModel::new(0.09, 0.055, 5, 36, 3000.0, 200.0, W4);
+        let mut cache = ContactCache::default();
+        let mut out = Vec::new();
+        let (mut touching, mut sections) = (0, 0);
+        for k in 0..4000 {
+            let t = k as f64 * 5e-4;
+            // Rolling along x at 0.14 m/s with a jump every 0.5 s, weaving, bobbing about
+            // the local ground, yawing and rolling.
+            let x = -0.2 + 0.14 * t + 0.05 * (k / 1000) as f64;
+            let y = 0.03 * (2.0 * t).sin();
+            let z = map.height(x, y) + 0.045 - 0.006 + 0.01 * (7.0 * t).sin();
+            let (yaw, roll) = (0.4 * (0.5 * t).sin(), 0.3 * (1.3 * t).sin());
+            let axle = Vector3::new(-yaw.sin(), yaw.cos() * roll.cos(), roll.sin());
+            let pose = WheelPose {
+                centre: Vector3::new(x, y, z),
+                axle: axle.normalize(),
+                velocity: Vector3::new(0.14, 0.0, 0.01),
+                angular_velocity: Vector3::new(0.1, 0.0, 0.2),
+            };
+            model.sections(&ground, &pose, &mut cache, &mut out);
+            assert_eq!(out, unculled(&model, &ground, &pose), "step {k}");
+            touching += usize::from(!out.is_empty());
+            sections += out.len();
+        }
+        assert!(
+            touching > 2000 && sections > 2 * touching,
+            "{touching} {sections}"
+        );
     }
 }

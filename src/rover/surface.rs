@@ -72,3 +72,43 @@ const ROOT_TOLERANCE: f64 = 1e-8;
 /// Steps of the bracketed search before it settles for the bracket's middle (bisection alone
 /// would shrink a 45 mm bracket to 0.2 µm).
 const MAX_ROOT_STEPS: usize = 18;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_bracketed_root_search_converges_in_a_few_steps_on_smooth_and_kinked_gaps() {
+        let count = std::cell::Cell::new(0);
+        let counted = |f: fn(f64) -> (f64, f64)| {
+            let c = &count;
+            move |r: f64| {
+                c.set(c.get() + 1);
+                f(r)
+            }
+        };
+        // A ray entering a crease: the gap falls steeply, then slowly past the root at 30 mm.
+        let kinked = |r: f64| {
+            if r < 0.03 {
+                (2.0 * (0.03 - r), -2.0)
+            } else {
+                (0.05 * (0.03 - r), -0.05)
+            }
+        };
+        // A curved surface: gap = (0.02 − r)(1 + 10 r), root at 20 mm.
+        let curved = |r: f64| {
+            (
+                (0.02 - r) * (1.0 + 10.0 * r),
+                -(1.0 + 10.0 * r) + 10.0 * (0.02 - r),
+            )
+        };
+        for (f, root) in [(kinked as fn(f64) -> (f64, f64), 0.03), (curved, 0.02)] {
+            count.set(0);
+            let r = bracketed(counted(f), 0.045, f(0.045).0);
+            assert!((r - root).abs() < 1e-7, "{r} vs {root}");
+            assert!(count.get() <= 8, "{} evaluations", count.get());
+        }
+        // The axis under ground.
+        assert_eq!(bracketed(|r| (-0.01 - r, -1.0), 0.045, -0.055).to_bits(), 0);
+    }
+}
