@@ -188,6 +188,28 @@ fn feasible_text() -> String {
 }
 
 #[test]
+fn the_sigma_margin_agrees_with_the_fresh_lower_bound_beside_it() {
+    let s = parse(&feasible_text());
+    let r = study::run_search(&s, false, &Surrogate::new(None), None, false).unwrap();
+    let required = s.estimator.required;
+    assert_eq!(s.robustness.factors[0].to_bits(), 1f64.to_bits());
+    assert!(!r.front.is_empty());
+    for f in r.front.iter().chain(&r.baseline) {
+        let (factor, e) = f.robustness[0];
+        assert_eq!(factor.to_bits(), 1f64.to_bits());
+        assert_eq!(e, f.fresh, "factor 1 is the table's fresh estimate");
+        let meets = f.fresh.lower_bound >= required;
+        assert_eq!(
+            f.margin.is_some(),
+            meets,
+            "lower bound {} against {required}, margin {:?}",
+            f.fresh.lower_bound,
+            f.margin
+        );
+    }
+}
+
+#[test]
 fn the_front_is_judged_on_fresh_terrains_never_used_in_the_search() {
     let s = parse(&feasible_text());
     let runner = Surrogate::new(None);
@@ -216,10 +238,8 @@ fn the_front_is_judged_on_fresh_terrains_never_used_in_the_search() {
             .filter(|c| c.0 == f.evaluated.design && c.1 == r.fresh_seed && c.2 == 1f64.to_bits())
             .map(|c| c.3.end - c.3.start)
             .sum();
-        assert_eq!(
-            fresh_calls,
-            r.effort.final_trials.max(r.effort.robustness_trials)
-        );
+        // Factor 1 of the robustness sweep is the fresh estimate itself: no more trials.
+        assert_eq!(fresh_calls, r.effort.final_trials);
     }
     // No design was simulated twice on the same trial (the journal/cache reuses results).
     let mut seen = std::collections::HashSet::new();
@@ -353,6 +373,15 @@ fn a_killed_study_resumes_from_its_journal_to_the_same_files() {
     d.write("tiny.toml", &feasible_text());
     let full = d.run(&["study", "tiny.toml", "--quick", "--out", "a"]);
     assert!(full.status.success(), "{}", stderr(&full));
+    // Without --out a smoke run writes beside the study's results, never over them.
+    let smoke = d.run(&["study", "tiny.toml", "--quick"]);
+    assert!(smoke.status.success(), "{}", stderr(&smoke));
+    let name = parse(&feasible_text()).name;
+    assert!(
+        d.path(&format!("results/{name}-quick/designs.csv"))
+            .exists()
+    );
+    assert!(!d.path(&format!("results/{name}")).exists());
     // Start, kill -9 part-way, resume.
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_rover-opt"))
         .args(["study", "tiny.toml", "--quick", "--out", "b"])

@@ -3,6 +3,7 @@
 mod util;
 
 mod calibrate;
+mod cli_errors;
 mod estimate_intervals;
 mod estimate_trials;
 mod optimize_constraints;

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::CliError;
-use super::study::{Bar, load, with_threads};
+use super::study::{Bar, load, note_replacing, with_threads};
 use crate::study::{self, StudyError};
 
 #[derive(Debug, Args)]
@@ -38,6 +38,7 @@ pub(super) fn run(a: CalibrateArgs, out: &mut dyn Write) -> Result<(), CliError>
             allowed: "a [calibrate] table with [[calibrate.parameter]] entries".into(),
         }));
     }
+    note_replacing(&study.out_dir, "summary.json");
     let journal = study.out_dir.join("journal.jsonl");
     let result = with_threads(a.threads, || {
         let bar = Bar::new(None, "calibrate");

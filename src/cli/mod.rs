@@ -15,7 +15,7 @@ mod terrain;
 
 /// rover-opt: choose rover wheels and bodies by their chance of crossing fractal terrain.
 #[derive(Debug, Parser)]
-#[command(name = "rover-opt", version, about, long_about = None)]
+#[command(name = "rover-opt", version, about, long_about = None, arg_required_else_help = true)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -97,10 +97,9 @@ pub fn main() -> ExitCode {
             return ExitCode::SUCCESS;
         }
         Err(e) => {
-            // One line: clap's first line names the argument, the value and the problem.
-            let text = e.render().to_string();
-            let first = text.lines().next().unwrap_or("error: invalid arguments");
-            eprintln!("{first} (see --help)");
+            // clap's whole message: the argument, the problem, what is allowed, a suggestion
+            // for a misspelt flag, and the usage line (or, for a bare `rover-opt`, the help).
+            let _ = e.print();
             return ExitCode::from(1);
         }
     };

@@ -117,8 +117,25 @@ pub(super) fn load(path: &Path, out: &Option<PathBuf>) -> Result<Study, CliError
     Ok(s)
 }
 
+/// Says, before anything runs, that results already in `dir` (found by `marker`) will be
+/// replaced: shipped results are a reproduction target, and `--out` keeps them.
+pub(super) fn note_replacing(dir: &Path, marker: &str) {
+    if dir.join(marker).exists() {
+        eprintln!(
+            "replacing the results in {} (--out DIR writes elsewhere)",
+            dir.display()
+        );
+    }
+}
+
 pub(super) fn run_study(a: StudyArgs, out: &mut dyn Write) -> Result<(), CliError> {
-    let study = load(&a.file, &a.out)?;
+    let mut study = load(&a.file, &a.out)?;
+    if a.quick && a.out.is_none() {
+        // A smoke run never lands on the study's own results.
+        let name = format!("{}-quick", study.name);
+        study.out_dir = study.out_dir.with_file_name(name);
+    }
+    note_replacing(&study.out_dir, "summary.json");
     if study.search.is_some() {
         return run_search(&study, &a, out);
     }
@@ -286,6 +303,7 @@ fn parse_design(spec: &str) -> Result<(String, Design, RoverParams), CliError> {
 /// A kebab-case enum value parsed through serde.
 pub(super) fn run_robustness(a: RobustnessArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let study = load(&a.study, &a.out)?;
+    note_replacing(&study.out_dir, "robustness.json");
     let designs: Vec<_> = if a.design.is_empty() {
         match &study.cases {
             Some(c) => c

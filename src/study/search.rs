@@ -458,16 +458,22 @@ pub fn run_search(
         let mut robustness = Vec::new();
         let mut points = Vec::new();
         for &f in &study.robustness.factors {
-            let o = trials(
-                &mut s.journal,
-                runner,
-                &params,
-                &d,
-                &fresh,
-                f,
-                effort.robustness_trials,
-            )?;
-            let e = Estimate::from_outcomes(&o, s.interval);
+            // Factor 1 is the fresh estimate itself, so the margin never contradicts the
+            // table's lower bound beside it; rougher factors get their own trials.
+            let e = if f.to_bits() == 1f64.to_bits() {
+                fresh_est
+            } else {
+                let o = trials(
+                    &mut s.journal,
+                    runner,
+                    &params,
+                    &d,
+                    &fresh,
+                    f,
+                    effort.robustness_trials,
+                )?;
+                Estimate::from_outcomes(&o, s.interval)
+            };
             robustness.push((f, e));
             points.push(crate::estimate::RobustnessPoint {
                 factor: f,

@@ -297,6 +297,56 @@ fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
             x.energy_per_metre
         );
     }
+    let required = study.estimator.required;
+    let _ = writeln!(
+        s,
+        "\nRequired success rate {required}. **σ margin**: the largest factor on σ at which the \
+         one-sided {pct}% lower bound still meets {required}, every smaller factor meeting it too \
+         (\"< {lo}\": not even at {lo}). Factor 1 is the fresh estimate of the table ({} \
+         trials); each rougher factor is {} fresh trials of its own.\n",
+        e.final_trials,
+        e.robustness_trials,
+        pct = 100.0 * study.estimator.interval.level,
+        lo = study.robustness.factors.first().copied().unwrap_or(1.0),
+    );
+    s.push_str(
+        "## Robustness: successes on rougher ground (σ × factor, fresh terrains)\n\n| design |",
+    );
+    for f in &study.robustness.factors {
+        let _ = write!(s, " × {f} |");
+    }
+    s.push_str(" σ margin |\n| --- |");
+    s.push_str(&" --- |".repeat(study.robustness.factors.len() + 1));
+    s.push('\n');
+    for (label, f) in labelled(r) {
+        let _ = write!(s, "| {label} |");
+        for (_, e) in &f.robustness {
+            let _ = write!(
+                s,
+                " {}/{} (≥ {:.2}) |",
+                e.successes, e.trials, e.lower_bound
+            );
+        }
+        let _ = writeln!(s, " {} |", margin_text(f.margin, &study.robustness.factors));
+    }
+    s.push_str(
+        "\n## How the fresh trials failed\n\n| design | failed | out | stuck | timeout | tipped | high-centred | wheel lift | traction loss | blocked |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
+    );
+    for (label, f) in labelled(r) {
+        let x = &f.fresh;
+        let k = &x.failures;
+        let [hc, wl, tl, bl] = k.causes.counts();
+        let _ = writeln!(
+            s,
+            "| {label} | {}/{} | {} | {} | {} | {} | {hc} | {wl} | {tl} | {bl} |",
+            x.trials - x.successes,
+            x.trials,
+            k.out,
+            k.stuck,
+            k.timeout,
+            k.tipped
+        );
+    }
     s.push_str(
         "\n![Pareto front](pareto.svg)\n\n![robustness](robustness.svg)\n\n![convergence](convergence.svg)\n",
     );
