@@ -8,6 +8,7 @@ mod estimate_intervals;
 mod estimate_trials;
 mod optimize_constraints;
 
+mod readers_fuzz;
 mod sim_cli;
 mod sim_convergence;
 mod sim_failure_modes;
