@@ -19,7 +19,19 @@ pub(crate) fn write_atomic(
     tmp_name.push(format!(".tmp{}", std::process::id()));
     let tmp = path.with_file_name(tmp_name);
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        fs::create_dir_all(dir)?;
+        fs::create_dir_all(dir).map_err(|e| {
+            // "File exists" alone does not say which file is in the way.
+            match dir.ancestors().find(|a| a.is_file()) {
+                Some(file) => io::Error::new(
+                    e.kind(),
+                    format!(
+                        "{} is a file, so no folder can be made there",
+                        file.display()
+                    ),
+                ),
+                None => e,
+            }
+        })?;
     }
     let result = (|| {
         let mut out = BufWriter::new(fs::File::create(&tmp)?);

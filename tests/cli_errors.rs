@@ -100,3 +100,30 @@ fn a_run_says_when_it_replaces_results_and_writes_where_its_file_says() {
         "the first line should say so: {err}"
     );
 }
+
+#[test]
+fn a_figure_path_under_a_file_names_the_file_in_the_way() {
+    let d = Dir::new();
+    d.write("notes", "a file, not a folder");
+    let o = d.run(&[
+        "terrain",
+        "generate",
+        "--hurst",
+        "0.3",
+        "--sigma",
+        "0.003",
+        "--n",
+        "32",
+        "-o",
+        "t.asc",
+        "--svg",
+        "notes/t.svg",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("notes is a file"), "{err}");
+    // Written figures are announced.
+    let o = d.run(&["terrain", "fit", "t.asc", "--svg", "psd.svg"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("wrote psd.svg"), "{}", stderr(&o));
+}

@@ -28,7 +28,8 @@ enum Command {
     Terrain(terrain::TerrainCommand),
     /// Simulate one trial of a rover on a terrain, with its path and time histories.
     Simulate(simulate::SimulateArgs),
-    /// Run a study file: its case table, with results in the study's results folder.
+    /// Run a study file: its case table or, with a [search] table, its design search (Pareto
+    /// front, robustness), with results in the study's results folder.
     Study(study::StudyArgs),
     /// Calibrate the simulator against field trials: fit a calibration file's parameters to
     /// its observed cells and predict every cell.

@@ -20,6 +20,15 @@ fn parse_name<T: std::str::FromStr<Err = crate::names::UnknownName>>(s: &str) ->
         .map_err(|e: crate::names::UnknownName| e.to_string())
 }
 
+/// The `--set` help, listing the keys.
+fn set_help() -> String {
+    let keys: Vec<&str> = crate::rover::keys().collect();
+    format!(
+        "Override a parameter, SI units (e.g. wheel_diameter=0.1); repeatable. Keys: {}",
+        keys.join(", ")
+    )
+}
+
 /// `key=value`, the value a number in SI units.
 fn parse_setting(s: &str) -> Result<(String, f64), String> {
     let (k, v) = s
@@ -41,8 +50,7 @@ pub(super) struct SimulateArgs {
     /// Body joint: free (the halves roll about the centre link) or fixed (one rigid body).
     #[arg(long, value_parser = parse_name::<Joint>, default_value = "free")]
     joint: Joint,
-    /// Override a parameter, SI units (e.g. wheel_diameter=0.1); repeatable. Keys: see README.
-    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_setting)]
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_setting, help = set_help())]
     settings: Vec<(String, f64)>,
     /// Terrain file (ESRI .asc); otherwise an fBm terrain from --hurst, --sigma and --seed.
     #[arg(long, value_name = "FILE.asc", conflicts_with_all = ["hurst", "sigma"])]
@@ -133,8 +141,19 @@ pub(super) fn run(a: SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> 
         })?;
     }
     if let Some(svg) = &a.svg {
-        let title = format!("{:?} {:?}", preset, joint);
+        // The title says what happened and, for a stop, why (the reader's first question).
+        let how = match r.cause {
+            Some(c) => format!(
+                "{} ({}) after {:.2} m",
+                r.outcome.name(),
+                c.name(),
+                r.distance
+            ),
+            None => format!("{} after {:.2} m", r.outcome.name(), r.distance),
+        };
+        let title = format!("{} {} joint: {how}", preset.name(), joint.name());
         plot::run_svg(svg, &map, &trace, &r, protocol.goal_line(&map), &title)?;
+        eprintln!("wrote {}", svg.display());
     }
     let weight = model.mass() * crate::sim::GRAVITY;
     let s = Summary {

@@ -125,6 +125,8 @@ pub(super) fn note_replacing(dir: &Path, marker: &str) {
             "replacing the results in {} (--out DIR writes elsewhere)",
             dir.display()
         );
+    } else if !dir.exists() {
+        eprintln!("writing to a new folder, {}", dir.display());
     }
 }
 

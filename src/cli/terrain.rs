@@ -148,6 +148,7 @@ fn generate(a: GenerateArgs, out: &mut dyn Write) -> Result<(), CliError> {
             a.hurst, a.sigma, a.seed
         );
         plot::heightmap_svg(svg, &map, &title)?;
+        eprintln!("wrote {}", svg.display());
     }
     let summary = GenerateSummary {
         file: &a.output.to_string_lossy(),
@@ -241,6 +242,7 @@ fn fit(a: FitArgs, out: &mut dyn Write) -> Result<(), CliError> {
     })?;
     if let Some(svg) = &a.svg {
         plot::psd_svg(svg, &report)?;
+        eprintln!("wrote {}", svg.display());
     }
     let s = FitSummary::from(&report);
     if a.json {
