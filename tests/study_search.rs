@@ -477,3 +477,53 @@ fn bad_search_tables_are_one_line_errors() {
         stderr(&o)
     );
 }
+
+#[test]
+fn ctrl_c_says_what_is_kept_and_how_to_resume_and_a_resume_says_what_it_replayed() {
+    let d = Dir::new();
+    d.write("tiny.toml", &feasible_text());
+    // The full effort: long enough that the interrupt lands mid-run.
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_rover-opt"))
+        .args(["study", "tiny.toml", "--out", "c"])
+        .current_dir(d.path(""))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let journal = d.path("c/journal.jsonl");
+    for _ in 0..1500 {
+        if std::fs::metadata(&journal).is_ok_and(|m| m.len() > 200) {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let kill = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert!(err.contains("interrupted"), "{err}");
+    assert!(err.contains("journal.jsonl"), "{err}");
+    assert!(
+        err.contains("study tiny.toml --out c --resume"),
+        "the exact command to continue: {err}"
+    );
+    // A resumed quick run over a finished journal replays every trial it needs.
+    assert!(
+        d.run(&["study", "tiny.toml", "--quick", "--out", "q"])
+            .status
+            .success()
+    );
+    let again = d.run(&["study", "tiny.toml", "--quick", "--out", "q", "--resume"]);
+    let err = stderr(&again);
+    let replayed: u64 = err
+        .lines()
+        .find_map(|l| l.strip_prefix("resumed: "))
+        .and_then(|l| l.split_whitespace().next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no `resumed:` line in {err}"));
+    assert!(replayed > 0, "{err}");
+}

@@ -35,6 +35,9 @@ pub trait CellSimulator {
     fn trials(&self) -> u64;
     /// Successes of each of `cells` (indices into the problem's cells) at `theta`.
     fn successes(&mut self, cells: &[usize], theta: &[f64]) -> Result<Vec<u64>, Self::Error>;
+
+    /// A new phase of the calibration begins (for progress).
+    fn phase(&mut self, _name: &str) {}
 }
 
 /// A simulator with every (cell, θ) it ran remembered.
@@ -421,7 +424,9 @@ pub fn calibrate<S: CellSimulator>(
     let observed: Vec<usize> = (0..problem.observed.len())
         .filter(|c| problem.observed[*c].is_some())
         .collect();
+    memo.sim.phase("calibrate: grid and refinement");
     let fit = maximise(memo, problem, &observed, &[])?;
+    memo.sim.phase("calibrate: profile intervals");
     let profiles = (0..problem.ranges.len())
         .map(|j| profile(memo, problem, &observed, &fit, j))
         .collect::<Result<Vec<_>, _>>()?;
@@ -442,6 +447,7 @@ pub fn calibrate<S: CellSimulator>(
     let mut loo = vec![None; problem.observed.len()];
     let mut loo_theta = vec![None; problem.observed.len()];
     if observed.len() > 1 {
+        memo.sim.phase("calibrate: leave-one-out refits");
         for &c in &observed {
             let rest: Vec<usize> = observed.iter().copied().filter(|o| *o != c).collect();
             let refit = maximise(memo, problem, &rest, &[])?;

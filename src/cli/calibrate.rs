@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::CliError;
-use super::study::{Bar, load, note_replacing, with_threads};
+use super::study::{Bar, load, note_replacing, replayed_line, resume_on_interrupt, with_threads};
 use crate::study::{self, StudyError};
 
 #[derive(Debug, Args)]
@@ -40,10 +40,19 @@ pub(super) fn run(a: CalibrateArgs, out: &mut dyn Write) -> Result<(), CliError>
     }
     note_replacing(&study.out_dir, "summary.json");
     let journal = study.out_dir.join("journal.jsonl");
-    let result = with_threads(a.threads, || {
+    resume_on_interrupt(&journal);
+    let (result, replayed) = with_threads(a.threads, || {
         let bar = Bar::new(None, "calibrate");
-        study::run_calibration(&study, Some(&journal), a.resume, &bar)
+        study::calibrate_with(study::FieldSimulator::new(
+            &study,
+            Some(&journal),
+            a.resume,
+            &bar,
+        )?)
     })??;
+    if let Some(line) = replayed_line(a.resume, replayed, &journal) {
+        eprintln!("{line}");
+    }
     let written = study::write_calibration(&study, &result, &study.out_dir)?;
     let r = study::calibration_report(&study, &result);
     if a.json {

@@ -56,24 +56,47 @@ pub(super) struct Bar(ProgressBar);
 impl Bar {
     pub(super) fn new(total: Option<u64>, what: &str) -> Self {
         let bar = ProgressBar::with_draw_target(total, ProgressDrawTarget::stderr());
-        let template = if total.is_some() {
-            "{msg} [{bar:30}] {pos}/{len} trials, {per_sec}, ETA {eta}"
-        } else {
-            "{msg} {pos} trials, {per_sec}"
-        };
-        bar.set_style(
-            ProgressStyle::with_template(template)
-                .expect("a valid template")
-                .progress_chars("=> "),
-        );
+        bar.set_style(Self::style(total.is_some()));
         bar.set_message(what.to_owned());
         Self(bar)
+    }
+
+    /// A bar with a total and an ETA, or a plain counter; rates in whole trials per second
+    /// (a tenth when below ten).
+    fn style(total: bool) -> ProgressStyle {
+        let template = if total {
+            "{msg} [{bar:30}] {pos}/{len} trials, {rate}, ETA {eta}"
+        } else {
+            "{msg}: {pos} trials, {rate}"
+        };
+        ProgressStyle::with_template(template)
+            .expect("a valid template")
+            .with_key(
+                "rate",
+                |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                    let r = s.per_sec();
+                    let _ = if r < 10.0 {
+                        write!(w, "{r:.1} trials/s")
+                    } else {
+                        write!(w, "{r:.0} trials/s")
+                    };
+                },
+            )
+            .progress_chars("=> ")
     }
 }
 
 impl Progress for Bar {
     fn advance(&self, n: u64) {
         self.0.inc(n);
+    }
+
+    fn phase(&self, name: &str, total: Option<u64>) {
+        self.0.set_message(name.to_owned());
+        self.0.set_position(0);
+        self.0.set_length(total.unwrap_or(0));
+        self.0.set_style(Bar::style(total.is_some()));
+        self.0.reset_eta();
     }
 }
 
@@ -197,9 +220,49 @@ pub(super) fn run_study(a: StudyArgs, out: &mut dyn Write) -> Result<(), CliErro
     Ok(())
 }
 
+/// On Ctrl-C: say what is kept and the exact command that continues, then exit (130, as a
+/// shell reports SIGINT). The journal is flushed batch by batch, so nothing else is needed.
+pub(super) fn resume_on_interrupt(journal: &Path) {
+    let mut args: Vec<String> = std::env::args().collect();
+    if !args.iter().any(|a| a == "--resume") {
+        args.push("--resume".into());
+    }
+    let quoted: Vec<String> = args
+        .iter()
+        .map(|a| {
+            if a.chars()
+                .all(|c| c.is_ascii_alphanumeric() || "-_./=:,".contains(c))
+            {
+                a.clone()
+            } else {
+                format!("'{}'", a.replace('\'', "'\\''"))
+            }
+        })
+        .collect();
+    let (journal, command) = (journal.display().to_string(), quoted.join(" "));
+    // Only the first handler of a process is kept; a second registration is harmless.
+    let _ = ctrlc::set_handler(move || {
+        eprintln!(
+            "\ninterrupted: the finished trials are kept in {journal}; continue with\n  {command}"
+        );
+        std::process::exit(130);
+    });
+}
+
+/// The line a resumed run prints.
+pub(super) fn replayed_line(resume: bool, replayed: u64, journal: &Path) -> Option<String> {
+    resume.then(|| {
+        format!(
+            "resumed: {replayed} trials replayed from {}",
+            journal.display()
+        )
+    })
+}
+
 fn run_search(study: &Study, a: &StudyArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let bar = Bar::new(None, &format!("{} search", study.name));
     let journal = study.out_dir.join("journal.jsonl");
+    resume_on_interrupt(&journal);
     let sim = study::Simulator {
         protocol: study.protocol,
         progress: &bar,
@@ -208,6 +271,9 @@ fn run_search(study: &Study, a: &StudyArgs, out: &mut dyn Write) -> Result<(), C
         study::run_search(study, a.quick, &sim, Some(&journal), a.resume)
     })??;
     drop(bar);
+    if let Some(line) = replayed_line(a.resume, r.replayed, &journal) {
+        eprintln!("{line}");
+    }
     let written = study::write_search(study, &r, &study.out_dir, a.quick)?;
     if a.json {
         out.write_all(std::fs::read(study.out_dir.join("summary.json"))?.as_slice())?;

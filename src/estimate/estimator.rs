@@ -28,6 +28,9 @@ pub enum EstimateError {
 pub trait Progress: Sync {
     /// `n` more trials finished.
     fn advance(&self, n: u64);
+
+    /// A new phase of the run begins, of `total` trials if known; the count restarts.
+    fn phase(&self, _name: &str, _total: Option<u64>) {}
 }
 
 /// A [`Progress`] that shows nothing.

@@ -21,6 +21,9 @@ pub trait TrialRunner: Sync {
     /// A fingerprint of the runner's physics, which changes whenever the code would give
     /// different outcomes: a journal written under another one is not resumed.
     fn physics(&self) -> u64;
+
+    /// A new phase of the run begins, of at most `total` trials if known (for progress).
+    fn phase(&self, _name: &str, _total: Option<u64>) {}
 }
 
 /// The simulator, under a protocol.
@@ -34,6 +37,10 @@ pub struct Simulator<'a> {
 impl TrialRunner for Simulator<'_> {
     fn physics(&self) -> u64 {
         crate::sim::physics_fingerprint(&self.protocol)
+    }
+
+    fn phase(&self, name: &str, total: Option<u64>) {
+        self.progress.phase(name, total);
     }
 
     fn run(

@@ -28,6 +28,8 @@ pub struct FieldSimulator<'a> {
     journal: Journal,
     /// Cells simulated (not replayed) so far.
     pub simulated: usize,
+    /// Trials replayed from the journal when it was opened.
+    pub replayed: u64,
 }
 
 impl<'a> FieldSimulator<'a> {
@@ -50,6 +52,7 @@ impl<'a> FieldSimulator<'a> {
             .collect();
         let journal = Journal::open(journal, resume, || fingerprint(study))?;
         Ok(Self {
+            replayed: journal.replayed,
             study,
             spec,
             banks,
@@ -102,6 +105,10 @@ impl CellSimulator for FieldSimulator<'_> {
 
     fn trials(&self) -> u64 {
         self.study.estimator.trials
+    }
+
+    fn phase(&mut self, name: &str) {
+        self.progress.phase(name, None);
     }
 
     fn successes(&mut self, cells: &[usize], theta: &[f64]) -> Result<Vec<u64>, StudyError> {
@@ -189,8 +196,13 @@ pub fn run_calibration(
     resume: bool,
     progress: &dyn Progress,
 ) -> Result<Calibration, StudyError> {
-    let sim = FieldSimulator::new(study, journal, resume, progress)?;
-    let problem = problem(study).expect("FieldSimulator::new checked [calibrate]");
+    Ok(calibrate_with(FieldSimulator::new(study, journal, resume, progress)?)?.0)
+}
+
+/// Runs the calibration on `sim`, returning it with the trials `sim` replayed from its journal.
+pub fn calibrate_with(sim: FieldSimulator) -> Result<(Calibration, u64), StudyError> {
+    let replayed = sim.replayed;
+    let problem = problem(sim.study).expect("FieldSimulator::new checked [calibrate]");
     let mut memo = Memo::new(sim);
-    calibrate::calibrate(&mut memo, &problem)
+    Ok((calibrate::calibrate(&mut memo, &problem)?, replayed))
 }

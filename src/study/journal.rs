@@ -92,6 +92,8 @@ impl JournalTrial {
 /// Trials already run, by key, with an append-only journal file.
 pub(crate) struct Journal {
     pub(crate) done: HashMap<String, Vec<TrialOutcome>>,
+    /// Trials read back from the file when it was opened.
+    pub(crate) replayed: u64,
     /// The open journal and its path (none: keep results in memory only).
     file: Option<(std::fs::File, std::path::PathBuf)>,
 }
@@ -107,7 +109,11 @@ impl Journal {
     ) -> Result<Self, StudyError> {
         let mut done: HashMap<String, Vec<TrialOutcome>> = HashMap::new();
         let Some(path) = path else {
-            return Ok(Self { done, file: None });
+            return Ok(Self {
+                done,
+                file: None,
+                replayed: 0,
+            });
         };
         let io = |source| StudyError::Write {
             path: path.to_owned(),
@@ -170,9 +176,11 @@ impl Journal {
                 .and_then(|_| file.sync_data())
                 .map_err(io)?;
         }
+        let replayed = done.values().map(|v| v.len() as u64).sum();
         Ok(Self {
             done,
             file: Some((file, path.to_owned())),
+            replayed,
         })
     }
 

@@ -123,6 +123,8 @@ pub struct SearchResult {
     pub fresh_seed: u64,
     /// The effort used.
     pub effort: SearchEffort,
+    /// Trials replayed from the journal instead of simulated.
+    pub replayed: u64,
 }
 
 /// What a journal's outcomes depend on besides the design and the bank (both in every key):
@@ -394,6 +396,7 @@ pub fn run_search(
     let budgets: Vec<f64> = (1..=k)
         .map(|b| m_lo + (m_hi - m_lo) * (b as f64 / k as f64).powi(2))
         .collect();
+    runner.phase("design search", None);
     let mut s = Search {
         study,
         spec,
@@ -443,6 +446,19 @@ pub fn run_search(
         }
     }
     let front_ids: Vec<usize> = s.archive.front().iter().map(|p| p.id).collect();
+    // The rest is known: each front design and the baseline on the fresh terrains at factor 1
+    // and at each rougher factor, and the baseline on the search terrains (at most: the
+    // journal may already hold some).
+    let rougher = study
+        .robustness
+        .factors
+        .iter()
+        .filter(|f| f.to_bits() != 1f64.to_bits());
+    let per_design = effort.final_trials + rougher.count() as u64 * effort.robustness_trials;
+    runner.phase(
+        "front and baseline on fresh terrains",
+        Some((front_ids.len() as u64 + 1) * per_design + effort.full_trials),
+    );
     let finish = |s: &mut Search, ev: Evaluated| -> Result<FrontDesign, StudyError> {
         let d = ev.design;
         let outs = trials(
@@ -531,5 +547,6 @@ pub fn run_search(
         search_trials: 0..effort.full_trials,
         fresh_seed: fresh.seed(),
         effort,
+        replayed: s.journal.replayed,
     })
 }
