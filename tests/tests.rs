@@ -6,6 +6,7 @@ mod calibrate;
 mod cli_errors;
 mod estimate_intervals;
 mod estimate_trials;
+mod figures;
 mod optimize_constraints;
 
 mod readers_fuzz;

@@ -60,10 +60,17 @@ pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-/// Asserts a failed run with a single-line message on stderr containing every `needle`.
+/// Asserts a failed run with a single-line message on stderr containing every `needle` (an
+/// argument error may add clap's pointer to `--help`, nothing else).
 pub fn assert_one_line_error(o: &Output, needles: &[&str]) {
-    let err = stderr(o);
-    assert_eq!(o.status.code(), Some(1), "exit code; stderr: {err}");
+    let full = stderr(o);
+    assert_eq!(o.status.code(), Some(1), "exit code; stderr: {full}");
+    let err = full
+        .trim_end()
+        .strip_suffix("For more information, try '--help'.")
+        .unwrap_or(&full)
+        .trim_end()
+        .to_owned();
     assert_eq!(
         err.trim_end().lines().count(),
         1,

@@ -141,17 +141,17 @@ pub(super) fn run(a: SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> 
         })?;
     }
     if let Some(svg) = &a.svg {
-        // The title says what happened and, for a stop, why (the reader's first question).
-        let how = match r.cause {
+        // The title says, for a stop, why (the reader's first question); the figure adds what
+        // happened, when and where.
+        let title = match r.cause {
             Some(c) => format!(
-                "{} ({}) after {:.2} m",
-                r.outcome.name(),
-                c.name(),
-                r.distance
+                "{} {} joint, stopped by {}",
+                preset.name(),
+                joint.name(),
+                c.name()
             ),
-            None => format!("{} after {:.2} m", r.outcome.name(), r.distance),
+            None => format!("{} {} joint", preset.name(), joint.name()),
         };
-        let title = format!("{} {} joint: {how}", preset.name(), joint.name());
         plot::run_svg(svg, &map, &trace, &r, protocol.goal_line(&map), &title)?;
         eprintln!("wrote {}", svg.display());
     }

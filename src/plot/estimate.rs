@@ -2,6 +2,7 @@
 
 use std::path::Path;
 
+use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::{PlotError, msg, render};
@@ -25,29 +26,74 @@ pub struct BarGroup {
     pub label: String,
     /// (p̂, interval) per series.
     pub bars: Vec<(f64, [f64; 2])>,
+    /// Successes and trials per bar, written on it (none: no text).
+    pub counts: Vec<Option<[u64; 2]>>,
 }
 
-/// Bar chart of success rates with interval whiskers: `groups` along x, one coloured bar per
-/// entry of `series` in each group.
+/// A legend outside the plot, one entry per line from the top of `area`: a swatch (a filled
+/// box, or a line, dashed if asked) and its text. Nothing drawn over the data.
+fn legend(
+    area: &DrawingArea<SVGBackend, Shift>,
+    entries: &[(String, RGBColor, bool, bool)],
+) -> Result<(), String> {
+    for (i, (text, c, line, dashed)) in entries.iter().enumerate() {
+        let y = 24 + 22 * i as i32;
+        if *line {
+            let style = c.stroke_width(3);
+            if *dashed {
+                for k in 0..3 {
+                    area.draw(&PathElement::new(
+                        vec![(4 + 8 * k, y), (9 + 8 * k, y)],
+                        style,
+                    ))
+                    .map_err(msg)?;
+                }
+            } else {
+                area.draw(&PathElement::new(vec![(4, y), (26, y)], style))
+                    .map_err(msg)?;
+            }
+        } else {
+            area.draw(&Rectangle::new([(4, y - 6), (22, y + 6)], c.filled()))
+                .map_err(msg)?;
+        }
+        area.draw(&Text::new(text.clone(), (32, y - 7), ("sans-serif", 13)))
+            .map_err(msg)?;
+    }
+    Ok(())
+}
+
+/// Bar chart of success rates with interval whiskers and k/n on each bar: `groups` along x, one
+/// coloured bar per entry of `series` in each group, the required rate as a red line.
 pub fn cases_svg(
     path: &Path,
     groups: &[BarGroup],
     series: &[String],
+    required: Option<f64>,
     title: &str,
 ) -> Result<(), PlotError> {
-    render(path, (1100, 620), |root| {
+    render(path, (1100, 660), |root| {
+        let root = root.titled(title, ("sans-serif", 20)).map_err(msg)?;
+        let rows = 1 + series.len() + usize::from(required.is_some());
+        let (top, plot) = root.split_vertically(12 + 22 * rows as u32);
+        let mut entries: Vec<_> = (series.iter().enumerate())
+            .map(|(s, n)| (n.clone(), COLOURS[s % COLOURS.len()], false, false))
+            .collect();
+        if let Some(r) = required {
+            entries.push((format!("required success rate {r}"), RED, true, true));
+        }
+        legend(&top, &entries)?;
         let n = groups.len();
-        let mut chart = ChartBuilder::on(&root)
-            .caption(title, ("sans-serif", 20))
+        let mut chart = ChartBuilder::on(&plot)
             .margin(16)
             .x_label_area_size(90)
             .y_label_area_size(60)
-            .build_cartesian_2d(-0.5..(n as f64 - 0.5), 0.0..1.3)
+            .build_cartesian_2d(-0.5..(n as f64 - 0.5), 0.0..1.0)
             .map_err(msg)?;
         let labels: Vec<String> = groups.iter().map(|g| g.label.clone()).collect();
         chart
             .configure_mesh()
             .disable_x_mesh()
+            .light_line_style(WHITE)
             .x_labels(n.max(1))
             .x_label_formatter(&|x| {
                 let i = x.round();
@@ -60,19 +106,12 @@ pub fn cases_svg(
             .label_style(("sans-serif", 13))
             .axis_desc_style(("sans-serif", 16))
             .y_desc("success rate (95% interval)")
-            .y_labels(7)
-            .y_label_formatter(&|y| {
-                if *y <= 1.0 + 1e-9 {
-                    format!("{y:.1}")
-                } else {
-                    String::new()
-                }
-            })
+            .y_labels(6)
             .draw()
             .map_err(msg)?;
         let ns = series.len().max(1);
         let width = 0.8 / ns as f64;
-        for (s, name) in series.iter().enumerate() {
+        for s in 0..series.len() {
             let c = COLOURS[s % COLOURS.len()];
             let centre = |g: usize| g as f64 - 0.4 + width * (s as f64 + 0.5);
             chart
@@ -84,9 +123,7 @@ pub fn cases_svg(
                         c.mix(0.75).filled(),
                     ))
                 }))
-                .map_err(msg)?
-                .label(name.clone())
-                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 16, y + 5)], c.filled()));
+                .map_err(msg)?;
             chart
                 .draw_series(groups.iter().enumerate().filter_map(|(g, grp)| {
                     let (p, ci) = *grp.bars.get(s)?;
@@ -100,19 +137,34 @@ pub fn cases_svg(
                     ))
                 }))
                 .map_err(msg)?;
+            // k/n at the foot of the bar, inside it: never on a whisker.
+            chart
+                .draw_series(groups.iter().enumerate().filter_map(|(g, grp)| {
+                    let [k, n] = (*grp.counts.get(s)?)?;
+                    let text = format!("{k}/{n}");
+                    let px = 7 * text.len() as i32 / 2;
+                    Some(
+                        EmptyElement::at((centre(g), 0.0))
+                            + Text::new(text, (-px, -18), ("sans-serif", 12)),
+                    )
+                }))
+                .map_err(msg)?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperMiddle)
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 14))
-            .draw()
-            .map_err(msg)
+        if let Some(r) = required {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    vec![(-0.5, r), (n as f64 - 0.5, r)],
+                    6,
+                    4,
+                    RED.stroke_width(2),
+                ))
+                .map_err(msg)?;
+        }
+        Ok(())
     })
 }
 
-/// One curve of success against σ factor, with its interval band.
+/// One curve of success against σ factor, with its intervals.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Band {
     /// Legend text.
@@ -123,15 +175,20 @@ pub struct Band {
     pub dashed: bool,
 }
 
-/// Success rate against σ factor with interval bands and the required rate (the paper's
-/// Figure 2, for 3-D terrains).
+/// Success rate against σ factor — one line per series with interval whiskers, the series
+/// shifted apart a little along x so equal ones stay visible — and the required rate (the
+/// paper's Figure 2, for 3-D terrains). `x_desc` says what the factor multiplies (σ, RMS
+/// height) and the trials per point; the legend sits beside the plot, never over it.
 pub fn robustness_svg(
     path: &Path,
     bands: &[Band],
     required: f64,
     title: &str,
+    x_desc: &str,
 ) -> Result<(), PlotError> {
-    render(path, (960, 620), |root| {
+    render(path, (1160, 620), |root| {
+        let root = root.titled(title, ("sans-serif", 19)).map_err(msg)?;
+        let (plot, side) = root.split_horizontally(800);
         let (fmin, fmax) = bands
             .iter()
             .flat_map(|b| b.points.iter().map(|p| p.0))
@@ -141,9 +198,9 @@ pub fn robustness_svg(
         } else {
             (1.0, 2.0)
         };
-        let pad = 0.05 * (fmax - fmin).max(0.1);
-        let mut chart = ChartBuilder::on(&root)
-            .caption(title, ("sans-serif", 19))
+        let span = (fmax - fmin).max(0.1);
+        let pad = 0.06 * span;
+        let mut chart = ChartBuilder::on(&plot)
             .margin(16)
             .x_label_area_size(48)
             .y_label_area_size(60)
@@ -151,57 +208,50 @@ pub fn robustness_svg(
             .map_err(msg)?;
         chart
             .configure_mesh()
+            .light_line_style(WHITE)
             .label_style(("sans-serif", 14))
-            .axis_desc_style(("sans-serif", 16))
-            .x_desc("roughness: σ / the study's σ")
+            .axis_desc_style(("sans-serif", 15))
+            .x_desc(x_desc)
             .y_desc("success rate (95% interval)")
             .draw()
             .map_err(msg)?;
         chart
-            .draw_series(std::iter::once(PathElement::new(
+            .draw_series(DashedLineSeries::new(
                 vec![(fmin - pad, required), (fmax + pad, required)],
+                6,
+                4,
                 RED.stroke_width(2),
-            )))
-            .map_err(msg)?
-            .label(format!("required success rate {required}"))
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], RED.stroke_width(2)));
+            ))
+            .map_err(msg)?;
+        let n = bands.len().max(1) as f64;
+        let shift = |i: usize| (i as f64 - (n - 1.0) / 2.0) * 0.5 * pad / n;
         for (i, b) in bands.iter().enumerate() {
             let c = COLOURS[i % COLOURS.len()];
-            let mut poly: Vec<(f64, f64)> = b.points.iter().map(|p| (p.0, p.2[1])).collect();
-            poly.extend(b.points.iter().rev().map(|p| (p.0, p.2[0])));
-            chart
-                .draw_series(std::iter::once(Polygon::new(poly, c.mix(0.15).filled())))
-                .map_err(msg)?;
-            let line: Vec<(f64, f64)> = b.points.iter().map(|p| (p.0, p.1)).collect();
-            let style = c.stroke_width(3);
+            let dx = shift(i);
+            let line: Vec<(f64, f64)> = b.points.iter().map(|p| (p.0 + dx, p.1)).collect();
+            let style = c.stroke_width(2);
             if b.dashed {
                 chart
                     .draw_series(DashedLineSeries::new(line.clone(), 8, 6, style))
-                    .map_err(msg)?
-                    .label(b.label.clone())
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 16, y)], c.stroke_width(3))
-                    });
+                    .map_err(msg)?;
             } else {
                 chart
                     .draw_series(LineSeries::new(line.clone(), style))
-                    .map_err(msg)?
-                    .label(b.label.clone())
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 16, y)], c.stroke_width(3))
-                    });
+                    .map_err(msg)?;
             }
+            chart
+                .draw_series(b.points.iter().map(|&(f, p, ci)| {
+                    ErrorBar::new_vertical(f + dx, ci[0], p, ci[1], c.stroke_width(1), 6)
+                }))
+                .map_err(msg)?;
             chart
                 .draw_series(line.iter().map(|&p| Circle::new(p, 4, c.filled())))
                 .map_err(msg)?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerLeft)
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 14))
-            .draw()
-            .map_err(msg)
+        let mut entries: Vec<_> = (bands.iter().enumerate())
+            .map(|(i, b)| (b.label.clone(), COLOURS[i % COLOURS.len()], true, b.dashed))
+            .collect();
+        entries.push((format!("required success rate {required}"), RED, true, true));
+        legend(&side, &entries)
     })
 }

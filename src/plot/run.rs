@@ -10,6 +10,15 @@ use super::{PlotError, msg, render};
 use crate::sim::{Outcome, TracePoint, TrialOutcome};
 use crate::terrain::Heightmap;
 
+/// One colour per wheel (rear left, rear right, front left, front right), far apart in hue:
+/// the tracks on the map and the wheel-load curves.
+const WHEEL_COLOURS: [RGBColor; 4] = [
+    RGBColor(230, 97, 1),
+    RGBColor(94, 60, 153),
+    RGBColor(0, 158, 115),
+    RGBColor(204, 121, 167),
+];
+
 const WHEEL_NAMES: [&str; 4] = ["rear left", "rear right", "front left", "front right"];
 
 /// Draws a trial's path on `map` and its pitch, roll, speed and loads over time to `path`.
@@ -43,7 +52,7 @@ fn draw(
     );
     let root = root.titled(&caption, ("sans-serif", 22)).map_err(msg)?;
     let (left, right) = root.split_horizontally(820);
-    let (map_area, bar_area) = left.split_horizontally(720);
+    let (map_area, bar_area) = left.split_horizontally(660);
     let (mut chart, range) = map_chart(&map_area, map)?;
     colour_bar(&bar_area, range)?;
     let ((_, _), (y0, y1)) = map.bounds();
@@ -53,14 +62,23 @@ fn draw(
             WHITE.stroke_width(2),
         )))
         .map_err(msg)?;
-    for w in 0..4 {
+    // Wheel tracks in the wheel-load panel's colours, each on a white casing so that it
+    // reads on dark and light ground alike.
+    for (w, colour) in WHEEL_COLOURS.iter().enumerate() {
+        let track: Vec<_> = trace
+            .iter()
+            .map(|p| (p.wheels[w][0], p.wheels[w][1]))
+            .collect();
         chart
             .draw_series(std::iter::once(PathElement::new(
-                trace
-                    .iter()
-                    .map(|p| (p.wheels[w][0], p.wheels[w][1]))
-                    .collect::<Vec<_>>(),
-                BLACK.mix(0.6).stroke_width(1),
+                track.clone(),
+                WHITE.stroke_width(4),
+            )))
+            .map_err(msg)?;
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                track,
+                colour.stroke_width(2),
             )))
             .map_err(msg)?;
     }
@@ -124,11 +142,9 @@ fn histories(
             "wheel load [N]",
             (0..4)
                 .map(|w| {
-                    let c = Palette99::pick(w * 3).to_rgba();
-                    let colour = RGBColor(c.0, c.1, c.2);
                     let f: Box<dyn Fn(&TracePoint) -> f64> =
                         Box::new(move |p: &TracePoint| p.wheel_load[w]);
-                    (WHEEL_NAMES[w].to_owned(), colour, f)
+                    (WHEEL_NAMES[w].to_owned(), WHEEL_COLOURS[w], f)
                 })
                 .collect(),
         ),

@@ -55,6 +55,7 @@ pub fn pareto_svg(
             .map_err(msg)?;
         chart
             .configure_mesh()
+            .light_line_style(WHITE)
             .label_style(("sans-serif", 14))
             .axis_desc_style(("sans-serif", 16))
             .x_desc("rover mass [kg]")
@@ -116,13 +117,39 @@ pub fn pareto_svg(
             .legend(|(x, y)| {
                 PathElement::new(vec![(x + 8, y - 6), (x + 8, y + 6)], BLACK.stroke_width(2))
             });
+        // Front markers by joint; labels placed where they cover no other label or marker.
         chart
-            .draw_series(front_fresh.iter().map(|d| {
-                let label = d.label.clone().unwrap_or_default();
-                EmptyElement::at((d.mass, d.p))
-                    + Circle::new((0, 0), 5, BLACK.filled())
-                    + Text::new(label, (6, -16), ("sans-serif", 14))
+            .draw_series(
+                front_fresh.iter().filter(|d| d.free).map(|d| {
+                    EmptyElement::at((d.mass, d.p)) + Circle::new((0, 0), 5, BLACK.filled())
+                }),
+            )
+            .map_err(msg)?
+            .label("front design, FREE joint")
+            .legend(|(x, y)| Circle::new((x + 8, y), 5, BLACK.filled()));
+        chart
+            .draw_series(front_fresh.iter().filter(|d| !d.free).map(|d| {
+                EmptyElement::at((d.mass, d.p)) + TriangleMarker::new((0, 0), 7, BLACK.filled())
             }))
+            .map_err(msg)?
+            .label("front design, FIXED joint")
+            .legend(|(x, y)| TriangleMarker::new((x + 8, y), 7, BLACK.filled()));
+        let at: Vec<(i32, i32)> = (front_fresh.iter().chain(baseline))
+            .map(|d| chart.backend_coord(&(d.mass, d.p)))
+            .collect();
+        let labels: Vec<String> = (front_fresh.iter().chain(baseline))
+            .map(|d| d.label.clone().unwrap_or_else(|| "baseline".into()))
+            .collect();
+        let offsets = place_labels(&at, &labels, LABEL_FONT);
+        chart
+            .draw_series(
+                (front_fresh.iter().chain(baseline))
+                    .zip(labels.iter().zip(&offsets))
+                    .map(|(d, (label, &off))| {
+                        EmptyElement::at((d.mass, d.p))
+                            + Text::new(label.clone(), off, ("sans-serif", LABEL_FONT))
+                    }),
+            )
             .map_err(msg)?;
         if let Some(b) = baseline {
             chart
@@ -139,8 +166,7 @@ pub fn pareto_svg(
             chart
                 .draw_series(std::iter::once(
                     EmptyElement::at((b.mass, b.p))
-                        + Cross::new((0, 0), 8, RGBColor(120, 0, 120).stroke_width(3))
-                        + Text::new(label.clone(), (8, 6), ("sans-serif", 14)),
+                        + Cross::new((0, 0), 8, RGBColor(120, 0, 120).stroke_width(3)),
                 ))
                 .map_err(msg)?
                 .label(format!("{label} (fresh terrains)"))
@@ -155,6 +181,51 @@ pub fn pareto_svg(
             .draw()
             .map_err(msg)
     })
+}
+
+/// Font size of the front's labels, px.
+const LABEL_FONT: u32 = 14;
+
+/// Offsets (px, from each point to its label's top-left corner) for labels `text` at pixel
+/// points `at`, each the first of a ring of candidates around its point whose box (0.6 em a
+/// character by 1 em, kept half an em clear) overlaps no label placed before it and no other
+/// point's marker.
+pub(crate) fn place_labels(at: &[(i32, i32)], text: &[String], font: u32) -> Vec<(i32, i32)> {
+    let f = font as i32;
+    let size = |t: &str| (t.chars().count() as i32 * f * 6 / 10, f);
+    let overlaps =
+        |a: [i32; 4], b: [i32; 4]| a[0] < b[2] && b[0] < a[2] && a[1] < b[3] && b[1] < a[3];
+    let markers: Vec<[i32; 4]> = at
+        .iter()
+        .map(|&(x, y)| [x - 7, y - 7, x + 7, y + 7])
+        .collect();
+    let mut placed: Vec<[i32; 4]> = Vec::new();
+    let mut out = Vec::new();
+    for (i, (&(x, y), t)) in at.iter().zip(text).enumerate() {
+        let (w, h) = size(t);
+        let ring = |r: i32| {
+            [
+                (8, -h - 4),
+                (8, 4),
+                (-w - 8, -h - 4),
+                (-w - 8, 4),
+                (10, -h / 2),
+                (-w - 10, -h / 2),
+            ]
+            .map(|(dx, dy)| (dx + dx.signum() * r, dy + dy.signum() * r))
+        };
+        let pick = (0..6)
+            .flat_map(|k| ring(k * (h + 2)))
+            .find(|&(dx, dy)| {
+                let b = [x + dx, y + dy, x + dx + w, y + dy + h];
+                placed.iter().all(|p| !overlaps(*p, b))
+                    && (markers.iter().enumerate()).all(|(j, m)| j == i || !overlaps(*m, b))
+            })
+            .unwrap_or((8, -h - 4));
+        placed.push([x + pick.0, y + pick.1, x + pick.0 + w, y + pick.1 + h]);
+        out.push(pick);
+    }
+    out
 }
 
 /// Hypervolume of the front after each evaluation.

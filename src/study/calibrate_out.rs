@@ -286,12 +286,14 @@ pub fn write_calibration(
         .iter()
         .map(|c| {
             let mut bars = vec![(rate(c.predicted[0], c.predicted[1]), c.predicted_ci)];
+            let mut counts = vec![Some(c.predicted)];
             if let (Some([k, n]), Some(ci), Some([s, m])) =
                 (c.observed, c.observed_ci, c.loo_predicted)
             {
                 let loo_ci = interval(s, m, study.estimator.interval.level, Method::Wilson);
                 bars.push((rate(s, m), loo_ci));
                 bars.push((rate(k, n), ci));
+                counts.extend([Some([s, m]), Some([k, n])]);
             }
             let short = c.preset.trim_start_matches("paper-");
             BarGroup {
@@ -301,6 +303,7 @@ pub fn write_calibration(
                     format!("{} {short} {} (held back)", c.terrain, c.joint)
                 },
                 bars,
+                counts,
             }
         })
         .collect();
@@ -313,6 +316,7 @@ pub fn write_calibration(
             "rover-opt, fitted without the cell".into(),
             "field trials".into(),
         ],
+        None,
         &format!("{}: predicted and observed success rates", study.name),
     )?;
     written.push(svg);

@@ -288,6 +288,7 @@ pub fn write_cases(
         &svg,
         &report::bar_groups(r),
         &report::series(r),
+        Some(study.estimator.required),
         &format!("{}: success rate per case", study.name),
     )?;
     written.push(svg);

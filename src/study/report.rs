@@ -16,9 +16,11 @@ pub(super) fn bar_groups(r: &CasesResult) -> Vec<BarGroup> {
         .enumerate()
         .map(|(i, c)| {
             let mut bars = vec![(c.estimate.p_hat, c.estimate.ci)];
+            let mut counts = vec![Some([c.estimate.successes, c.estimate.trials])];
             if let Some(o) = &r.other_reading {
                 let e = &o.cases[i].estimate;
                 bars.push((e.p_hat, e.ci));
+                counts.push(Some([e.successes, e.trials]));
             }
             BarGroup {
                 label: format!(
@@ -28,6 +30,7 @@ pub(super) fn bar_groups(r: &CasesResult) -> Vec<BarGroup> {
                     c.joint.name()
                 ),
                 bars,
+                counts,
             }
         })
         .collect()
@@ -37,7 +40,7 @@ pub(super) fn bar_groups(r: &CasesResult) -> Vec<BarGroup> {
 pub(super) fn series(r: &CasesResult) -> Vec<String> {
     std::iter::once(&r.reading)
         .chain(r.other_reading.as_ref())
-        .map(|x| format!("{} (σ × {})", x.label, x.sigma_scale))
+        .map(|x| format!("{} (σ × {:.3})", x.label, x.sigma_scale))
         .collect()
 }
 
@@ -124,7 +127,7 @@ pub(super) fn cases_report(study: &Study, r: &CasesResult) -> String {
     }
     let _ = writeln!(
         s,
-        "\n## Results: {} (σ × {})\n",
+        "\n## Results: {} (σ × {:.3})\n",
         r.reading.label, r.reading.sigma_scale
     );
     if !r.reading.why.is_empty() {
@@ -134,7 +137,7 @@ pub(super) fn cases_report(study: &Study, r: &CasesResult) -> String {
     if let Some(o) = &r.other_reading {
         let _ = writeln!(
             s,
-            "\n## The other reading: {} (σ × {})\n",
+            "\n## The other reading: {} (σ × {:.3})\n",
             o.label, o.sigma_scale
         );
         if !o.why.is_empty() {
@@ -143,6 +146,17 @@ pub(super) fn cases_report(study: &Study, r: &CasesResult) -> String {
         table(&mut s, &o.cases);
     }
     s.push_str("\n![success rates with 95% intervals](cases.svg)\n");
+    if study.cases.is_some() {
+        let _ = writeln!(
+            s,
+            "\nRobustness: `rover-opt robustness --study {}` sweeps {} over σ × {:?} (factor 1 = \
+             this reading) and writes `robustness.svg`, `robustness.csv` and `robustness.json` \
+             beside this report.\n\n![robustness](robustness.svg)",
+            study.path.display(),
+            study.terrains[study.robustness.terrain].name,
+            study.robustness.factors,
+        );
+    }
     field_section(&mut s, study, r);
     paired_section(&mut s, study, r);
     s
@@ -262,6 +276,53 @@ fn field_section(out: &mut String, study: &Study, r: &CasesResult) {
             stops
         );
     }
+    // The conclusion the tables support.
+    let failing = r.reading.cases.iter().map(|c| c.estimate.failures.causes);
+    let total = failing.fold([0u64; 4], |mut t, k| {
+        for (a, b) in t.iter_mut().zip(k.counts()) {
+            *a += b;
+        }
+        t
+    });
+    let stops: u64 = total.iter().sum();
+    let held: Vec<String> = (study.observed.iter())
+        .filter(|o| o.counts.is_none())
+        .filter_map(|o| {
+            let name = &study.terrains[o.terrain].name;
+            let c = (r.reading.cases.iter())
+                .find(|c| &c.terrain == name && c.preset == o.preset && c.joint == o.joint)?;
+            Some(format!(
+                "{name} {} {} {}/{}",
+                o.preset.name(),
+                o.joint.name(),
+                c.estimate.successes,
+                c.estimate.trials
+            ))
+        })
+        .collect();
+    let _ = writeln!(
+        out,
+        "\n### Conclusion\n\nUnder {} (σ × {:.3}) {} of {observed} observed cells fall inside the \
+         field's interval{}. Of its {stops} stops, {} were high-centred, {} wheel lift, {} \
+         traction loss and {} blocked.{}",
+        r.reading.label,
+        r.reading.sigma_scale,
+        inside[0],
+        if peer_n > 0 {
+            format!(" (the peer simulator: {peer_in} of {peer_n})")
+        } else {
+            String::new()
+        },
+        total[0],
+        total[1],
+        total[2],
+        total[3],
+        if held.is_empty() {
+            String::new()
+        } else {
+            format!(" Predicted for the held-back cells: {}.", held.join("; "))
+        }
+    );
 }
 
 /// FREE against FIXED on the same terrains, per terrain and rover: what common random numbers
@@ -282,7 +343,7 @@ fn paired_section(out: &mut String, study: &Study, r: &CasesResult) {
             }
             let p = paired(&a.success[..n], &b.success[..n], level);
             rows.push(format!(
-                "| σ × {} | {} | {} | {}/{}/{}/{} | {:+.2} | [{:+.2}, {:+.2}] | [{:+.2}, {:+.2}] | {:.3} |",
+                "| σ × {:.3} | {} | {} | {}/{}/{}/{} | {:+.2} | [{:+.2}, {:+.2}] | [{:+.2}, {:+.2}] | {:.3} |",
                 reading.sigma_scale,
                 a.terrain,
                 a.preset.name(),

@@ -249,10 +249,23 @@ pub fn write_robustness(
         .collect();
     let svg = dir.join("robustness.svg");
     let title = format!(
-        "{}: success against roughness on {} (σ = {} at × 1)",
+        "{}: success against roughness on {} (σ = {:.4} at × 1)",
         study.name, r.terrain, r.sigma
     );
-    robustness_svg(&svg, &bands, r.required, &title)?;
+    let t = &study.terrains[study.robustness.terrain];
+    let rms = crate::terrain::FbmParams {
+        sigma: r.sigma,
+        ..t.params
+    }
+    .expected_variance(&t.grid)
+    .sqrt();
+    let x_desc = format!(
+        "roughness: σ × factor (× 1: σ = {:.4}, RMS height {:.1} mm); {} trials a point",
+        r.sigma,
+        1000.0 * rms,
+        study.robustness.trials
+    );
+    robustness_svg(&svg, &bands, r.required, &title, &x_desc)?;
     written.push(svg);
     Ok(written)
 }

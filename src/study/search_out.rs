@@ -443,6 +443,12 @@ pub fn write_search(
             "{}: front designs on rougher ground (fresh terrains)",
             study.name
         ),
+        &format!(
+            "roughness: σ × factor (× 1: RMS height {:.1} mm); {} trials at × 1 (the table's), {} at each rougher factor",
+            1000.0 * r.rms_height,
+            r.effort.final_trials,
+            r.effort.robustness_trials
+        ),
     )?;
     written.push(svg);
     let svg = dir.join("convergence.svg");

@@ -1,0 +1,102 @@
+//! The figures: every SVG the studies write parses as XML, and the Pareto figure's text labels
+//! do not overlap (boxes from each text's font size, 0.6 em a character and half an em apart),
+//! so label collisions
+//! come back as a failing test.
+
+use std::path::{Path, PathBuf};
+
+use crate::util::{Dir, stderr};
+
+/// Every `.svg` under `dir`.
+fn svgs(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            out.extend(svgs(&p));
+        } else if p.extension().is_some_and(|x| x == "svg") {
+            out.push(p);
+        }
+    }
+    out
+}
+
+/// The boxes [x0, y0, x1, y1] of a figure's unrotated texts, with the texts.
+fn text_boxes(svg: &str) -> Vec<([f64; 4], String)> {
+    let doc = roxmltree::Document::parse(svg).expect("valid XML");
+    doc.descendants()
+        .filter(|n| n.has_tag_name("text") && n.attribute("transform").is_none())
+        .filter_map(|n| {
+            let num = |a: &str| n.attribute(a).and_then(|v| v.parse::<f64>().ok());
+            let (x, y, size) = (num("x")?, num("y")?, num("font-size")?);
+            let text = n.text().unwrap_or("").trim().to_owned();
+            if text.is_empty() {
+                return None;
+            }
+            let w = 0.6 * size * text.chars().count() as f64;
+            let x0 = match n.attribute("text-anchor") {
+                Some("middle") => x - w / 2.0,
+                Some("end") => x - w,
+                _ => x,
+            };
+            // dy="0.76em": y is the top; "-0.5ex": the bottom; "0.5ex": the middle.
+            let y0 = match n.attribute("dy") {
+                Some("0.76em") => y,
+                Some("-0.5ex") => y - size,
+                _ => y - size / 2.0,
+            };
+            // Half an em of clear space between labels, or two read as one ("F3F5").
+            let pad = 0.25 * size;
+            Some(([x0 - pad, y0, x0 + w + pad, y0 + size], text))
+        })
+        .collect()
+}
+
+fn assert_no_overlapping_text(path: &Path) {
+    let svg = std::fs::read_to_string(path).unwrap();
+    let boxes = text_boxes(&svg);
+    assert!(boxes.len() > 5, "{}: hardly any text", path.display());
+    for (i, (a, ta)) in boxes.iter().enumerate() {
+        for (b, tb) in &boxes[i + 1..] {
+            let overlap = a[0] < b[2] && b[0] < a[2] && a[1] < b[3] && b[1] < a[3];
+            assert!(
+                !overlap,
+                "{}: `{ta}` {a:?} overlaps `{tb}` {b:?}",
+                path.display()
+            );
+        }
+    }
+}
+
+#[test]
+fn the_shipped_figures_parse_and_the_pareto_labels_do_not_collide() {
+    let results = Path::new(env!("CARGO_MANIFEST_DIR")).join("results");
+    let all = svgs(&results);
+    assert!(all.len() >= 9, "{all:?}");
+    for p in &all {
+        let text = std::fs::read_to_string(p).unwrap();
+        roxmltree::Document::parse(&text)
+            .unwrap_or_else(|e| panic!("{}: not XML: {e}", p.display()));
+    }
+    assert_no_overlapping_text(&results.join("mars_gravel/pareto.svg"));
+}
+
+#[test]
+fn freshly_written_figures_parse_and_the_pareto_labels_do_not_collide() {
+    let d = Dir::new();
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/mars_gravel.toml"),
+    )
+    .unwrap()
+    .replace("dir = \"../results/mars_gravel\"", "dir = \"out\"");
+    d.write("mars.toml", &text);
+    let o = d.run(&["study", "mars.toml", "--quick", "--out", "out"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let written = svgs(&d.path("out"));
+    assert!(written.len() >= 3, "{written:?}");
+    for p in &written {
+        roxmltree::Document::parse(&std::fs::read_to_string(p).unwrap())
+            .unwrap_or_else(|e| panic!("{}: not XML: {e}", p.display()));
+    }
+    assert_no_overlapping_text(&d.path("out/pareto.svg"));
+}
