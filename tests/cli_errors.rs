@@ -88,6 +88,16 @@ fn a_run_says_when_it_replaces_results_and_writes_where_its_file_says() {
     assert!(first.status.success(), "{}", stderr(&first));
     // `dir` resolves against the study file, not the working directory.
     assert!(d.path("results/tiny/summary.json").exists());
+    // The manifest says what made them.
+    let m: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(d.path("results/tiny/manifest.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(m["seed"], 1);
+    assert_eq!(m["rover_opt"], env!("CARGO_PKG_VERSION"));
+    assert!(m["threads"].as_u64().unwrap() >= 1);
+    assert!(m["wall_time_s"].as_f64().unwrap() > 0.0);
+    assert_eq!(m["study_fnv64"].as_str().unwrap().len(), 16);
     assert!(!stderr(&first).contains("replacing"), "{}", stderr(&first));
     let again = d.run(&["study", "studies/tiny.toml"]);
     assert!(again.status.success());

@@ -6,7 +6,9 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::CliError;
-use super::study::{Bar, load, note_replacing, replayed_line, resume_on_interrupt, with_threads};
+use super::study::{
+    Bar, load, manifest, note_replacing, replayed_line, resume_on_interrupt, with_threads,
+};
 use crate::study::{self, StudyError};
 
 #[derive(Debug, Args)]
@@ -28,6 +30,7 @@ pub(super) struct CalibrateArgs {
 }
 
 pub(super) fn run(a: CalibrateArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    let start = std::time::Instant::now();
     let study = load(&a.file, &a.out)?;
     if study.calibrate.is_none() {
         return Err(CliError::Study(StudyError::Value {
@@ -53,7 +56,8 @@ pub(super) fn run(a: CalibrateArgs, out: &mut dyn Write) -> Result<(), CliError>
     if let Some(line) = replayed_line(a.resume, replayed, &journal) {
         eprintln!("{line}");
     }
-    let written = study::write_calibration(&study, &result, &study.out_dir)?;
+    let mut written = study::write_calibration(&study, &result, &study.out_dir)?;
+    manifest(&study, (start, a.threads), &mut written)?;
     let r = study::calibration_report(&study, &result);
     if a.json {
         super::print_json(out, &r)?;

@@ -154,6 +154,7 @@ pub(super) fn note_replacing(dir: &Path, marker: &str) {
 }
 
 pub(super) fn run_study(a: StudyArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    let start = std::time::Instant::now();
     let mut study = load(&a.file, &a.out)?;
     if a.quick && a.out.is_none() {
         // A smoke run never lands on the study's own results.
@@ -186,7 +187,8 @@ pub(super) fn run_study(a: StudyArgs, out: &mut dyn Write) -> Result<(), CliErro
     let result =
         with_threads(a.threads, || study::run_cases(&study, &bar))??.expect("the study has cases");
     drop(bar);
-    let written = study::write_cases(&study, &result, &study.out_dir)?;
+    let mut written = study::write_cases(&study, &result, &study.out_dir)?;
+    manifest(&study, (start, a.threads), &mut written)?;
     if a.json {
         out.write_all(study::summary_json(&study, &result).as_bytes())?;
     } else {
@@ -249,6 +251,26 @@ pub(super) fn resume_on_interrupt(journal: &Path) {
     });
 }
 
+/// Writes the run's manifest beside its results (the command as typed, the wall time since
+/// `start`) and adds it to `written`.
+pub(super) fn manifest(
+    study: &Study,
+    (start, threads): (std::time::Instant, Option<usize>),
+    written: &mut Vec<PathBuf>,
+) -> Result<(), CliError> {
+    let command: Vec<String> = std::env::args().collect();
+    let threads = threads.unwrap_or_else(rayon::current_num_threads);
+    let wall = start.elapsed().as_secs_f64();
+    written.push(study::write_manifest(
+        study,
+        &study.out_dir,
+        &command.join(" "),
+        threads,
+        wall,
+    )?);
+    Ok(())
+}
+
 /// The line a resumed run prints.
 pub(super) fn replayed_line(resume: bool, replayed: u64, journal: &Path) -> Option<String> {
     resume.then(|| {
@@ -260,6 +282,7 @@ pub(super) fn replayed_line(resume: bool, replayed: u64, journal: &Path) -> Opti
 }
 
 fn run_search(study: &Study, a: &StudyArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    let start = std::time::Instant::now();
     let bar = Bar::new(None, &format!("{} search", study.name));
     let journal = study.out_dir.join("journal.jsonl");
     resume_on_interrupt(&journal);
@@ -274,7 +297,8 @@ fn run_search(study: &Study, a: &StudyArgs, out: &mut dyn Write) -> Result<(), C
     if let Some(line) = replayed_line(a.resume, r.replayed, &journal) {
         eprintln!("{line}");
     }
-    let written = study::write_search(study, &r, &study.out_dir, a.quick)?;
+    let mut written = study::write_search(study, &r, &study.out_dir, a.quick)?;
+    manifest(study, (start, a.threads), &mut written)?;
     if a.json {
         out.write_all(std::fs::read(study.out_dir.join("summary.json"))?.as_slice())?;
         return Ok(());
@@ -370,6 +394,7 @@ fn parse_design(spec: &str) -> Result<(String, Design, RoverParams), CliError> {
 
 /// A kebab-case enum value parsed through serde.
 pub(super) fn run_robustness(a: RobustnessArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    let start = std::time::Instant::now();
     let study = load(&a.study, &a.out)?;
     note_replacing(&study.out_dir, "robustness.json");
     let designs: Vec<_> = if a.design.is_empty() {
@@ -400,7 +425,8 @@ pub(super) fn run_robustness(a: RobustnessArgs, out: &mut dyn Write) -> Result<(
     let bar = Bar::new(Some(total), &format!("{} robustness", study.name));
     let result = with_threads(a.threads, || study::run_robustness(&study, &designs, &bar))??;
     drop(bar);
-    let written = study::write_robustness(&study, &result, &study.out_dir)?;
+    let mut written = study::write_robustness(&study, &result, &study.out_dir)?;
+    manifest(&study, (start, a.threads), &mut written)?;
     writeln!(
         out,
         "success against σ × factor on {} (required {}):",

@@ -5,10 +5,10 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
+use super::output::write_text;
 use super::{Study, StudyError};
 use crate::calibrate::{Calibration, PROFILE_DROP};
 use crate::estimate::{Method, interval};
-use crate::fsutil::write_atomic;
 use crate::plot::{BarGroup, ProfileCurve};
 
 /// One cell of the calibration, as reported.
@@ -265,16 +265,7 @@ pub fn write_calibration(
     dir: &Path,
 ) -> Result<Vec<PathBuf>, StudyError> {
     let r = calibration_report(study, c);
-    let text_file = |name: &str, text: &str| -> Result<PathBuf, StudyError> {
-        let path = dir.join(name);
-        write_atomic(&path, |w| w.write_all(text.as_bytes())).map_err(|source| {
-            StudyError::Write {
-                path: path.clone(),
-                source,
-            }
-        })?;
-        Ok(path)
-    };
+    let text_file = |name: &str, text: &str| write_text(dir, name, text);
     let json = serde_json::to_string_pretty(&r).expect("plain data") + "\n";
     let mut written = vec![
         text_file("summary.json", &json)?,

@@ -2,9 +2,9 @@
 
 use serde::Serialize;
 
+use super::output::write_text;
 use super::{Study, StudyError, report};
 use crate::estimate::{Estimate, Evaluator, Failures, Progress, StopReason};
-use crate::fsutil::write_atomic;
 use crate::rover::{Joint, Preset};
 use crate::sim::RoverModel;
 
@@ -269,16 +269,7 @@ pub fn write_cases(
     r: &CasesResult,
     dir: &std::path::Path,
 ) -> Result<Vec<std::path::PathBuf>, StudyError> {
-    let text_file = |name: &str, text: &str| -> Result<std::path::PathBuf, StudyError> {
-        let path = dir.join(name);
-        write_atomic(&path, |w| w.write_all(text.as_bytes())).map_err(|source| {
-            StudyError::Write {
-                path: path.clone(),
-                source,
-            }
-        })?;
-        Ok(path)
-    };
+    let text_file = |name: &str, text: &str| write_text(dir, name, text);
     let mut written = vec![
         text_file("cases.csv", &cases_csv(r))?,
         text_file("summary.json", &summary_json(study, r))?,

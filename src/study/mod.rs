@@ -12,6 +12,7 @@ mod error;
 mod journal;
 mod load;
 mod load_tables;
+mod output;
 mod report;
 mod robustness;
 mod schema;
@@ -24,6 +25,7 @@ use load::Validator;
 pub use crate::estimate::{Simulator, TrialRunner};
 pub use error::StudyError;
 pub use load::{load, parse};
+pub use output::write_manifest;
 pub use spec::{
     CasesSpec, EstimatorSpec, ReadingSpec, RobustnessSpec, RoverSpec, SearchEffort, SearchSpec,
     Study, TerrainSource, TerrainSpec,

@@ -3,9 +3,9 @@
 
 use serde::Serialize;
 
+use super::output::write_text;
 use super::{Study, StudyError};
 use crate::estimate::{Progress, RobustnessPoint, sigma_margin, sweep};
-use crate::fsutil::write_atomic;
 use crate::plot::{Band as PlotBand, robustness_svg};
 use crate::rover::{Design, RoverParams};
 use crate::sim::RoverModel;
@@ -203,14 +203,7 @@ pub fn write_robustness(
         ),
         ("robustness.csv", csv),
     ] {
-        let path = dir.join(name);
-        write_atomic(&path, |w| w.write_all(text.as_bytes())).map_err(|source| {
-            StudyError::Write {
-                path: path.clone(),
-                source,
-            }
-        })?;
-        written.push(path);
+        written.push(write_text(dir, name, &text)?);
     }
     let bands: Vec<PlotBand> = r
         .rows

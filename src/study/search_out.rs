@@ -5,10 +5,10 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
+use super::output::write_text;
 use super::robustness::margin_text;
 use super::search::{Evaluated, FrontDesign, SearchResult, Status};
 use super::{Study, StudyError};
-use crate::fsutil::write_atomic;
 use crate::plot::{Band, ParetoDot, convergence_svg, pareto_svg, robustness_svg};
 use crate::rover::Joint;
 
@@ -363,14 +363,7 @@ pub fn write_search(
     let factors = &study.robustness.factors;
     let mut written = Vec::new();
     let text = |name: &str, body: String, written: &mut Vec<PathBuf>| -> Result<(), StudyError> {
-        let path = dir.join(name);
-        write_atomic(&path, |w| w.write_all(body.as_bytes())).map_err(|source| {
-            StudyError::Write {
-                path: path.clone(),
-                source,
-            }
-        })?;
-        written.push(path);
+        written.push(write_text(dir, name, &body)?);
         Ok(())
     };
     text("designs.csv", designs_csv(r), &mut written)?;
