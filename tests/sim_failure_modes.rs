@@ -5,18 +5,11 @@
 use rover_opt::rover::{Joint, Preset, TABLE2_D90, TyreLaw, TyreParams, set};
 use rover_opt::sim::{
     Cause, GRAVITY, HIGH_CENTRED_SHARE, Outcome, Protocol, RoverModel, Scratch, StartPose, State,
-    Window, run_trial, step,
+    TrialOutcome, Window, run_trial, step,
 };
 use rover_opt::terrain::{Ground, Heightmap};
 
-/// 1 m × 1 m at 5 mm, heights from `f(x, y)`.
-fn patch(f: impl Fn(f64, f64) -> f64) -> Heightmap {
-    let n = 201;
-    let z = (0..n * n)
-        .map(|k| f((k % n) as f64 * 0.005, (k / n) as f64 * 0.005))
-        .collect();
-    Heightmap::new(n, n, (0.005, 0.005), (0.0, 0.0), z).unwrap()
-}
+use crate::util::patch;
 
 /// A log across the course: a 60 mm high, 100 mm wide ridge with vertical sides at x = 0.5.
 fn log(x: f64, _: f64) -> f64 {
@@ -25,6 +18,20 @@ fn log(x: f64, _: f64) -> f64 {
 
 fn at(x: f64, y: f64) -> StartPose {
     StartPose { x, y, yaw: 0.0 }
+}
+
+/// A trial of `model` under the default protocol from (x, 0.5), heading along x, at `omega`.
+fn drive(model: &RoverModel, map: &Heightmap, x: f64, omega: f64) -> TrialOutcome {
+    let ground = Ground::new(map);
+    run_trial(
+        model,
+        &ground,
+        at(x, 0.5),
+        &Protocol::default(),
+        omega,
+        None,
+    )
+    .unwrap()
 }
 
 #[test]
@@ -48,20 +55,11 @@ fn the_stop_cause_follows_the_stated_order_of_tests() {
 #[test]
 fn a_body_astride_a_ridge_is_high_centred() {
     let map = patch(log);
-    let ground = Ground::new(&map);
     // D90 with its gear units at the axles: 45 mm of clearance under a 60 mm log.
     let (mut d, mut p) = Preset::PaperD90.build(Joint::Free);
     set(&mut d, &mut p, "gear_offset", 0.0).unwrap();
     let model = RoverModel::new(&d, &p);
-    let r = run_trial(
-        &model,
-        &ground,
-        at(0.5, 0.5),
-        &Protocol::default(),
-        3.0,
-        None,
-    )
-    .unwrap();
+    let r = drive(&model, &map, 0.5, 3.0);
     assert_eq!(r.outcome, Outcome::Stuck, "{r:?}");
     assert_eq!(r.cause, Some(Cause::HighCentred), "{r:?}");
     // Its wheels hang clear of the ground (the rim is 13 mm above it), so the body carries
@@ -118,7 +116,6 @@ fn wheels_on_ice_spin_and_the_stop_is_traction_loss() {
     // wheels turn forward.
     let t = 2f64.to_radians().tan();
     let map = patch(|x, _| x * t);
-    let ground = Ground::new(&map);
     let (d, mut p) = Preset::PaperD90.build(Joint::Free);
     p.wheel.tyre = TyreLaw::Fixed(TyreParams {
         mu_x: 0.01,
@@ -126,15 +123,7 @@ fn wheels_on_ice_spin_and_the_stop_is_traction_loss() {
         ..TABLE2_D90
     });
     let model = RoverModel::new(&d, &p);
-    let r = run_trial(
-        &model,
-        &ground,
-        at(0.6, 0.5),
-        &Protocol::default(),
-        3.0,
-        None,
-    )
-    .unwrap();
+    let r = drive(&model, &map, 0.6, 3.0);
     assert_eq!(r.outcome, Outcome::Stuck, "{r:?}");
     assert_eq!(r.cause, Some(Cause::TractionLoss), "{r:?}");
     assert!(r.last_window.loaded_wheels > 3.9, "{r:?}");
@@ -155,33 +144,16 @@ fn a_fixed_rover_with_a_wheel_over_a_pit_is_stopped_by_wheel_lift() {
             0.0
         }
     });
-    let ground = Ground::new(&map);
     let (d, p) = Preset::PaperD60.build(Joint::Fixed);
     let model = RoverModel::new(&d, &p);
-    let r = run_trial(
-        &model,
-        &ground,
-        at(0.5, 0.5),
-        &Protocol::default(),
-        0.0,
-        None,
-    )
-    .unwrap();
+    let r = drive(&model, &map, 0.5, 0.0);
     assert_eq!(r.outcome, Outcome::Stuck, "{r:?}");
     assert_eq!(r.cause, Some(Cause::WheelLift), "{r:?}");
     assert!(r.last_window.loaded_wheels < 2.5, "{r:?}");
     assert!(r.last_window.body_load < HIGH_CENTRED_SHARE * model.mass() * GRAVITY);
     // The same rover on whole ground stands on all four and, held still, is merely blocked.
     let flat = patch(|_, _| 0.0);
-    let r = run_trial(
-        &model,
-        &Ground::new(&flat),
-        at(0.5, 0.5),
-        &Protocol::default(),
-        0.0,
-        None,
-    )
-    .unwrap();
+    let r = drive(&model, &flat, 0.5, 0.0);
     assert_eq!(r.cause, Some(Cause::Blocked), "{r:?}");
     assert!(r.last_window.loaded_wheels > 3.9, "{r:?}");
 }

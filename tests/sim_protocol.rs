@@ -3,16 +3,9 @@
 
 use rover_opt::rover::{Joint, Preset, set};
 use rover_opt::sim::{Outcome, Protocol, RoverModel, StartPose, run_trial};
-use rover_opt::terrain::{Ground, Heightmap};
+use rover_opt::terrain::Ground;
 
-/// 1 m × 1 m at 5 mm, heights from `f(x, y)`.
-fn patch(f: impl Fn(f64, f64) -> f64) -> Heightmap {
-    let n = 201;
-    let z = (0..n * n)
-        .map(|k| f((k % n) as f64 * 0.005, (k / n) as f64 * 0.005))
-        .collect();
-    Heightmap::new(n, n, (0.005, 0.005), (0.0, 0.0), z).unwrap()
-}
+use crate::util::patch;
 
 fn straight() -> StartPose {
     StartPose {

@@ -5,6 +5,16 @@ use std::process::{Command, Output};
 
 use rover_opt::terrain::{Band, FbmParams, GridSpec, Heightmap, generate};
 
+/// A 1 m × 1 m patch at 5 mm, heights from `f(x, y)`: constructed ground for the protocol
+/// and stop-cause tests.
+pub fn patch(f: impl Fn(f64, f64) -> f64) -> Heightmap {
+    let n = 201;
+    let z = (0..n * n)
+        .map(|k| f((k % n) as f64 * 0.005, (k / n) as f64 * 0.005))
+        .collect();
+    Heightmap::new(n, n, (0.005, 0.005), (0.0, 0.0), z).unwrap()
+}
+
 /// A scratch directory removed when dropped.
 pub struct Dir {
     dir: tempfile::TempDir,

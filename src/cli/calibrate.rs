@@ -7,7 +7,7 @@ use clap::Args;
 
 use super::CliError;
 use super::study::{
-    Bar, load, manifest, note_replacing, replayed_line, resume_on_interrupt, with_threads,
+    Bar, RunArgs, load, manifest, note_replacing, replayed_line, resume_on_interrupt, with_threads,
 };
 use crate::study::{self, StudyError};
 
@@ -15,15 +15,8 @@ use crate::study::{self, StudyError};
 pub(super) struct CalibrateArgs {
     /// The calibration file: a study file with observed cells and a [calibrate] table.
     file: PathBuf,
-    /// Results folder (overrides the file's `[output] dir`).
-    #[arg(long, value_name = "DIR")]
-    out: Option<PathBuf>,
-    /// Worker threads (default: all cores). Results do not depend on it.
-    #[arg(long, value_name = "N")]
-    threads: Option<usize>,
-    /// Print the summary as JSON instead of a table.
-    #[arg(long)]
-    json: bool,
+    #[command(flatten)]
+    run: RunArgs,
     /// Continue an interrupted calibration from its journal, re-simulating no finished cell.
     #[arg(long)]
     resume: bool,
@@ -31,7 +24,7 @@ pub(super) struct CalibrateArgs {
 
 pub(super) fn run(a: CalibrateArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let start = std::time::Instant::now();
-    let study = load(&a.file, &a.out)?;
+    let study = load(&a.file, &a.run.out)?;
     if study.calibrate.is_none() {
         return Err(CliError::Study(StudyError::Value {
             path: study.path.clone(),
@@ -44,7 +37,7 @@ pub(super) fn run(a: CalibrateArgs, out: &mut dyn Write) -> Result<(), CliError>
     note_replacing(&study.out_dir, "summary.json");
     let journal = study.out_dir.join("journal.jsonl");
     resume_on_interrupt(&journal);
-    let (result, replayed) = with_threads(a.threads, || {
+    let (result, replayed) = with_threads(a.run.threads, || {
         let bar = Bar::new(None, "calibrate");
         study::calibrate_with(study::FieldSimulator::new(
             &study,
@@ -57,9 +50,9 @@ pub(super) fn run(a: CalibrateArgs, out: &mut dyn Write) -> Result<(), CliError>
         eprintln!("{line}");
     }
     let mut written = study::write_calibration(&study, &result, &study.out_dir)?;
-    manifest(&study, (start, a.threads), &mut written)?;
+    manifest(&study, (start, a.run.threads), &mut written)?;
     let r = study::calibration_report(&study, &result);
-    if a.json {
+    if a.run.json {
         super::print_json(out, &r)?;
     } else {
         let mut s = String::new();

@@ -12,19 +12,27 @@ use crate::estimate::Progress;
 use crate::rover::{self, Design, Joint, Preset, RoverParams};
 use crate::study::{self, Study};
 
+/// Where a run writes, on how many threads, and how it prints: shared by `study` and
+/// `calibrate`.
+#[derive(Debug, Args)]
+pub(super) struct RunArgs {
+    /// Results folder (overrides the file's `[output] dir`).
+    #[arg(long, value_name = "DIR")]
+    pub(super) out: Option<PathBuf>,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, value_name = "N")]
+    pub(super) threads: Option<usize>,
+    /// Print the summary as JSON instead of a table.
+    #[arg(long)]
+    pub(super) json: bool,
+}
+
 #[derive(Debug, Args)]
 pub(super) struct StudyArgs {
     /// The study file (TOML).
     file: PathBuf,
-    /// Results folder (overrides the study's `[output] dir`).
-    #[arg(long, value_name = "DIR")]
-    out: Option<PathBuf>,
-    /// Worker threads (default: all cores). Results do not depend on it.
-    #[arg(long, value_name = "N")]
-    threads: Option<usize>,
-    /// Print the summary as JSON instead of a table.
-    #[arg(long)]
-    json: bool,
+    #[command(flatten)]
+    run: RunArgs,
     /// A design search's smoke run: the study's `[search.quick]` effort.
     #[arg(long)]
     quick: bool,
@@ -155,8 +163,8 @@ pub(super) fn note_replacing(dir: &Path, marker: &str) {
 
 pub(super) fn run_study(a: StudyArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let start = std::time::Instant::now();
-    let mut study = load(&a.file, &a.out)?;
-    if a.quick && a.out.is_none() {
+    let mut study = load(&a.file, &a.run.out)?;
+    if a.quick && a.run.out.is_none() {
         // A smoke run never lands on the study's own results.
         let name = format!("{}-quick", study.name);
         study.out_dir = study.out_dir.with_file_name(name);
@@ -184,12 +192,12 @@ pub(super) fn run_study(a: StudyArgs, out: &mut dyn Write) -> Result<(), CliErro
         }));
     }
     let bar = Bar::new(study::planned_trials(&study), &study.name);
-    let result =
-        with_threads(a.threads, || study::run_cases(&study, &bar))??.expect("the study has cases");
+    let result = with_threads(a.run.threads, || study::run_cases(&study, &bar))??
+        .expect("the study has cases");
     drop(bar);
     let mut written = study::write_cases(&study, &result, &study.out_dir)?;
-    manifest(&study, (start, a.threads), &mut written)?;
-    if a.json {
+    manifest(&study, (start, a.run.threads), &mut written)?;
+    if a.run.json {
         out.write_all(study::summary_json(&study, &result).as_bytes())?;
     } else {
         for reading in std::iter::once(&result.reading).chain(&result.other_reading) {
@@ -290,7 +298,7 @@ fn run_search(study: &Study, a: &StudyArgs, out: &mut dyn Write) -> Result<(), C
         protocol: study.protocol,
         progress: &bar,
     };
-    let r = with_threads(a.threads, || {
+    let r = with_threads(a.run.threads, || {
         study::run_search(study, a.quick, &sim, Some(&journal), a.resume)
     })??;
     drop(bar);
@@ -298,8 +306,8 @@ fn run_search(study: &Study, a: &StudyArgs, out: &mut dyn Write) -> Result<(), C
         eprintln!("{line}");
     }
     let mut written = study::write_search(study, &r, &study.out_dir, a.quick)?;
-    manifest(study, (start, a.threads), &mut written)?;
-    if a.json {
+    manifest(study, (start, a.run.threads), &mut written)?;
+    if a.run.json {
         out.write_all(std::fs::read(study.out_dir.join("summary.json"))?.as_slice())?;
         return Ok(());
     }
