@@ -30,7 +30,7 @@ pub const PROFILE_DROP: f64 = 3.841_458_820_694_124 / 2.0;
 /// Simulated successes of field cells at parameter values.
 pub trait CellSimulator {
     /// The simulator's error.
-    type Error;
+    type Error: std::error::Error + Send + Sync + 'static;
     /// Trials simulated per cell.
     fn trials(&self) -> u64;
     /// Successes of each of `cells` (indices into the problem's cells) at `theta`.
@@ -202,18 +202,23 @@ fn grid_values(range: [f64; 2], points: usize) -> Vec<f64> {
         .collect()
 }
 
-/// A cost for argmin that keeps the first error of the objective and reports it afterwards.
+/// The negated log-likelihood as an argmin cost; a failed simulation stops the solver and is
+/// recovered, typed, from its error.
 struct Negated<'a, F> {
     f: std::cell::RefCell<&'a mut F>,
 }
 
-impl<F: FnMut(f64) -> Result<f64, String>> CostFunction for Negated<'_, F> {
+impl<F, E> CostFunction for Negated<'_, F>
+where
+    F: FnMut(f64) -> Result<f64, E>,
+    E: std::error::Error + Send + Sync + 'static,
+{
     type Param = f64;
     type Output = f64;
     fn cost(&self, x: &f64) -> Result<f64, ArgminError> {
         (self.f.borrow_mut())(*x)
             .map(|l| -l)
-            .map_err(ArgminError::msg)
+            .map_err(ArgminError::new)
     }
 }
 
@@ -273,25 +278,17 @@ pub fn maximise<S: CellSimulator>(
     let step: Vec<f64> = (free.iter())
         .map(|&i| (problem.ranges[i][1] - problem.ranges[i][0]) / (problem.grid - 1) as f64)
         .collect();
-    let mut error = None;
     if free.len() == 1 {
         let i = free[0];
         let [lo, hi] = problem.ranges[i];
         let x0 = best.theta[i];
         let (a, b) = ((x0 - step[0]).max(lo), (x0 + step[0]).min(hi));
         let mut seen = Vec::new();
-        let mut f = |x: f64| -> Result<f64, String> {
+        let mut f = |x: f64| -> Result<f64, S::Error> {
             let theta = full(&[x]);
-            match log_likelihood(memo, problem, cells, &theta) {
-                Ok(l) => {
-                    seen.push((theta, l));
-                    Ok(l)
-                }
-                Err(e) => {
-                    error.get_or_insert(e);
-                    Err("simulation failed".into())
-                }
-            }
+            let l = log_likelihood(memo, problem, cells, &theta)?;
+            seen.push((theta, l));
+            Ok(l)
         };
         // The likelihood is a step function of the parameter (30 trials flip one by one), so
         // refining below a sixteenth of the grid step buys nothing.
@@ -299,10 +296,16 @@ pub fn maximise<S: CellSimulator>(
         let cost = Negated {
             f: std::cell::RefCell::new(&mut f),
         };
-        let _ = Executor::new(cost, solver)
+        let run = Executor::new(cost, solver)
             .configure(|s| s.max_iters(12))
             .timer(false)
             .run();
+        // A failed simulation is the caller's error; a solver that gives up keeps what it saw.
+        if let Err(e) = run
+            && let Ok(e) = e.downcast::<S::Error>()
+        {
+            return Err(e);
+        }
         for (theta, l) in seen {
             if l > best.log_likelihood {
                 best = Optimum {
@@ -318,32 +321,25 @@ pub fn maximise<S: CellSimulator>(
             .map(|(&i, r)| (best.theta[i] - r[0]) / (r[1] - r[0]))
             .collect();
         let mut seen = Vec::new();
-        let f = |u: &[f64]| -> f64 {
-            if error.is_some() {
-                return f64::INFINITY;
-            }
+        let f = |u: &[f64]| -> Result<f64, S::Error> {
             let x: Vec<f64> = (u.iter().zip(&ranges))
                 .map(|(u, r)| r[0] + u.clamp(0.0, 1.0) * (r[1] - r[0]))
                 .collect();
             let theta = full(&x);
-            match log_likelihood(memo, problem, cells, &theta) {
-                Ok(l) => {
-                    seen.push((theta, l));
-                    -l
-                }
-                Err(e) => {
-                    error = Some(e);
-                    f64::INFINITY
-                }
-            }
+            let l = log_likelihood(memo, problem, cells, &theta)?;
+            seen.push((theta, l));
+            Ok(-l)
         };
-        let _ = crate::optimize::nelder_mead(
+        let run = crate::optimize::try_nelder_mead(
             f,
             &start,
             1.0 / (problem.grid - 1) as f64,
             15 * free.len() as u64,
             1e-3,
         );
+        if let Err(crate::optimize::SearchFailure::Objective(e)) = run {
+            return Err(e);
+        }
         for (theta, l) in seen {
             if l > best.log_likelihood {
                 best = Optimum {
@@ -353,10 +349,7 @@ pub fn maximise<S: CellSimulator>(
             }
         }
     }
-    match error {
-        Some(e) => Err(e),
-        None => Ok(best),
-    }
+    Ok(best)
 }
 
 /// The 95% profile interval of parameter `j` around `fit` over `cells`: stepping out from the

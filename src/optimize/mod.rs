@@ -10,7 +10,9 @@ mod search;
 
 pub use archive::{Archive, ArchivePoint, dominates, hypervolume};
 pub use climb::{ClimbCapability, ClimbError, climb_capability, slope_limit, step_limit};
-pub use search::{Cost, nelder_mead, particle_swarm};
+pub use search::{
+    Cost, SearchFailure, TryCost, nelder_mead, particle_swarm, try_nelder_mead, try_particle_swarm,
+};
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{

@@ -32,6 +32,137 @@ impl<F: FnMut(&[f64]) -> f64> CostFunction for Cost<F> {
     }
 }
 
+/// An objective that can fail, for argmin: its first error is kept and comes back typed from
+/// `try_*`; the objective is not called again, and the solver sees +∞ until it stops. (argmin's
+/// Nelder–Mead unwraps the costs of its first simplex, so an `Err` from `cost` would panic.)
+pub struct TryCost<F, E> {
+    f: RefCell<F>,
+    error: RefCell<Option<E>>,
+}
+
+impl<F, E> TryCost<F, E> {
+    fn new(f: F) -> Self {
+        Self {
+            f: RefCell::new(f),
+            error: RefCell::new(None),
+        }
+    }
+}
+
+impl<F, E> CostFunction for TryCost<F, E>
+where
+    F: FnMut(&[f64]) -> Result<f64, E>,
+{
+    type Param = Vec<f64>;
+    type Output = f64;
+
+    fn cost(&self, p: &Self::Param) -> Result<f64, Error> {
+        if self.error.borrow().is_some() {
+            return Ok(f64::INFINITY);
+        }
+        match (self.f.borrow_mut())(p) {
+            Ok(v) => Ok(v),
+            Err(e) => {
+                *self.error.borrow_mut() = Some(e);
+                Ok(f64::INFINITY)
+            }
+        }
+    }
+}
+
+/// A cost the caller keeps a handle on while argmin owns the executor's copy.
+struct Shared<C>(std::rc::Rc<C>);
+
+impl<C: CostFunction> CostFunction for Shared<C> {
+    type Param = C::Param;
+    type Output = C::Output;
+
+    fn cost(&self, p: &Self::Param) -> Result<Self::Output, Error> {
+        self.0.cost(p)
+    }
+}
+
+/// Why a fallible search stopped early.
+#[derive(Debug)]
+pub enum SearchFailure<E> {
+    /// The objective failed.
+    Objective(E),
+    /// The solver itself failed (its message).
+    Solver(String),
+}
+
+/// The objective's error if it failed, else the solver's, else the solver's result.
+fn outcome<F, E, T>(
+    cost: &TryCost<F, E>,
+    run: Result<T, Error>,
+) -> Result<T, SearchFailure<E>> {
+    if let Some(e) = cost.error.borrow_mut().take() {
+        return Err(SearchFailure::Objective(e));
+    }
+    run.map_err(|e| SearchFailure::Solver(e.to_string()))
+}
+
+/// [`nelder_mead`] for an objective that can fail.
+pub fn try_nelder_mead<F, E>(
+    f: F,
+    start: &[f64],
+    step: f64,
+    max_iters: u64,
+    tolerance: f64,
+) -> Result<(Vec<f64>, f64), SearchFailure<E>>
+where
+    F: FnMut(&[f64]) -> Result<f64, E>,
+{
+    let mut simplex = vec![start.to_vec()];
+    for i in 0..start.len() {
+        let mut v = start.to_vec();
+        v[i] += if v[i] + step <= 1.0 { step } else { -step };
+        simplex.push(v);
+    }
+    let solver = NelderMead::new(simplex)
+        .with_sd_tolerance(tolerance)
+        .map_err(|e| SearchFailure::Solver(e.to_string()))?;
+    let cost = std::rc::Rc::new(TryCost::new(f));
+    let run = Executor::new(Shared(cost.clone()), solver)
+        .configure(|s| s.max_iters(max_iters))
+        .timer(false)
+        .run();
+    let res = outcome(&cost, run)?;
+    let state = res.state();
+    let best = state
+        .get_best_param()
+        .cloned()
+        .unwrap_or_else(|| start.to_vec());
+    Ok((best, state.get_best_cost()))
+}
+
+/// [`particle_swarm`] for an objective that can fail.
+pub fn try_particle_swarm<F, E>(
+    f: F,
+    dim: usize,
+    particles: usize,
+    iters: u64,
+    seed: u64,
+) -> Result<(Vec<f64>, f64), SearchFailure<E>>
+where
+    F: FnMut(&[f64]) -> Result<f64, E>,
+{
+    let solver = ParticleSwarm::new((vec![0.0; dim], vec![1.0; dim]), particles)
+        .with_rng_generator(ChaCha8Rng::seed_from_u64(seed));
+    let cost = std::rc::Rc::new(TryCost::new(f));
+    let run = Executor::new(Shared(cost.clone()), solver)
+        .configure(|s| s.max_iters(iters))
+        .timer(false)
+        .run();
+    let res = outcome(&cost, run)?;
+    let state = res.state();
+    let best = state
+        .get_best_param()
+        .map(|p| p.position.clone())
+        .unwrap_or_else(|| vec![0.5; dim]);
+    Ok((best, state.get_best_cost()))
+}
+
 /// Minimises `f` by Nelder–Mead from `start` with an initial simplex of edge `step` (each
 /// vertex steps one coordinate, inwards if it would leave [0, 1]), for at most `max_iters`
 /// iterations or until the simplex's cost spread falls below `tolerance`. Returns the best

@@ -188,7 +188,6 @@ struct Search<'a> {
     hypervolume: Vec<f64>,
     /// Best lower bound per budget index (the racing incumbent).
     incumbent: Vec<f64>,
-    error: Option<StudyError>,
     joint: Joint,
     /// Objective value per evaluated design (for reuse when a design is proposed again).
     values: Vec<f64>,
@@ -246,21 +245,8 @@ impl Search<'_> {
         (self.study.protocol.goal_x - self.study.protocol.start_x) * g.lx
     }
 
-    /// The objective at normalised `u` under mass budget `budget` (index `b`). After a
-    /// failure every call returns a constant, so the solver stops soon; the error is kept.
-    fn objective(&mut self, u: &[f64], budget: f64, b: usize) -> f64 {
-        if self.error.is_some() {
-            return 10.0;
-        }
-        match self.evaluate(u, budget, b) {
-            Ok(v) => v,
-            Err(e) => {
-                self.error = Some(e);
-                10.0
-            }
-        }
-    }
-
+    /// The objective at normalised `u` under mass budget `budget` (index `b`); a failed trial
+    /// stops the solver and comes back as the error.
     fn evaluate(&mut self, u: &[f64], budget: f64, b: usize) -> Result<f64, StudyError> {
         let spec = self.spec;
         let clamped: Vec<f64> = u.iter().map(|x| x.clamp(0.0, 1.0)).collect();
@@ -413,36 +399,35 @@ pub fn run_search(
         archive: Archive::new(),
         hypervolume: Vec::new(),
         incumbent: vec![f64::NEG_INFINITY; k],
-        error: None,
         joint: Joint::Free,
         values: Vec::new(),
     };
-    let argmin_error = |e: argmin::core::Error| StudyError::Search(e.to_string());
+    let failed = |e: optimize::SearchFailure<StudyError>| match e {
+        optimize::SearchFailure::Objective(e) => e,
+        optimize::SearchFailure::Solver(m) => StudyError::Search(m),
+    };
     for (j, &joint) in spec.joints.iter().enumerate() {
         s.joint = joint;
-        optimize::particle_swarm(
-            |u| s.objective(u, m_hi, k - 1),
+        optimize::try_particle_swarm(
+            |u| s.evaluate(u, m_hi, k - 1),
             DIM,
             effort.swarm_particles,
             effort.swarm_iterations,
             study.estimator.seed.wrapping_add(j as u64),
         )
-        .map_err(argmin_error)?;
+        .map_err(failed)?;
         for (b, &budget) in budgets.iter().enumerate() {
             let start = s.best_under(budget).unwrap_or([0.0, 0.0, 1.0, 0.5]);
             if effort.nelder_mead_iterations > 0 {
-                optimize::nelder_mead(
-                    |u| s.objective(u, budget, b),
+                optimize::try_nelder_mead(
+                    |u| s.evaluate(u, budget, b),
                     &start,
                     0.15,
                     effort.nelder_mead_iterations,
                     1e-6,
                 )
-                .map_err(argmin_error)?;
+                .map_err(failed)?;
             }
-        }
-        if let Some(e) = s.error.take() {
-            return Err(e);
         }
     }
     let front_ids: Vec<usize> = s.archive.front().iter().map(|p| p.id).collect();
