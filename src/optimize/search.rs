@@ -92,10 +92,7 @@ pub enum SearchFailure<E> {
 }
 
 /// The objective's error if it failed, else the solver's, else the solver's result.
-fn outcome<F, E, T>(
-    cost: &TryCost<F, E>,
-    run: Result<T, Error>,
-) -> Result<T, SearchFailure<E>> {
+fn outcome<F, E, T>(cost: &TryCost<F, E>, run: Result<T, Error>) -> Result<T, SearchFailure<E>> {
     if let Some(e) = cost.error.borrow_mut().take() {
         return Err(SearchFailure::Objective(e));
     }
