@@ -278,12 +278,13 @@ pub fn maximise<S: CellSimulator>(
     let step: Vec<f64> = (free.iter())
         .map(|&i| (problem.ranges[i][1] - problem.ranges[i][0]) / (problem.grid - 1) as f64)
         .collect();
+    // Every point the refinement saw, the best of which (with the grid's) is the optimum.
+    let mut seen = Vec::new();
     if free.len() == 1 {
         let i = free[0];
         let [lo, hi] = problem.ranges[i];
         let x0 = best.theta[i];
         let (a, b) = ((x0 - step[0]).max(lo), (x0 + step[0]).min(hi));
-        let mut seen = Vec::new();
         let mut f = |x: f64| -> Result<f64, S::Error> {
             let theta = full(&[x]);
             let l = log_likelihood(memo, problem, cells, &theta)?;
@@ -306,21 +307,12 @@ pub fn maximise<S: CellSimulator>(
         {
             return Err(e);
         }
-        for (theta, l) in seen {
-            if l > best.log_likelihood {
-                best = Optimum {
-                    theta,
-                    log_likelihood: l,
-                };
-            }
-        }
     } else {
         // Nelder–Mead in coordinates scaled to [0, 1] per parameter.
         let ranges: Vec<[f64; 2]> = free.iter().map(|&i| problem.ranges[i]).collect();
         let start: Vec<f64> = (free.iter().zip(&ranges))
             .map(|(&i, r)| (best.theta[i] - r[0]) / (r[1] - r[0]))
             .collect();
-        let mut seen = Vec::new();
         let f = |u: &[f64]| -> Result<f64, S::Error> {
             let x: Vec<f64> = (u.iter().zip(&ranges))
                 .map(|(u, r)| r[0] + u.clamp(0.0, 1.0) * (r[1] - r[0]))
@@ -340,13 +332,13 @@ pub fn maximise<S: CellSimulator>(
         if let Err(crate::optimize::SearchFailure::Objective(e)) = run {
             return Err(e);
         }
-        for (theta, l) in seen {
-            if l > best.log_likelihood {
-                best = Optimum {
-                    theta,
-                    log_likelihood: l,
-                };
-            }
+    }
+    for (theta, l) in seen {
+        if l > best.log_likelihood {
+            best = Optimum {
+                theta,
+                log_likelihood: l,
+            };
         }
     }
     Ok(best)

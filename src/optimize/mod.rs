@@ -11,7 +11,7 @@ mod search;
 pub use archive::{Archive, ArchivePoint, dominates, hypervolume};
 pub use climb::{ClimbCapability, ClimbError, climb_capability, slope_limit, step_limit};
 pub use search::{
-    Cost, SearchFailure, TryCost, nelder_mead, particle_swarm, try_nelder_mead, try_particle_swarm,
+    SearchFailure, TryCost, nelder_mead, particle_swarm, try_nelder_mead, try_particle_swarm,
 };
 
 use clarabel::algebra::CscMatrix;

@@ -1,6 +1,6 @@
-//! argmin adapters: any `FnMut(&[f64]) -> f64` objective as a `CostFunction`, minimised by
-//! Nelder–Mead or a seeded particle swarm. The design study and the tests go through the same
-//! path.
+//! argmin adapters: an objective `FnMut(&[f64]) -> Result<f64, E>` (or one that cannot fail)
+//! minimised by Nelder–Mead or a seeded particle swarm, its error returned typed. The design
+//! study, the calibration and the tests go through the same path.
 
 use std::cell::RefCell;
 
@@ -9,28 +9,6 @@ use argmin::solver::neldermead::NelderMead;
 use argmin::solver::particleswarm::ParticleSwarm;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-
-/// An objective as an argmin cost function. Interior mutability lets the objective keep a
-/// cache or journal while argmin holds it by shared reference.
-pub struct Cost<F> {
-    f: RefCell<F>,
-}
-
-impl<F: FnMut(&[f64]) -> f64> Cost<F> {
-    /// Wraps `f`.
-    pub fn new(f: F) -> Self {
-        Self { f: RefCell::new(f) }
-    }
-}
-
-impl<F: FnMut(&[f64]) -> f64> CostFunction for Cost<F> {
-    type Param = Vec<f64>;
-    type Output = f64;
-
-    fn cost(&self, p: &Self::Param) -> Result<f64, Error> {
-        Ok((self.f.borrow_mut())(p))
-    }
-}
 
 /// An objective that can fail, for argmin: its first error is kept and comes back typed from
 /// `try_*`; the objective is not called again, and the solver sees +∞ until it stops. (argmin's
@@ -165,51 +143,46 @@ where
 /// iterations or until the simplex's cost spread falls below `tolerance`. Returns the best
 /// point and cost.
 pub fn nelder_mead<F: FnMut(&[f64]) -> f64>(
-    f: F,
+    mut f: F,
     start: &[f64],
     step: f64,
     max_iters: u64,
     tolerance: f64,
 ) -> Result<(Vec<f64>, f64), Error> {
-    let mut simplex = vec![start.to_vec()];
-    for i in 0..start.len() {
-        let mut v = start.to_vec();
-        v[i] += if v[i] + step <= 1.0 { step } else { -step };
-        simplex.push(v);
+    try_nelder_mead(
+        |u| Ok::<_, std::convert::Infallible>(f(u)),
+        start,
+        step,
+        max_iters,
+        tolerance,
+    )
+    .map_err(solver_error)
+}
+
+/// The solver's failure of an objective that cannot fail.
+fn solver_error(e: SearchFailure<std::convert::Infallible>) -> Error {
+    match e {
+        SearchFailure::Solver(m) => Error::msg(m),
+        SearchFailure::Objective(never) => match never {},
     }
-    let solver = NelderMead::new(simplex).with_sd_tolerance(tolerance)?;
-    let res = Executor::new(Cost::new(f), solver)
-        .configure(|s| s.max_iters(max_iters))
-        .timer(false)
-        .run()?;
-    let state = res.state();
-    let best = state
-        .get_best_param()
-        .cloned()
-        .unwrap_or_else(|| start.to_vec());
-    Ok((best, state.get_best_cost()))
 }
 
 /// Minimises `f` over [0, 1]^dim with a particle swarm of `particles` for `iters` iterations,
 /// its random draws from ChaCha8 seeded by `seed` (never OS entropy). Returns the best point
 /// and cost.
 pub fn particle_swarm<F: FnMut(&[f64]) -> f64>(
-    f: F,
+    mut f: F,
     dim: usize,
     particles: usize,
     iters: u64,
     seed: u64,
 ) -> Result<(Vec<f64>, f64), Error> {
-    let solver = ParticleSwarm::new((vec![0.0; dim], vec![1.0; dim]), particles)
-        .with_rng_generator(ChaCha8Rng::seed_from_u64(seed));
-    let res = Executor::new(Cost::new(f), solver)
-        .configure(|s| s.max_iters(iters))
-        .timer(false)
-        .run()?;
-    let state = res.state();
-    let best = state
-        .get_best_param()
-        .map(|p| p.position.clone())
-        .unwrap_or_else(|| vec![0.5; dim]);
-    Ok((best, state.get_best_cost()))
+    try_particle_swarm(
+        |u| Ok::<_, std::convert::Infallible>(f(u)),
+        dim,
+        particles,
+        iters,
+        seed,
+    )
+    .map_err(solver_error)
 }
