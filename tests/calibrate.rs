@@ -374,6 +374,18 @@ fn bad_calibration_files_are_one_line_errors_that_write_nothing() {
         &["empty.toml:", "calibrate.parameter[0].range", "min < max"],
     );
     run(
+        "counts_param.toml",
+        &base
+            .replace("name = \"sigma_scale\"", "name = \"disks\"")
+            .replace("range = [0.7, 1.7]", "range = [3.0, 9.0]"),
+        &[
+            "counts_param.toml:",
+            "calibrate.parameter[0].name",
+            "disks",
+            "continuous",
+        ],
+    );
+    run(
         "counts.toml",
         &base.replace("successes = 3", "successes = 31"),
         &[

@@ -208,8 +208,19 @@ impl Validator<'_> {
                 _ => self.range(&p.range, &format!("{key}.range"), 1e-3, 100.0)?,
             };
             if let Target::Set(k) = &target {
+                if k == "disks" || k == "sectors" {
+                    return Err(self.bad(
+                        p.name.span(),
+                        &format!("{key}.name"),
+                        format!("{name:?}"),
+                        "a continuous parameter (disks and sectors are counts, not fitted)",
+                    ));
+                }
+                // The ends and the middle: the rover's limits are intervals, so a range whose
+                // ends are accepted is accepted throughout.
+                let middle = 0.5 * (range[0] + range[1]);
                 for (d, rp) in builds {
-                    for v in range {
+                    for v in [range[0], middle, range[1]] {
                         let (mut d, mut rp) = (*d, rp.clone());
                         rover::set(&mut d, &mut rp, k, v).map_err(|e| {
                             let allowed = match &e {
