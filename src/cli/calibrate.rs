@@ -9,7 +9,7 @@ use super::CliError;
 use super::study::{
     Bar, RunArgs, load, manifest, note_replacing, replayed_line, resume_on_interrupt, with_threads,
 };
-use crate::study::{self, StudyError};
+use crate::study;
 
 #[derive(Debug, Args)]
 pub(super) struct CalibrateArgs {
@@ -25,15 +25,8 @@ pub(super) struct CalibrateArgs {
 pub(super) fn run(a: CalibrateArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let start = std::time::Instant::now();
     let study = load(&a.file, &a.run.out)?;
-    if study.calibrate.is_none() {
-        return Err(CliError::Study(StudyError::Value {
-            path: study.path.clone(),
-            line: 1,
-            key: "calibrate".into(),
-            value: "(missing)".into(),
-            allowed: "a [calibrate] table with [[calibrate.parameter]] entries".into(),
-        }));
-    }
+    // Refused before anything is announced or written.
+    study::calibrate_spec(&study)?;
     note_replacing(&study.out_dir, "summary.json");
     let journal = study.out_dir.join("journal.jsonl");
     resume_on_interrupt(&journal);

@@ -10,9 +10,7 @@ mod search;
 
 pub use archive::{Archive, ArchivePoint, dominates, hypervolume};
 pub use climb::{ClimbCapability, ClimbError, climb_capability, slope_limit, step_limit};
-pub use search::{
-    SearchFailure, TryCost, nelder_mead, particle_swarm, try_nelder_mead, try_particle_swarm,
-};
+pub use search::{SearchFailure, nelder_mead, particle_swarm, try_nelder_mead, try_particle_swarm};
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{

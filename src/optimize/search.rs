@@ -13,7 +13,7 @@ use rand_chacha::ChaCha8Rng;
 /// An objective that can fail, for argmin: its first error is kept and comes back typed from
 /// `try_*`; the objective is not called again, and the solver sees +∞ until it stops. (argmin's
 /// Nelder–Mead unwraps the costs of its first simplex, so an `Err` from `cost` would panic.)
-pub struct TryCost<F, E> {
+struct TryCost<F, E> {
     f: RefCell<F>,
     error: RefCell<Option<E>>,
 }

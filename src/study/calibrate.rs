@@ -40,13 +40,7 @@ impl<'a> FieldSimulator<'a> {
         resume: bool,
         progress: &'a dyn Progress,
     ) -> Result<Self, StudyError> {
-        let spec = study.calibrate.as_ref().ok_or_else(|| StudyError::Value {
-            path: study.path.clone(),
-            line: 1,
-            key: "calibrate".into(),
-            value: "missing".into(),
-            allowed: "a [calibrate] table with [[calibrate.parameter]] entries".into(),
-        })?;
+        let spec = calibrate_spec(study)?;
         let banks = (0..study.terrains.len())
             .map(|i| study.bank(i, 1.0, 0.0))
             .collect();
@@ -81,6 +75,17 @@ impl<'a> FieldSimulator<'a> {
         }
         (d, p, scale)
     }
+}
+
+/// The study's `[calibrate]` table, or the error for a file without one.
+pub fn calibrate_spec(study: &Study) -> Result<&CalibrateSpec, StudyError> {
+    study.calibrate.as_ref().ok_or_else(|| StudyError::Value {
+        path: study.path.clone(),
+        line: 1,
+        key: "calibrate".into(),
+        value: "(missing)".into(),
+        allowed: "a [calibrate] table with [[calibrate.parameter]] entries".into(),
+    })
 }
 
 /// A journal key: everything a cell's outcomes depend on besides the fingerprint.

@@ -31,7 +31,7 @@ pub use spec::{
     Study, TerrainSource, TerrainSpec,
 };
 
-pub use calibrate::{FieldSimulator, calibrate_with, problem, run_calibration};
+pub use calibrate::{FieldSimulator, calibrate_spec, calibrate_with, problem, run_calibration};
 pub use calibrate_out::{
     CalibrationReport, CellReport, ParameterReport, calibrated_toml, calibration_markdown,
     calibration_report, write_calibration,
