@@ -292,6 +292,15 @@ impl Validator<'_> {
             }
             if k.get_ref().starts_with("sigma_scale") {
                 v.real(x, &key, 0.0, 100.0, true)?;
+            } else {
+                // A rover parameter: it must hold for every rover a study may build.
+                for preset in Preset::ALL {
+                    for joint in Joint::ALL {
+                        let (mut d, mut p) = preset.build(joint);
+                        rover::set(&mut d, &mut p, k.get_ref(), x_)
+                            .map_err(|e| v.bad(x.span(), &key, x_, e.to_string()))?;
+                    }
+                }
             }
             values.push((k.get_ref().clone(), x_));
         }

@@ -6,7 +6,6 @@ use std::path::{Path, PathBuf};
 
 use super::schema::{self, RawStudy, S};
 use super::*;
-use crate::rover::{self, Joint, Preset};
 
 /// Reads and validates a study file.
 pub fn load(path: &Path) -> Result<Study, StudyError> {
@@ -223,24 +222,11 @@ impl Validator<'_> {
         }
         let mut rover = self.rover(raw.rover.as_ref(), raw.cases.as_ref())?;
         if let Some(inc) = &included {
+            // Checked against every preset and joint when the file was read.
             let set: Vec<_> = (inc.values.iter())
                 .filter(|(n, _)| !n.starts_with("sigma_scale"))
                 .cloned()
                 .collect();
-            for (k, v) in &set {
-                for preset in [Preset::PaperD90, Preset::PaperD60] {
-                    for joint in [Joint::Free, Joint::Fixed] {
-                        let (mut d, mut p) = preset.build(joint);
-                        rover::set(&mut d, &mut p, k, *v).map_err(|e| StudyError::Value {
-                            path: inc.path.clone(),
-                            line: 1,
-                            key: format!("values.{k}"),
-                            value: v.to_string(),
-                            allowed: e.to_string(),
-                        })?;
-                    }
-                }
-            }
             // The file's own overrides come after, so they win.
             rover.overrides.splice(0..0, set);
         }
