@@ -276,3 +276,63 @@ fn a_rover_driving_straight_leaves_ruts_of_its_wheels_width() {
     }
     let _ = Vector3::<f64>::zeros();
 }
+
+/// A soil as stiff as the ground the rigid model stands for: k_φ 1e9 N/m³ (the rover's 10 N
+/// wheel sinks 1 µm), Coulomb at the tyre's friction (tan φ = μ = 0.9), no cohesion, and a
+/// shear modulus K of 0.3 mm, which mobilises the shear within the few percent of slip the
+/// rigid model's Gim tyre needs over an arc of a few degrees.
+fn stiff() -> Soil {
+    Soil {
+        n: 1.0,
+        k_c: 0.0,
+        k_phi: 1e9,
+        cohesion: 0.0,
+        friction: 0.9_f64.atan(),
+        shear_modulus: 3e-4,
+        shear_modulus_lateral: 3e-4,
+        density: 1700.0,
+        a0: 0.4,
+        a1: 0.15,
+        unload_modulus: 1e12,
+    }
+    .validated()
+    .unwrap()
+}
+
+/// The rigid limit on rough ground: on brick-like fBm at σ = 5 mm (Table 1's brick is 8 mm),
+/// stiff soil carries the rover across where rigid ground does, at about the same pace. The
+/// pace may differ by the few percent of extra slip the soil's shear needs (the Gim tyre and
+/// the Janosi–Hanamoto curve are not the same law), so the crossing times agree to 12%. Where
+/// the limit is not yet reached (rougher ground, wheel lift, rut depth) is in docs/soil.md.
+#[test]
+fn on_very_stiff_soil_the_rover_does_what_it_does_on_rigid_ground() {
+    use rover_opt::terrain::{Band, FbmParams, GridSpec, generate};
+    let (d, p) = Preset::PaperD90.build(Joint::Fixed);
+    let model = RoverModel::new(&d, &p);
+    let protocol = Protocol::default();
+    let params = FbmParams::new(0.36, 0.005, Band::ALL).unwrap();
+    let grid = GridSpec::new(256, 256, 1.0, 1.0).unwrap();
+    let stiff = stiff();
+    for seed in 0..6 {
+        let map = generate(&params, &grid, seed);
+        let rigid_ground = Ground::new(&map);
+        let soil_ground = Ground::new(&map).with_soil(Some(stiff));
+        let start = protocol.start_pose(&rigid_ground, seed, 0);
+        let run = |g: &Ground| {
+            run_trial_with_ruts(&model, g, start, &protocol, p.omega_desired, None)
+                .unwrap()
+                .0
+        };
+        let (rigid, soil) = (run(&rigid_ground), run(&soil_ground));
+        assert_eq!(
+            rigid.outcome, soil.outcome,
+            "seed {seed}: {rigid:?} vs {soil:?}"
+        );
+        assert!(
+            (soil.time / rigid.time - 1.0).abs() < 0.12,
+            "seed {seed}: {} s on soil, {} s rigid",
+            soil.time,
+            rigid.time
+        );
+    }
+}

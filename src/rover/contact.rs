@@ -147,6 +147,12 @@ impl WheelContactModel {
         self.disks
     }
 
+    /// How deep a flat surface must cut the rim for the cut to hold a sector's ray, m:
+    /// r(1 − cos Δθ) for sectors Δθ apart. A shallower contact may fall between two rays.
+    pub fn sector_sag(&self) -> f64 {
+        self.radius * (1.0 - (std::f64::consts::TAU / self.rays.len() as f64).cos())
+    }
+
     /// The element law.
     pub fn law(&self) -> NormalLaw {
         self.law

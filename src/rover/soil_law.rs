@@ -17,10 +17,16 @@
 //! A wheel over a ridge has several sections, each with its own θ₁, θ₂ (the law is applied
 //! per section, as if each were a wheel of its own arc).
 //!
-//! **Stresses (Wong–Reece).** In front of θm = (a0 + a1 s)θ₁ the normal stress is the
+//! **Stresses (Wong–Reece).** θm = θn + (a0 + a1 s)(θ₁ − θn), where θn is the original
+//! ground's normal under the arc (0 on level ground, Wong–Reece's own form; α on a slope of
+//! α, so a wheel going downhill bears as one on the level does). In front of θm the normal stress is the
 //! pressure at the rim point; behind it, the pressure at the front angle
 //! θ₁ − (θ − θ₂)/(θm − θ₂)·(θ₁ − θm). Shear follows Janosi–Hanamoto,
-//! τ = (c + σ tan φ)(1 − e^(−|j|/K)) sign j, with j(θ) = r[(θ₁ − θ) − (1 − s)(sin θ₁ − sin θ)],
+//! τ = (c + σ tan φ)(1 − e^(−|j|/K)) sign j, with
+//! j(θ) = r[(θ₁ − θ) − (1 − s)(sin θ₁ − sin θ) + q(cos θ₁ − cos θ)], the rim's slip on the soil
+//! from entry to θ for a hub moving forward at (1 − s)rω and upward at q·rω (q = 0 is Wong's
+//! level-ground form; on a slope of α rolled along, the q term makes j the level form in the
+//! slope's frame, where without it a wheel rolling uphill would see a phantom slip),
 //! and sideways τ_y with j_y = r(θ₁ − θ)·S_lat (Ishigami's j_y with the lateral slip ratio of
 //! [`Slip`]). Forces on the wheel, per disk of width b_d:
 //!
@@ -85,18 +91,6 @@ pub fn pressure(soil: &Soil, k: f64, d: f64, z_max: f64) -> f64 {
     }
 }
 
-/// ∂p/∂d at depth `d` below the original surface where the soil was pressed to `z_max`, Pa/m.
-#[inline]
-fn pressure_slope(soil: &Soil, k: f64, d: f64, z_max: f64) -> f64 {
-    if d <= 0.0 || pressure(soil, k, d, z_max) <= 0.0 {
-        0.0
-    } else if d >= z_max {
-        soil.n * k * pow_n(d, soil.n) / d
-    } else {
-        soil.unload_modulus
-    }
-}
-
 /// How far above the pressed depth the rebounded surface lies, m: `z_max` less its spring-back.
 #[inline]
 fn rebounded(soil: &Soil, k: f64, z_max: f64) -> f64 {
@@ -128,6 +122,8 @@ pub struct SoilSection {
     pub exit: f64,
     /// The angle of maximum stress θm, rad.
     pub peak: f64,
+    /// The original ground's normal under the arc θn, rad, in [θ₂, θ₁] (0 on level ground).
+    pub normal: f64,
     /// The deepest rim point's depth below the original surface, m.
     pub sinkage: f64,
     /// The stress-weighted contact point, m (world).
@@ -143,9 +139,13 @@ pub struct SoilSection {
     radius: f64,
     tan_phi: f64,
     nodes: [Node; 12],
-    /// ∂(vertical force)/∂(wheel lowered), N/m: the soil's stiffness under the wheel, for the
-    /// tyre in series.
-    pub stiffness: f64,
+    /// The hub's speed along `up` over the tread speed, v_u/(rω): the shear's kinematics
+    /// (0 for a hub that neither rises nor sinks, as on a rig). Set by the caller for the
+    /// step; [`WheelContactModel::soil_sections`] leaves it 0.
+    pub climb: f64,
+    /// How far the arc's deepest rim point lies below the soil's surface as pressed, m: the
+    /// wheel, raised by this much, would leave the soil (for the tyre in series).
+    pub reach: f64,
 }
 
 /// A section's forces at a slip, in the wheel plane's frame, and their slopes.
@@ -172,7 +172,7 @@ impl SoilSection {
     /// with bulldozing included when the edge disk leads the sideways motion `side` (±1).
     pub fn forces(&self, soil: &Soil, s: f64, s_lat: f64, side: f64) -> SoilForces {
         let r = self.radius;
-        let (t1, sin1) = (self.entry, self.entry.sin());
+        let (t1, (sin1, cos1)) = (self.entry, self.entry.sin_cos());
         let tan_phi = self.tan_phi;
         let (inv_k, inv_ky) = (1.0 / soil.shear_modulus, 1.0 / soil.shear_modulus_lateral);
         let mut out = SoilForces::default();
@@ -182,7 +182,7 @@ impl SoilSection {
             }
             let (sin, cos) = (n.sin, n.cos);
             let dj = r * (sin1 - sin); // ∂j/∂s
-            let j = r * (t1 - n.theta) - (1.0 - s) * dj;
+            let j = r * (t1 - n.theta) - (1.0 - s) * dj + self.climb * r * (cos1 - cos);
             let strength = soil.cohesion + n.sigma * tan_phi;
             let e = (-j.abs() * inv_k).exp();
             let tau = strength * (1.0 - e) * j.signum();
@@ -199,11 +199,12 @@ impl SoilSection {
         }
         let leads = self.edge.abs() == 2 || f64::from(self.edge) * side > 0.0;
         if leads && self.bulldozing > 0.0 {
-            // Mobilised as the side shear at the bottom of the arc is.
-            let jy = r * t1 * s_lat;
+            // Mobilised as the side shear at the bottom of the arc (the ground's normal) is.
+            let arc = t1 - self.normal;
+            let jy = r * arc * s_lat;
             let ey = (-jy * inv_ky).exp();
             out.lateral += self.bulldozing * (1.0 - ey);
-            out.d_lateral += self.bulldozing * ey * inv_ky * r * t1;
+            out.d_lateral += self.bulldozing * ey * inv_ky * r * arc;
         }
         out
     }
@@ -393,15 +394,10 @@ impl WheelContactModel {
             let (th_rear, th_front) = (self.angles[first], self.angles[last]);
             let exit = bearing.end(rim, th_rear, g_first, th_rear - step);
             let entry = bearing.end(rim, th_front, g_last, th_front + step);
-            out.push(section(
-                bearing,
-                rim,
-                disk,
-                slice,
-                (entry, exit),
-                slip,
-                edge,
-            ));
+            let deepest = run.iter().fold(0.0_f64, |m, &(_, g)| m.max(g));
+            let mut sec = section(bearing, rim, disk, slice, (entry, exit), slip, edge);
+            sec.reach = sec.reach.max(deepest);
+            out.push(sec);
         }
     }
 }
@@ -432,6 +428,21 @@ fn runs(sectors: &[(usize, f64)], m: usize) -> Vec<Vec<(usize, f64)>> {
     out
 }
 
+/// The angle on the rim of the original ground's normal under the arc (θ₁, θ₂), rad: the
+/// slope of the chord between the arc's ends, seen in the wheel plane. Level ground gives
+/// exactly 0, a plane slope of angle α exactly α (its deepest rim point); an arc too short
+/// for a chord, its middle.
+fn ground_normal_angle(bearing: &Bearing, rim: &Rim, entry: f64, exit: f64) -> f64 {
+    let (front, rear) = (rim.at(entry), rim.at(exit));
+    let run = (front - rear).dot(&rim.f);
+    if run.abs() < 1e-9 {
+        return 0.5 * (entry + exit);
+    }
+    let map = bearing.ground.map();
+    let rise = map.height(front.x, front.y) - map.height(rear.x, rear.y);
+    (rise / run).atan().clamp(exit, entry)
+}
+
 /// The section of disk `disk` over (θ₁, θ₂) with θm at slip `slip`.
 fn section(
     bearing: &Bearing,
@@ -443,14 +454,26 @@ fn section(
     edge: i8,
 ) -> SoilSection {
     let soil = bearing.soil;
-    let peak = ((soil.a0 + soil.a1 * slip.clamp(0.0, 1.0)) * entry).clamp(exit, entry);
+    // Wong–Reece place θm a fraction (a0 + a1 s) of the way from the bottom of the wheel to
+    // the entry, on level ground, where the bottom is the ground's normal. On a slope the
+    // ground's normal is tilted: θm is measured from it, or a contact wholly behind the
+    // bottom (a wheel going down a slope) would put θm at its entry, where the pressure is
+    // nil, and the section would bear nothing.
+    let normal = ground_normal_angle(bearing, rim, entry, exit);
+    let peak =
+        (normal + (soil.a0 + soil.a1 * slip.clamp(0.0, 1.0)) * (entry - normal)).clamp(exit, entry);
     let mut nodes = [Node::default(); 12];
     let (front, rear) = (0.5 * (entry - peak), 0.5 * (peak - exit));
     let area = rim.r * width;
     let mut sinkage: f64 = 0.0;
     let (mut weighted, mut total) = (Vector3::zeros(), 0.0);
     let mut bulldozing = 0.0;
-    let mut stiffness = 0.0;
+    // Where a point bears (the same slack as its stress's): d > the rebounded surface.
+    let reach_at = |p: &Vector3<f64>| {
+        let (d, pressed) = bearing.depths(p);
+        d - rebounded(soil, bearing.k, (pressed - bearing.slack).max(0.0))
+    };
+    let mut reach = reach_at(&rim.at(normal)).max(0.0);
     // Rankine's ½γh²N_φ + 2ch√N_φ with N_φ taken once.
     let n_phi = soil.passive_coefficient();
     let (gamma, two_c_root) = (
@@ -465,8 +488,8 @@ fn section(
         let theta = peak + front * (x + 1.0);
         let (sin, cos) = theta.sin_cos();
         let p = rim.at_sin_cos(sin, cos);
-        let (d, z_max) = bearing.depths(&p);
-        let z_max = (z_max - bearing.slack).max(0.0);
+        let (d, pressed) = bearing.depths(&p);
+        let z_max = (pressed - bearing.slack).max(0.0);
         let sigma = pressure(soil, bearing.k, d, z_max);
         sinkage = sinkage.max(d);
         nodes[i] = Node {
@@ -486,8 +509,7 @@ fn section(
             weight: area * rear * w,
             sigma,
         };
-        let slope = pressure_slope(soil, bearing.k, d, z_max);
-        stiffness += slope * area * w * (front * cos + rear * back_cos);
+        reach = reach.max(d - rebounded(soil, bearing.k, z_max));
         let load = sigma * (front + rear) * w;
         weighted += (p
             + (rim.at_sin_cos(back_sin, back_cos) - p) * (rear / (front + rear).max(1e-300)))
@@ -513,6 +535,7 @@ fn section(
         entry,
         exit,
         peak,
+        normal,
         sinkage,
         point,
         up: rim.u,
@@ -522,7 +545,8 @@ fn section(
         radius: rim.r,
         tan_phi: soil.friction.tan(),
         nodes,
-        stiffness,
+        reach,
+        climb: 0.0,
     }
 }
 

@@ -9,6 +9,75 @@ use super::model::RoverModel;
 use crate::rover::{ContactCache, Slip, SoilSection, WheelPose};
 use crate::terrain::{Disk, Ground, Ruts, Soil};
 
+/// The soil's force on the tread ring as the ring rises, from one sample: a Bekker wheel's
+/// load grows as zⁿ⁺¹ᐟ² with the depth z it reaches below the soil (pressure zⁿ over a chord
+/// that grows as √z), so F(δ) = F₀ ((δ_top − δ)/z₀)^(n+½), where the sample at deflection
+/// `at` carried `load` and reached `reach` = z₀ below the soil, and δ_top = `at` + z₀ is
+/// where the ring would leave it.
+struct Ring {
+    load: f64,
+    reach: f64,
+    exponent: f64,
+    at: f64,
+}
+
+impl Ring {
+    fn remaining(&self, deflection: f64) -> f64 {
+        (self.at + self.reach - deflection).max(0.0)
+    }
+
+    fn force(&self, deflection: f64) -> f64 {
+        self.load * (self.remaining(deflection) / self.reach).powf(self.exponent)
+    }
+
+    /// −dF/dδ, N/m.
+    fn stiffness(&self, deflection: f64) -> f64 {
+        let u = self.remaining(deflection);
+        if u > 0.0 {
+            self.exponent * self.force(deflection) / u
+        } else {
+            0.0
+        }
+    }
+
+    /// The deflection at which the tyre's spring `k` carries what the soil does: the root
+    /// of F(δ) − kδ on [0, δ_top), by Newton kept inside a shrinking bracket. F is convex in
+    /// δ for n ≥ ½, so from below the root Newton converges without overshoot.
+    fn settle(&self, k: f64) -> f64 {
+        let (mut lo, mut hi) = (0.0, self.at + self.reach);
+        let mut x = self.at.min(hi);
+        for _ in 0..60 {
+            let g = self.force(x) - k * x;
+            if g > 0.0 {
+                lo = x;
+            } else {
+                hi = x;
+            }
+            let slope = self.stiffness(x) + k;
+            let next = x + g / slope;
+            let next = if next > lo && next < hi {
+                next
+            } else {
+                0.5 * (lo + hi)
+            };
+            if (next - x).abs() <= 1e-12 * (1.0 + hi) {
+                return next;
+            }
+            x = next;
+        }
+        x
+    }
+}
+
+/// How far below the ring's predicted rest the soil is sampled beyond half the sectors' sag,
+/// m: more than the ground under a wheel moves in a step (0.2 m/s · 0.5 ms on a 45° face =
+/// 0.07 mm). Half the sag cuts an arc of 1/√2 of ±Δθ, wider than the rays' spacing Δθ, so
+/// it always holds a ray.
+const SAMPLE_MARGIN: f64 = 1e-4;
+
+/// Samples at most, after the first, to bring the soil's sample near the ring's rest.
+const RESAMPLES: usize = 4;
+
 /// A wheel on soil for one step.
 pub(super) struct SoilWheel<'a> {
     pub(super) model: &'a RoverModel,
@@ -20,6 +89,136 @@ pub(super) struct SoilWheel<'a> {
     pub(super) com: Vector3<f64>,
     /// The carrier's angular velocity about the axle, rad/s.
     pub(super) carrier_spin: f64,
+}
+
+/// The tread ring's rest for a step, and the soil sample its forces come from.
+struct Rest {
+    /// The deflection the soil was sampled at, m (the sections are the sample's).
+    sampled: f64,
+    /// The ring's deflection at rest, m.
+    deflection: f64,
+    /// The sample's in-plane force, N (zero: no contact).
+    plane: Vector3<f64>,
+    /// The soil's stiffness under the ring at rest, N/m.
+    stiffness: f64,
+}
+
+/// Samples the soil under a wheel's tread ring at a deflection.
+struct Sampler<'w, 'a> {
+    wheel: &'w SoilWheel<'a>,
+    up: Vector3<f64>,
+    slip: f64,
+    side: f64,
+    climb: f64,
+}
+
+impl Sampler<'_, '_> {
+    /// The sections of the ring raised `deflection` m above the hub, into `sections`, with
+    /// their in-plane force at the step's starting slip and how far they reach into the soil.
+    fn sample(
+        &self,
+        deflection: f64,
+        ruts: &Ruts,
+        cache: &mut ContactCache,
+        sections: &mut Vec<SoilSection>,
+    ) -> (Vector3<f64>, f64) {
+        let w = self.wheel;
+        let ring = WheelPose {
+            centre: w.pose.centre + self.up * deflection,
+            ..*w.pose
+        };
+        w.model
+            .wheel
+            .soil_sections(w.ground, w.soil, ruts, &ring, self.slip, cache, sections);
+        let (mut plane, mut reach) = (Vector3::zeros(), 0.0_f64);
+        for sec in sections.iter_mut() {
+            sec.climb = self.climb;
+            let f = sec.forces(w.soil, self.slip, 0.0, self.side);
+            plane += sec.up * f.up + sec.forward * f.forward;
+            reach = reach.max(sec.reach);
+        }
+        if reach > 0.0 {
+            (plane, reach)
+        } else {
+            (Vector3::zeros(), 0.0)
+        }
+    }
+
+    /// The tyre in series: a rigid tread ring on the radial spring of the rigid-ground
+    /// model, massless, so it rests where K δ = F_soil(δ). A tyre much stiffer than the soil
+    /// leaves the soil's law; soil much stiffer than the tyre leaves the tyre's spring (the
+    /// rigid limit). The soil is sampled below the predicted rest, so that the sample finds
+    /// the arc however stiff the soil (on stiff soil the ring rests a micrometre deep, and
+    /// so shallow an arc falls between the sectors' rays); the power law of [`Ring`] carries
+    /// the load from the sample up to the rest. A sample far below the rest (the ground fell
+    /// away) is taken again nearer it, halving towards the sample while the ring finds no
+    /// soil, so that the stresses are those of the arc the ring bears on.
+    fn rest(
+        &self,
+        predicted: f64,
+        ruts: &Ruts,
+        cache: &mut ContactCache,
+        sections: &mut Vec<SoilSection>,
+    ) -> Rest {
+        let w = self.wheel;
+        let k = w.model.radial.0;
+        // Sampled this far below the predicted rest (`SAMPLE_MARGIN`).
+        let depth = 0.5 * w.model.wheel.sector_sag() + SAMPLE_MARGIN;
+        let mut sampled = (predicted - depth).max(0.0);
+        let (mut plane, mut reach) = self.sample(sampled, ruts, cache, sections);
+        if plane == Vector3::zeros() && sampled > 0.0 {
+            // The ground fell away under the ring: it extends to the hub's own position.
+            sampled = 0.0;
+            (plane, reach) = self.sample(0.0, ruts, cache, sections);
+        }
+        if plane == Vector3::zeros() {
+            return Rest {
+                sampled,
+                deflection: 0.0,
+                plane,
+                stiffness: 0.0,
+            };
+        }
+        let ring_at = |at: f64, load: f64, reach: f64| Ring {
+            load,
+            reach,
+            exponent: w.soil.n + 0.5,
+            at,
+        };
+        let mut ring = ring_at(sampled, plane.norm(), reach);
+        // Where the ring was found clear of the soil: its rest lies below.
+        let mut clear = f64::INFINITY;
+        let mut deflection = ring.settle(k);
+        let mut stale = false;
+        for _ in 0..RESAMPLES {
+            let mut target = deflection - depth;
+            if target >= clear - depth {
+                target = 0.5 * (sampled + clear);
+            }
+            if target < sampled + depth {
+                break;
+            }
+            let (moved, moved_reach) = self.sample(target, ruts, cache, sections);
+            stale = moved == Vector3::zeros();
+            if stale {
+                clear = target;
+            } else {
+                (sampled, plane) = (target, moved);
+                ring = ring_at(target, moved.norm(), moved_reach);
+            }
+            deflection = ring.settle(k).min(clear);
+        }
+        if stale {
+            // The last sample found no soil: the sections are to be the last bearing one's.
+            plane = self.sample(sampled, ruts, cache, sections).0;
+        }
+        Rest {
+            sampled,
+            deflection,
+            plane,
+            stiffness: ring.stiffness(deflection),
+        }
+    }
 }
 
 impl SoilWheel<'_> {
@@ -48,38 +247,34 @@ impl SoilWheel<'_> {
         let tread = |spin: f64| (spin + self.carrier_spin) * model.radius;
         let spin = state.spin[i];
         let slip0 = -Slip::new(v, v_lat, tread(spin)).longitudinal;
-        // The tyre in series: a rigid tread ring on the radial spring and damper of the
-        // rigid-ground model, massless, its deflection δ advanced by backward Euler on
-        // K δ + D δ̇ = F_soil(δ) linearised with the soil's stiffness under it. A tyre much
-        // stiffer than the soil leaves the soil's law; soil much stiffer than the tyre leaves
-        // the tyre's spring (the rigid limit).
         let up = forward.cross(&axle);
-        let deflection = state.tyre_deflection[i];
-        let ring = WheelPose {
-            centre: pose.centre + up * deflection,
-            ..*pose
+        let sampler = Sampler {
+            wheel: self,
+            up,
+            slip: slip0,
+            side,
+            // The hub's rise over the tread speed, for the shear's kinematics (fixed for the
+            // step, as θm is), normalised as the slip is.
+            climb: (pose.velocity.dot(&up) / v.abs().max(tread(spin).abs()).max(1e-3))
+                .clamp(-1.0, 1.0),
         };
-        model
-            .wheel
-            .soil_sections(self.ground, self.soil, ruts, &ring, slip0, cache, sections);
-        // The ring's deflection first, from the soil's force at the step's starting slip. The
-        // ring is massless, so what the tyre carries at the new deflection is what the soil
-        // carries: all of the soil's force is scaled to it (`share`). The tyre is compliant in
-        // every radial direction, as the rigid model's elements are, so it carries the whole
-        // in-plane force, not only its upward part (a contact on a steep face is mostly
-        // backward, and scaling by the upward part alone would grow without bound).
-        let (mut plane, mut soil_stiffness) = (Vector3::zeros(), 0.0);
-        for sec in sections.iter() {
-            let f = sec.forces(self.soil, slip0, 0.0, side);
-            plane += sec.up * f.up + sec.forward * f.forward;
-            soil_stiffness += sec.stiffness;
+        // The ring rests on the ground while the hub moves: its deflection is predicted from
+        // where it was in the world, less the hub's rise since the last step. (Predicted
+        // from the hub it would be lifted off the ground with the hub, and the load would
+        // chatter.)
+        let predicted = (state.tyre_deflection[i] - pose.velocity.dot(&up) * dt).max(0.0);
+        let rest = sampler.rest(predicted, ruts, cache, sections);
+        let (soil_up, mut tyre) = (rest.plane.norm(), 0.0);
+        if soil_up > 0.0 {
+            // The tyre's damper sees the hub's approach to the ground along the force, the
+            // tyre's share of it as springs in series share a displacement (all of it on
+            // rigid ground: the rigid model's c·ṗen).
+            let (k, c) = model.radial;
+            let approach = -pose.velocity.dot(&rest.plane) / soil_up;
+            let series = rest.stiffness / (rest.stiffness + k);
+            tyre = (k * rest.deflection + c * approach * series).max(0.0);
         }
-        let soil_up = plane.norm();
-        let (k, c) = model.radial;
-        let change = (soil_up - k * deflection) / (c / dt + soil_stiffness + k);
-        let new_deflection = (deflection + change).max(0.0);
-        let tyre = (k * new_deflection + c * (new_deflection - deflection) / dt).max(0.0);
-        state.tyre_deflection[i] = new_deflection;
+        state.tyre_deflection[i] = rest.deflection;
         let share = if soil_up > 0.0 { tyre / soil_up } else { 0.0 };
         // The shear torque on the spin (resisting forward spin) and its slope in spin.
         let torque_at = |spin: f64| -> (f64, f64) {
@@ -100,7 +295,6 @@ impl SoilWheel<'_> {
         let (slip, [d_long, d_lat]) = Slip::with_rates(v, v_lat, v_w);
         let mut damping = Matrix3::zeros();
         let mut sinkage: f64 = 0.0;
-        let load = tyre;
         // The wheel turns about the hub: the carrier sheds the moments about the hub's axle.
         let centre = pose.centre;
         for sec in sections.iter() {
@@ -117,7 +311,11 @@ impl SoilWheel<'_> {
             let c_lat = (share * f.d_lateral * d_lat[1]).max(0.0);
             damping +=
                 sec.forward * sec.forward.transpose() * c_long + axle * axle.transpose() * c_lat;
-            sinkage = sinkage.max(sec.sinkage);
+            // The sample lies below the ring's rest by the difference in deflection; depths
+            // are vertical, sinkage is along the ground's normal (on a face of α, a vertical
+            // depth is 1/cos α of the rim's sinkage into it).
+            let vertical = sec.sinkage - (rest.deflection - rest.sampled);
+            sinkage = sinkage.max(vertical * sec.normal.cos());
         }
         if !sections.is_empty() {
             dampers.push(Damper {
@@ -126,9 +324,9 @@ impl SoilWheel<'_> {
                 c: damping,
             });
         }
-        self.press(ruts, sections, ring.centre);
+        self.press(ruts, sections, pose.centre + up * rest.deflection);
         wrench.torque[self.half] -= axle * motor;
-        report.wheel_load[i] = load;
+        report.wheel_load[i] = tyre;
         report.wheel_sinkage[i] = sinkage;
         report.wheel_slip[i] = (v_w - v) / v_w.abs().max(v.abs()).max(1e-3);
         report.motor_power += motor * new_spin;
