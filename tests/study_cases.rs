@@ -248,6 +248,20 @@ fn a_scan_path_resolves_against_the_study_file() {
         }
         other => panic!("not fitted: {other:?}"),
     }
+    // "Rougher than fitted", from the fit: the sweep runs at the fit's upper bound on σ, and
+    // its rougher-H series at the fit's lower bound on H.
+    let (t, r) = (&s.terrains[0], &s.robustness);
+    let study::TerrainSource::Fitted {
+        hurst_ci, sigma_ci, ..
+    } = &t.source
+    else {
+        unreachable!()
+    };
+    let upper = r.fit_upper.expect("anchored on the fit");
+    assert!((upper - sigma_ci[1] / t.params.sigma).abs() < 1e-12 && upper > 1.0);
+    assert!(r.factors.contains(&upper), "{:?}", r.factors);
+    assert!(r.factors.windows(2).all(|w| w[0] < w[1]), "{:?}", r.factors);
+    assert!((t.params.hurst - r.hurst_delta - hurst_ci[0]).abs() < 1e-12);
 }
 
 /// Runs `study` on `text` and checks for a one-line error naming the line and key, exit 1, and

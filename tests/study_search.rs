@@ -530,3 +530,52 @@ fn ctrl_c_says_what_is_kept_and_how_to_resume_and_a_resume_says_what_it_replayed
         .unwrap_or_else(|| panic!("no `resumed:` line in {err}"));
     assert!(replayed > 0, "{err}");
 }
+
+/// The recommendation is the design the rule picks: on the stand-in runner (success grows
+/// with wheel diameter, so with mass), the lightest front design whose fresh one-sided lower
+/// bound meets the required rate — every lighter one falls short — and the runner-up the
+/// next lightest that meets it; summary.json names them.
+#[test]
+fn the_recommendation_is_the_lightest_design_that_meets_the_bound() {
+    let s = parse(&feasible_text());
+    let r = study::run_search(&s, false, &Surrogate::new(None), None, false).unwrap();
+    let required = s.estimator.required;
+    let pick = study::recommend(&r.front, required);
+    let chosen = pick
+        .chosen
+        .expect("the feasible space holds designs that meet the bound");
+    let mass = |i: usize| r.front[i].evaluated.derived.mass;
+    assert!(r.front[chosen].fresh.lower_bound >= required);
+    for (i, f) in r.front.iter().enumerate() {
+        if mass(i) < mass(chosen) {
+            assert!(
+                f.fresh.lower_bound < required,
+                "F{} is lighter and meets it",
+                i + 1
+            );
+        }
+    }
+    if let Some(j) = pick.runner_up {
+        assert!(r.front[j].fresh.lower_bound >= required && mass(j) >= mass(chosen));
+        for (i, f) in r.front.iter().enumerate() {
+            if i != chosen && mass(i) < mass(j) {
+                assert!(
+                    f.fresh.lower_bound < required,
+                    "F{} comes before the runner-up",
+                    i + 1
+                );
+            }
+        }
+    }
+    let d = Dir::new();
+    let out = d.path("out");
+    study::write_search(&s, &r, &out, false).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["recommended"]["label"], format!("F{}", chosen + 1));
+    let rec = &summary["recommended"];
+    assert_eq!(rec["mass_kg"].as_f64().unwrap(), mass(chosen));
+    assert!(
+        rec["mission"]["mean_free_path_m"].is_number() || rec["mission"]["immobilisations"] == 0
+    );
+}

@@ -5,6 +5,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::bank::{TerrainBank, terrain_seed};
+use super::hazard::{Hazard, Traverse};
 use super::interval::{Method, interval, lower_bound};
 use crate::sim::{
     Cause, Diverged, Outcome, Protocol, RoverModel, StartPose, TrialOutcome, run_trial,
@@ -151,6 +152,9 @@ pub struct Estimate {
     /// Energy drawn per metre of progress, J/m: total energy over total progress (a ratio of
     /// sums, so a short failed run does not dominate).
     pub energy_per_metre: f64,
+    /// Immobilisations per metre travelled, with its exact interval at `spec.level` (None
+    /// when nothing was travelled): the mission-scale reading of the same trials.
+    pub hazard: Option<Hazard>,
 }
 
 impl Estimate {
@@ -162,8 +166,10 @@ impl Estimate {
         let (mut n, mut k) = (0u64, 0u64);
         let mut failures = Failures::default();
         let (mut distance, mut energy) = (0.0, 0.0);
+        let mut traverses = Vec::new();
         for o in outcomes {
             n += 1;
+            traverses.push(Traverse::of(o));
             distance += o.distance;
             energy += o.energy;
             match o.outcome {
@@ -187,6 +193,7 @@ impl Estimate {
             failures,
             mean_progress: distance / n as f64,
             energy_per_metre: energy / distance.max(1e-9),
+            hazard: Hazard::from_traverses(&traverses, spec.level),
         }
     }
 

@@ -5,6 +5,7 @@
 
 mod bank;
 mod estimator;
+mod hazard;
 mod interval;
 mod paired;
 mod robustness;
@@ -15,6 +16,7 @@ pub use estimator::{
     Causes, Estimate, EstimateError, Evaluator, Failures, IntervalSpec, Progress, Sequential,
     Silent, StopReason, Stopping, TrialRecord,
 };
+pub use hazard::{Hazard, Traverse, chi2_quantile, kaplan_meier};
 pub use interval::{Method, chi2_sf, interval, ln_gamma, lower_bound, normal_quantile};
 pub use paired::{Paired, mcnemar_exact, paired};
 pub use robustness::{RobustnessPoint, sigma_margin, sweep, sweep_with};

@@ -320,6 +320,7 @@ impl Validator<'_> {
                 hurst_delta: 0.0,
                 trials: estimator.trials,
                 terrain: 0,
+                fit_upper: None,
             },
             Some(r) => {
                 let factors = match &r.factors {
@@ -367,9 +368,11 @@ impl Validator<'_> {
                         Some(n) => self.count(n, "robustness.trials", 1, 1_000_000)?,
                     },
                     terrain,
+                    fit_upper: None,
                 }
             }
         };
+        let robustness = anchored_on_fit(robustness, &terrains);
         let out_dir = match raw.output.as_ref().and_then(|o| o.dir.as_ref()) {
             Some(d) => self.resolve(d.get_ref()),
             None => PathBuf::from("results").join(&name),
@@ -427,4 +430,34 @@ impl Validator<'_> {
             ))
         }
     }
+}
+
+/// "Rougher than fitted", from the fit: for a terrain fitted to a scan, the sweep also runs at
+/// the fit's 95% upper bound on σ, and (unless the study sets `hurst_delta`) its rougher-H
+/// series is at the fit's lower bound on H. A parametric terrain's sweep is left as given.
+fn anchored_on_fit(mut spec: RobustnessSpec, terrains: &[TerrainSpec]) -> RobustnessSpec {
+    let t = &terrains[spec.terrain];
+    let TerrainSource::Fitted {
+        hurst_ci, sigma_ci, ..
+    } = &t.source
+    else {
+        return spec;
+    };
+    let upper = sigma_ci[1] / t.params.sigma;
+    if upper.is_finite() && upper > 1.0 && upper <= 10.0 {
+        if !spec
+            .factors
+            .iter()
+            .any(|f| (f - upper).abs() <= 1e-9 * upper)
+        {
+            spec.factors.push(upper);
+            spec.factors.sort_by(f64::total_cmp);
+        }
+        spec.fit_upper = Some(upper);
+    }
+    let below = t.params.hurst - hurst_ci[0];
+    if spec.hurst_delta == 0.0 && below > 0.0 && hurst_ci[0] > 0.0 {
+        spec.hurst_delta = below;
+    }
+    spec
 }

@@ -378,6 +378,11 @@ impl Validator<'_> {
             Some(r) => self.real(r, "estimator.required", 0.0, 1.0, false)?,
             None => 0.8,
         };
+        let mission_distance = raw
+            .mission_distance_m
+            .as_ref()
+            .map(|m| self.real(m, "estimator.mission_distance_m", 0.0, 1e7, true))
+            .transpose()?;
         let cache_bytes = match &raw.cache_mb {
             Some(c) => (self.real(c, "estimator.cache_mb", 0.0, 1e6, false)? * 1e6) as usize,
             None => DEFAULT_CACHE_BYTES,
@@ -412,6 +417,7 @@ impl Validator<'_> {
             trials,
             interval: IntervalSpec { method, level },
             required,
+            mission_distance,
             cache_bytes,
             stopping,
         })

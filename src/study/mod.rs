@@ -16,6 +16,7 @@ mod load_soil;
 mod load_tables;
 mod output;
 mod report;
+mod review;
 mod robustness;
 mod schema;
 mod search;
@@ -31,6 +32,7 @@ pub use error::{LoadError, StudyError};
 pub use load::{load, parse};
 pub use load_soil::read_soil_file;
 pub use output::write_manifest;
+pub use review::{Recommendation, recommend};
 pub use spec::{
     CasesSpec, EstimatorSpec, ReadingSpec, RobustnessSpec, RoverSpec, SearchEffort, SearchSpec,
     Study, TerrainSource, TerrainSpec,

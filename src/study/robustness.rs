@@ -114,6 +114,9 @@ struct RowJson<'a> {
     radial_stiffness_n_per_m: f64,
     joint: &'static str,
     sigma_margin: Option<f64>,
+    /// The margin over the fit's upper bound on σ (scan-fitted terrains only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    sigma_margin_over_fit_upper: Option<f64>,
     points: Vec<PointJson>,
     #[serde(skip_serializing_if = "Vec::is_empty")]
     rougher_h: Vec<PointJson>,
@@ -123,6 +126,9 @@ struct RowJson<'a> {
 struct ResultJson<'a> {
     terrain: &'a str,
     required: f64,
+    /// For a scan-fitted terrain: the factor at the fit's 95% upper bound on σ.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    fit_upper_factor: Option<f64>,
     designs: Vec<RowJson<'a>>,
 }
 
@@ -159,6 +165,7 @@ pub fn write_robustness(
     let json = ResultJson {
         terrain: &r.terrain,
         required: r.required,
+        fit_upper_factor: study.robustness.fit_upper,
         designs: r
             .rows
             .iter()
@@ -170,6 +177,10 @@ pub fn write_robustness(
                 radial_stiffness_n_per_m: row.design.radial_stiffness,
                 joint: row.design.joint.name(),
                 sigma_margin: row.margin,
+                sigma_margin_over_fit_upper: study
+                    .robustness
+                    .fit_upper
+                    .and_then(|u| row.margin.map(|m| m / u)),
                 points: points_json(&row.points, r.sigma),
                 rougher_h: points_json(&row.rougher_h, r.sigma),
             })

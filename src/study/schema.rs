@@ -228,6 +228,7 @@ pub(super) struct RawEstimator {
     pub interval: Option<S<RawMethod>>,
     pub level: Option<S<f64>>,
     pub required: Option<S<f64>>,
+    pub mission_distance_m: Option<S<f64>>,
     pub cache_mb: Option<S<f64>>,
     pub stopping: Option<RawStopping>,
 }

@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use super::output::write_text;
+use super::review::{MissionJson, mission_md, recommend, recommendation_md};
 use super::robustness::margin_text;
 use super::search_result::{Evaluated, FrontDesign, SearchResult};
 use super::{Study, StudyError};
@@ -128,6 +129,8 @@ struct DesignJson {
     fresh: EstimateJson,
     sigma_margin: Option<f64>,
     robustness: Vec<(f64, EstimateJson)>,
+    /// The fresh trials in mission distances.
+    mission: Option<MissionJson>,
 }
 
 #[derive(Serialize)]
@@ -162,12 +165,19 @@ struct SummaryJson {
     simulated: usize,
     budgets_kg: Vec<f64>,
     rms_height_m: f64,
+    /// The required success rate the recommendation is judged against.
+    required: f64,
+    /// The lightest front design whose fresh one-sided lower bound meets `required`, and the
+    /// next lightest (null: none meets it).
+    recommended: Option<DesignJson>,
+    /// See `recommended`.
+    runner_up: Option<DesignJson>,
     front: Vec<DesignJson>,
     baseline: Option<DesignJson>,
     hypervolume: Vec<f64>,
 }
 
-fn design_json(label: String, f: &FrontDesign) -> DesignJson {
+fn design_json(label: String, f: &FrontDesign, mission: Option<f64>) -> DesignJson {
     let e = &f.evaluated;
     let d = &e.design;
     DesignJson {
@@ -185,16 +195,25 @@ fn design_json(label: String, f: &FrontDesign) -> DesignJson {
         fresh: (&f.fresh).into(),
         sigma_margin: f.margin,
         robustness: f.robustness.iter().map(|(k, e)| (*k, e.into())).collect(),
+        mission: f
+            .fresh
+            .hazard
+            .as_ref()
+            .map(|h| MissionJson::new(h, mission)),
     }
 }
 
 /// `summary.json`.
 pub fn summary_json(study: &Study, r: &SearchResult) -> String {
+    let mission = study.estimator.mission_distance;
     let mut front = labelled(r);
     let baseline = r.baseline.as_ref().map(|_| {
         let (bl, b) = front.pop().expect("baseline is last");
-        design_json(bl, b)
+        design_json(bl, b, mission)
     });
+    let pick = recommend(&r.front, study.estimator.required);
+    let picked = |i: Option<usize>| i.map(|i| design_json(front[i].0.clone(), front[i].1, mission));
+    let (recommended, runner_up) = (picked(pick.chosen), picked(pick.runner_up));
     let s = SummaryJson {
         study: study.name.clone(),
         seed: study.estimator.seed,
@@ -203,7 +222,13 @@ pub fn summary_json(study: &Study, r: &SearchResult) -> String {
         simulated: r.designs.iter().filter(|d| d.estimate.is_some()).count(),
         budgets_kg: r.budgets.clone(),
         rms_height_m: r.rms_height,
-        front: front.into_iter().map(|(l, f)| design_json(l, f)).collect(),
+        required: study.estimator.required,
+        recommended,
+        runner_up,
+        front: front
+            .into_iter()
+            .map(|(l, f)| design_json(l, f, mission))
+            .collect(),
         baseline,
         hypervolume: r.hypervolume.clone(),
     };
@@ -265,6 +290,16 @@ fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
         e.final_trials,
         r.fresh_seed
     );
+    let front = labelled(r);
+    let level = study.estimator.interval.level;
+    let mission = study.estimator.mission_distance;
+    s.push_str(&recommendation_md(
+        &front[..r.front.len()],
+        recommend(&r.front, study.estimator.required),
+        study.estimator.required,
+        level,
+        mission,
+    ));
     s.push_str("## Pareto front (success lower bound ↑, mass ↓)\n\n");
     s.push_str("| design | joint | D [mm] | w [mm] | clearance [mm] | K_v [N/m] | mass [kg] | size L×W×H [mm] | slope limit [°] | step limit [mm] | search k/n | fresh k/n | fresh p̂ [95%] | σ margin | energy [J/m] |\n");
     s.push_str("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
@@ -298,6 +333,8 @@ fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
             x.energy_per_metre
         );
     }
+    s.push('\n');
+    s.push_str(&mission_md(&front, level, mission));
     let required = study.estimator.required;
     let _ = writeln!(
         s,
@@ -310,6 +347,29 @@ fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
         pct = 100.0 * study.estimator.interval.level,
         lo = study.robustness.factors.first().copied().unwrap_or(1.0),
     );
+    if let Some(u) = study.robustness.fit_upper {
+        let _ = writeln!(
+            s,
+            "The terrain was fitted to a scan, so the sweep is anchored on the fit: × {u:.3} is              the fit's 95% upper bound on σ, and a margin m over the estimate is m/{u:.3} over              that bound (a margin below × {u:.3} lies inside the fit's own uncertainty).{}
+",
+            match &study.terrains[study.robustness.terrain].source {
+                super::TerrainSource::Fitted { hurst_ci, .. }
+                    if study.robustness.hurst_delta > 0.0
+                        && (study.terrains[study.robustness.terrain].params.hurst
+                            - hurst_ci[0]
+                            - study.robustness.hurst_delta)
+                            .abs()
+                            < 1e-12 =>
+                {
+                    format!(
+                        " The rougher-H series is at H = {:.3}, the fit's lower bound on H.",
+                        hurst_ci[0]
+                    )
+                }
+                _ => String::new(),
+            }
+        );
+    }
     s.push_str(
         "## Robustness: successes on rougher ground (σ × factor, fresh terrains)\n\n| design |",
     );

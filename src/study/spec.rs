@@ -78,6 +78,9 @@ pub struct EstimatorSpec {
     pub interval: IntervalSpec,
     /// Required success rate, for decisions and the σ margin.
     pub required: f64,
+    /// The traverse a mission asks the rover to cover, m: reported as the chance of covering
+    /// it from the immobilisation rate per metre (None: not reported).
+    pub mission_distance: Option<f64>,
     /// Terrain cache budget, bytes.
     pub cache_bytes: usize,
     /// Sequential stopping, if asked for.
@@ -121,6 +124,9 @@ pub struct RobustnessSpec {
     pub trials: u64,
     /// The terrain swept (index into [`Study::terrains`]).
     pub terrain: usize,
+    /// For a terrain fitted to a scan, the factor at the fit's 95% upper bound on σ
+    /// (σ_hi/σ̂, one of `factors`): a margin of m over the estimate is m/this over the bound.
+    pub fit_upper: Option<f64>,
 }
 
 /// How hard the search works (the file's values, or its `[search.quick]` ones).

@@ -1,0 +1,208 @@
+//! What a design review reads first: the recommendation and the front in mission distances.
+
+use std::fmt::Write;
+
+use serde::Serialize;
+
+use super::search_result::FrontDesign;
+use crate::estimate::Hazard;
+
+/// The review's pick among the front designs (indices into the front, by mass ascending).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Recommendation {
+    /// The lightest design whose one-sided lower bound on fresh terrains meets the required
+    /// rate.
+    pub chosen: Option<usize>,
+    /// The next lightest that meets it.
+    pub runner_up: Option<usize>,
+}
+
+/// The rule: of the front designs, lightest first, the first two whose fresh one-sided
+/// lower bound is at least `required`. Fresh terrains, so the pick carries no winner's curse;
+/// the lower bound, so a design is not picked on a lucky estimate.
+pub fn recommend(front: &[FrontDesign], required: f64) -> Recommendation {
+    let mut by_mass: Vec<usize> = (0..front.len())
+        .filter(|&i| front[i].fresh.lower_bound >= required)
+        .collect();
+    by_mass.sort_by(|&a, &b| {
+        front[a]
+            .evaluated
+            .derived
+            .mass
+            .total_cmp(&front[b].evaluated.derived.mass)
+            .then(a.cmp(&b))
+    });
+    Recommendation {
+        chosen: by_mass.first().copied(),
+        runner_up: by_mass.get(1).copied(),
+    }
+}
+
+/// A front design's fresh trials in mission distances.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MissionJson {
+    /// Immobilisations (stuck, tipped, timed out) over the fresh trials.
+    pub immobilisations: u64,
+    /// Metres travelled over them.
+    pub exposure_m: f64,
+    /// Immobilisations per metre, and its exact two-sided interval.
+    pub rate_per_m: f64,
+    /// See `rate_per_m`.
+    pub rate_ci_per_m: [f64; 2],
+    /// Mean distance between immobilisations, m (null: none seen, unbounded above).
+    pub mean_free_path_m: Option<f64>,
+    /// Its interval (null above when no immobilisation was seen).
+    pub mean_free_path_ci_m: [Option<f64>; 2],
+    /// The study's mission distance, m, and the chance of covering it, with its interval.
+    pub mission_distance_m: Option<f64>,
+    /// See `mission_distance_m`.
+    pub p_traverse: Option<f64>,
+    /// See `mission_distance_m`.
+    pub p_traverse_ci: Option<[f64; 2]>,
+}
+
+impl MissionJson {
+    /// From a hazard, with the chance of covering `mission` metres if given.
+    pub fn new(h: &Hazard, mission: Option<f64>) -> Self {
+        let finite = |x: f64| x.is_finite().then_some(x);
+        let (mfp, [lo, hi]) = h.mean_free_path_m();
+        let traverse = mission.map(|l| h.p_traverse(l));
+        Self {
+            immobilisations: h.events,
+            exposure_m: h.exposure_m,
+            rate_per_m: h.rate_per_m,
+            rate_ci_per_m: h.rate_ci_per_m,
+            mean_free_path_m: finite(mfp),
+            mean_free_path_ci_m: [finite(lo), finite(hi)],
+            mission_distance_m: mission,
+            p_traverse: traverse.map(|t| t.0),
+            p_traverse_ci: traverse.map(|t| t.1),
+        }
+    }
+}
+
+/// Metres as text, "∞" for an unbounded figure.
+fn metres(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x:.1}")
+    } else {
+        "∞".to_owned()
+    }
+}
+
+/// The report's opening: the recommendation and the runner-up, with their evidence.
+pub fn recommendation_md(
+    labelled: &[(String, &FrontDesign)],
+    pick: Recommendation,
+    required: f64,
+    level: f64,
+    mission: Option<f64>,
+) -> String {
+    let mut s = String::from("## Recommendation\n\n");
+    let pct = 100.0 * level;
+    let Some(i) = pick.chosen else {
+        let _ = writeln!(
+            s,
+            "**No front design meets the required success rate {required}** with its one-sided \
+             {pct:.0}% lower bound on fresh terrains. Relax the constraints, widen the design \
+             space, or accept a lower rate; the front below shows how close each design comes.\n"
+        );
+        return s;
+    };
+    let line = |tag: &str, (label, f): &(String, &FrontDesign)| -> String {
+        let d = &f.evaluated.design;
+        let x = &f.fresh;
+        let mut t = format!(
+            "{tag} **{label}**: {} joint, D {:.1} mm, w {:.1} mm, clearance {:.1} mm, \
+             K_v {:.0} N/m, {:.3} kg. On fresh terrains {}/{} crossed (p̂ {:.2}, one-sided \
+             {pct:.0}% lower bound {:.3} ≥ {required})",
+            d.joint.name(),
+            1000.0 * d.wheel_diameter,
+            1000.0 * d.wheel_width,
+            1000.0 * d.clearance(),
+            d.radial_stiffness,
+            f.evaluated.derived.mass,
+            x.successes,
+            x.trials,
+            x.p_hat,
+            x.lower_bound,
+        );
+        if let Some(m) = f.margin {
+            let _ = write!(t, "; σ margin × {m}");
+        }
+        if let Some(h) = &x.hazard {
+            let (mfp, [lo, hi]) = h.mean_free_path_m();
+            let _ = write!(
+                t,
+                "; mean distance between immobilisations {} m [{}, {}]",
+                metres(mfp),
+                metres(lo),
+                metres(hi)
+            );
+            if let Some(l) = mission {
+                let (p, [a, b]) = h.p_traverse(l);
+                let _ = write!(t, "; P(traverse {l} m) {p:.2} [{a:.2}, {b:.2}]");
+            }
+        }
+        t + ".\n"
+    };
+    s.push_str(&line("Build", &labelled[i]));
+    s.push_str(
+        "\nIt is the lightest front design whose one-sided lower bound on fresh terrains meets \
+         the required rate: the estimate it rests on was not used to find it.\n",
+    );
+    if let Some(j) = pick.runner_up {
+        s.push('\n');
+        s.push_str(&line("Runner-up", &labelled[j]));
+    }
+    s.push('\n');
+    s
+}
+
+/// The front in mission distances: immobilisation rate, mean free path and P(traverse L).
+pub fn mission_md(labelled: &[(String, &FrontDesign)], level: f64, mission: Option<f64>) -> String {
+    let pct = 100.0 * level;
+    let mut s = format!(
+        "## Mission-scale reliability\n\nEach fresh trial is a traverse: immobilised where it \
+         stuck, tipped or timed out, still mobile where it crossed or left the patch's side. \
+         With a constant immobilisation rate λ per metre (exponential distances), λ̂ = \
+         immobilisations / metres travelled, with the exact (Garwood, χ²) {pct:.0}% interval; \
+         the mean distance between immobilisations is 1/λ{}.\n\n",
+        match mission {
+            Some(l) => format!(" and the chance of covering the mission's {l} m is e^(−λ·{l})"),
+            None => String::new(),
+        }
+    );
+    s.push_str("| design | immobilisations | metres | λ [1/m] | mean free path [m] |");
+    if let Some(l) = mission {
+        let _ = write!(s, " P(traverse {l} m) |");
+    }
+    s.push_str("\n| --- | --- | --- | --- | --- |");
+    if mission.is_some() {
+        s.push_str(" --- |");
+    }
+    s.push('\n');
+    for (label, f) in labelled {
+        let Some(h) = &f.fresh.hazard else { continue };
+        let (mfp, [lo, hi]) = h.mean_free_path_m();
+        let _ = write!(
+            s,
+            "| {label} | {} | {:.1} | {:.3} [{:.3}, {:.3}] | {} [{}, {}] |",
+            h.events,
+            h.exposure_m,
+            h.rate_per_m,
+            h.rate_ci_per_m[0],
+            h.rate_ci_per_m[1],
+            metres(mfp),
+            metres(lo),
+            metres(hi)
+        );
+        if let Some(l) = mission {
+            let (p, [a, b]) = h.p_traverse(l);
+            let _ = write!(s, " {p:.3} [{a:.3}, {b:.3}] |");
+        }
+        s.push('\n');
+    }
+    s.push('\n');
+    s
+}
