@@ -203,6 +203,5 @@ pub fn mission_md(labelled: &[(String, &FrontDesign)], level: f64, mission: Opti
         }
         s.push('\n');
     }
-    s.push('\n');
     s
 }
