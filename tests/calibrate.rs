@@ -423,3 +423,63 @@ fn bad_calibration_files_are_one_line_errors_that_write_nothing() {
     let o = dir.run(&["calibrate", "unknown.toml", "--out", "out"]);
     assert_one_line_error(&o, &[&format!("unknown.toml:{line}:")]);
 }
+
+/// Soil parameters are calibration names: `soil.<key>` for every terrain on soil or
+/// `soil.<key>.<terrain>` for one. The cell on that terrain meets the soil at the trial value
+/// (and only that cell), its outcomes change with it, and bad names or ranges are one-line
+/// errors.
+#[test]
+fn soil_parameters_are_calibrated_by_name() {
+    let soil_study = |name: &str, range: &str| {
+        brick_study(3, 6, &cells([Some([3, 6]), Some([3, 6])]), "")
+            .replace("paper-d60", "paper-d90")
+            .replace(
+                "sigma = 0.008\n",
+                "sigma = 0.005\nsoil = \"gravel\"\n\n[[terrain]]\nname = \"rigid\"\nhurst = 0.36\nsigma = 0.008\n",
+            )
+            .replace("name = \"sigma_scale\"", &format!("name = \"{name}\""))
+            .replace("range = [0.7, 1.7]", &format!("range = {range}"))
+    };
+    let s = study::parse(
+        Path::new("soil.toml"),
+        &soil_study("soil.friction_deg.brick", "[20.0, 45.0]"),
+    )
+    .unwrap();
+    let mut sim = FieldSimulator::new(&s, None, false, &Silent).unwrap();
+    let (_, _, scale, soil) = sim.cell_with_soil(&s.observed[0], &[25.0]);
+    assert_eq!(scale.to_bits(), 1f64.to_bits());
+    let soil = soil.expect("brick is on soil here");
+    assert!(
+        (soil.friction.to_degrees() - 25.0).abs() < 1e-12,
+        "{soil:?}"
+    );
+    // Weaker soil, fewer crossings; firmer, more (6 trials each, the same terrains).
+    let weak = sim.successes(&[0, 1], &[8.0]).unwrap();
+    let firm = sim.successes(&[0, 1], &[45.0]).unwrap();
+    assert!(
+        weak.iter().sum::<u64>() < firm.iter().sum::<u64>(),
+        "{weak:?} {firm:?}"
+    );
+
+    let dir = Dir::new();
+    let run = |file: &str, text: String, needles: &[&str]| {
+        dir.write(file, &text);
+        let o = dir.run(&["calibrate", file, "--out", "out"]);
+        assert_one_line_error(&o, needles);
+    };
+    run(
+        "key.toml",
+        soil_study("soil.friction", "[20.0, 45.0]"),
+        &["key.toml:", "calibrate.parameter[0].name", "friction_deg"],
+    );
+    run(
+        "range.toml",
+        soil_study("soil.friction_deg", "[20.0, 95.0]"),
+        &["range.toml:", "calibrate.parameter[0].range", "φ < 90°"],
+    );
+    run(
+        "rigid.toml",
+        soil_study("soil.k_phi.rigid", "[1e6, 1e8]"),
+        &["rigid.toml:", "calibrate.parameter[0].name", "rigid"],
+    );
+}

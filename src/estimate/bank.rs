@@ -29,15 +29,16 @@ pub fn terrain_seed(study_seed: u64, k: u64) -> u64 {
     rng.next_u64()
 }
 
-/// A bank of fBm terrains of one kind, indexed by trial number.
-#[derive(Debug)]
+/// A bank of fBm terrains of one kind, indexed by trial number. Clones share the heights
+/// generated so far (a clone made of another soil meets the same ground).
+#[derive(Debug, Clone)]
 pub struct TerrainBank {
     params: FbmParams,
     grid: GridSpec,
     seed: u64,
     /// The ground's material: `None` for rigid ground.
     soil: Option<Soil>,
-    cache: Vec<OnceLock<Arc<[f32]>>>,
+    cache: Arc<Vec<OnceLock<Arc<[f32]>>>>,
 }
 
 impl TerrainBank {
@@ -51,7 +52,7 @@ impl TerrainBank {
             grid,
             seed,
             soil: None,
-            cache: (0..slots).map(|_| OnceLock::new()).collect(),
+            cache: Arc::new((0..slots).map(|_| OnceLock::new()).collect()),
         }
     }
 

@@ -6,6 +6,7 @@
 //! and σ scale); a resumed run replays it and simulates only what is missing, so an interrupted
 //! calibration finishes with bit-identical results.
 
+use std::borrow::Cow;
 use std::path::Path;
 
 use rayon::prelude::*;
@@ -18,6 +19,7 @@ use crate::estimate::{Evaluator, Progress, TerrainBank};
 use crate::fnv::Fnv;
 use crate::rover::{self, Design, RoverParams};
 use crate::sim::{Outcome, RoverModel, TrialOutcome};
+use crate::terrain::Soil;
 
 /// The study's simulator over its observed cells, parameters applied from θ.
 pub struct FieldSimulator<'a> {
@@ -59,6 +61,18 @@ impl<'a> FieldSimulator<'a> {
 
     /// Cell `c`'s rover and σ scale at `theta`.
     pub fn cell(&self, c: &Observed, theta: &[f64]) -> (Design, RoverParams, f64) {
+        let (d, p, scale, _) = self.cell_with_soil(c, theta);
+        (d, p, scale)
+    }
+
+    /// Cell `c`'s rover, σ scale and ground material (its terrain's soil with the
+    /// calibrated soil parameters) at `theta`.
+    pub fn cell_with_soil(
+        &self,
+        c: &Observed,
+        theta: &[f64],
+    ) -> (Design, RoverParams, f64, Option<Soil>) {
+        let mut soil = self.study.terrains[c.terrain].soil;
         let (mut d, mut p) = self.study.rover.build_with(c.preset, c.joint);
         for (k, v) in &c.overrides {
             rover::set(&mut d, &mut p, k, *v).expect("validated at load");
@@ -72,9 +86,15 @@ impl<'a> FieldSimulator<'a> {
                 // The range was checked against every cell's rover at load; an interior value
                 // of a range whose ends are accepted is accepted too.
                 Target::Set(k) => rover::set(&mut d, &mut p, k, x).expect("validated range"),
+                Target::Soil { key, terrain } if terrain.is_none_or(|t| t == c.terrain) => {
+                    if let Some(s) = soil.as_mut() {
+                        s.set(key, x);
+                    }
+                }
+                Target::Soil { .. } => {}
             }
         }
-        (d, p, scale)
+        (d, p, scale, soil)
     }
 }
 
@@ -122,13 +142,21 @@ impl CellSimulator for FieldSimulator<'_> {
 
     fn successes(&mut self, cells: &[usize], theta: &[f64]) -> Result<Vec<u64>, StudyError> {
         let n = self.trials();
+        let banks = &self.banks;
         let plans: Vec<_> = cells
             .iter()
             .map(|&c| {
                 let cell = &self.study.observed[c];
-                let (d, p, scale) = self.cell(cell, theta);
-                let k = key(&d, &p, &self.banks[cell.terrain], scale);
-                (cell.terrain, RoverModel::new(&d, &p), scale, k)
+                let (d, p, scale, soil) = self.cell_with_soil(cell, theta);
+                // The terrain's own bank, or a clone of it (the same heights) of another soil.
+                let bank = &banks[cell.terrain];
+                let bank = if soil == bank.soil() {
+                    Cow::Borrowed(bank)
+                } else {
+                    Cow::Owned(bank.clone().with_soil(soil))
+                };
+                let k = key(&d, &p, &bank, scale);
+                (bank, RoverModel::new(&d, &p), scale, k)
             })
             .collect();
         // Every missing trial of every cell in one parallel batch (cells differ in cost).
@@ -145,14 +173,13 @@ impl CellSimulator for FieldSimulator<'_> {
             })
             .collect();
         let protocol = self.study.protocol;
-        let banks = &self.banks;
         let progress = self.progress;
         let ran: Vec<Result<TrialOutcome, StudyError>> = jobs
             .par_iter()
             .map(|&(i, k)| {
-                let (t, model, scale, _) = &plans[i];
+                let (bank, model, scale, _) = &plans[i];
                 let ev = Evaluator {
-                    bank: &banks[*t],
+                    bank,
                     scale: *scale,
                     protocol,
                 };

@@ -13,6 +13,7 @@ use super::schema::{RawCalibrate, RawCalibrated, RawObserved, S};
 use super::{StudyError, TerrainSpec, Validator};
 use crate::names::UnknownName;
 use crate::rover::{self, Design, Joint, Preset, RoverParams};
+use crate::terrain::Soil;
 
 /// One field cell: a terrain, a rover and, unless held back, what the real rover did.
 #[derive(Debug, Clone, PartialEq)]
@@ -40,6 +41,14 @@ pub enum Target {
     SigmaOf(usize),
     /// A rover parameter (`--set` key), SI.
     Set(String),
+    /// A soil parameter ([`Soil::KEYS`], in the file's units) of one terrain, or of every
+    /// terrain on soil (`None`).
+    Soil {
+        /// The `[terrain.soil]` key.
+        key: String,
+        /// The terrain, if named.
+        terrain: Option<usize>,
+    },
 }
 
 /// One parameter fitted by `rover-opt calibrate`.
@@ -196,18 +205,79 @@ impl Validator<'_> {
         for (i, p) in raw.parameter.iter().enumerate() {
             let key = format!("calibrate.parameter[{i}]");
             let name = p.name.get_ref().clone();
-            let target = match name.strip_prefix("sigma_scale") {
-                Some("") => Target::Sigma,
-                Some(rest) if rest.starts_with('.') => {
+            let target = match (name.strip_prefix("sigma_scale"), name.strip_prefix("soil.")) {
+                (Some(""), _) => Target::Sigma,
+                (Some(rest), _) if rest.starts_with('.') => {
                     let t = S::new(p.name.span(), rest[1..].to_owned());
                     Target::SigmaOf(self.terrain_index(&t, &format!("{key}.name"), terrains)?)
+                }
+                (_, Some(rest)) => {
+                    let (soil_key, terrain) = match rest.split_once('.') {
+                        Some((k, t)) => {
+                            let t = S::new(p.name.span(), t.to_owned());
+                            (
+                                k,
+                                Some(self.terrain_index(&t, &format!("{key}.name"), terrains)?),
+                            )
+                        }
+                        None => (rest, None),
+                    };
+                    if !Soil::KEYS.contains(&soil_key) {
+                        return Err(self.bad(
+                            p.name.span(),
+                            &format!("{key}.name"),
+                            format!("{name:?}"),
+                            format!(
+                                "soil.<key> or soil.<key>.<terrain> with a soil key: {}",
+                                Soil::KEYS.join(", ")
+                            ),
+                        ));
+                    }
+                    Target::Soil {
+                        key: soil_key.to_owned(),
+                        terrain,
+                    }
                 }
                 _ => Target::Set(name.clone()),
             };
             let range = match target {
-                Target::Set(_) => self.range(&p.range, &format!("{key}.range"), -1e9, 1e9)?,
+                Target::Set(_) | Target::Soil { .. } => {
+                    self.range(&p.range, &format!("{key}.range"), -1e13, 1e13)?
+                }
                 _ => self.range(&p.range, &format!("{key}.range"), 1e-3, 100.0)?,
             };
+            if let Target::Soil { key: k, terrain } = &target {
+                // Every soil it changes must stay a soil across the range (ends and middle).
+                let soils: Vec<(usize, Soil)> = terrains
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, t)| t.soil.is_some() && terrain.is_none_or(|j| j == *i))
+                    .map(|(i, t)| (i, t.soil.expect("filtered")))
+                    .collect();
+                if soils.is_empty() {
+                    return Err(self.bad(
+                        p.name.span(),
+                        &format!("{key}.name"),
+                        format!("{name:?}"),
+                        "a soil parameter of a terrain on soil (this one is rigid)",
+                    ));
+                }
+                let middle = 0.5 * (range[0] + range[1]);
+                for (_, soil) in &soils {
+                    for v in [range[0], middle, range[1]] {
+                        let mut s = *soil;
+                        s.set(k, v);
+                        if let Err(e) = s.validated() {
+                            return Err(self.bad(
+                                p.range.span(),
+                                &format!("{key}.range"),
+                                format!("{range:?}"),
+                                format!("a range the soil accepts ({}: {})", e.key, e.allowed),
+                            ));
+                        }
+                    }
+                }
+            }
             if let Target::Set(k) = &target {
                 if k == "disks" || k == "sectors" {
                     return Err(self.bad(
@@ -293,6 +363,32 @@ impl Validator<'_> {
             }
             if k.get_ref().starts_with("sigma_scale") {
                 v.real(x, &key, 0.0, 100.0, true)?;
+            } else if let Some(rest) = k.get_ref().strip_prefix("soil.") {
+                // A soil parameter: it must leave every soil it changes a soil.
+                let (soil_key, terrain) = match rest.split_once('.') {
+                    Some((sk, t)) => (
+                        sk,
+                        Some(v.terrain_index(&S::new(k.span(), t.to_owned()), &key, terrains)?),
+                    ),
+                    None => (rest, None),
+                };
+                for (i, t) in terrains.iter().enumerate() {
+                    let Some(mut soil) = t.soil else { continue };
+                    if terrain.is_some_and(|j| j != i) {
+                        continue;
+                    }
+                    if !soil.set(soil_key, x_) {
+                        return Err(v.bad(
+                            k.span(),
+                            &key,
+                            format!("{:?}", k.get_ref()),
+                            format!("a soil key: {}", Soil::KEYS.join(", ")),
+                        ));
+                    }
+                    soil.validated().map_err(|e| {
+                        v.bad(x.span(), &key, x_, format!("{}: {}", e.key, e.allowed))
+                    })?;
+                }
             } else {
                 // A rover parameter: it must hold for every rover a study may build.
                 for preset in Preset::ALL {

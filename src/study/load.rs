@@ -221,12 +221,25 @@ impl Validator<'_> {
                 let i = terrains.iter().position(|x| x.name == t).expect("checked");
                 terrains[i].params.sigma *= v;
             }
+            if let Some(rest) = name.strip_prefix("soil.") {
+                let (key, only) = rest
+                    .split_once('.')
+                    .map_or((rest, None), |(k, t)| (k, Some(t)));
+                for t in terrains
+                    .iter_mut()
+                    .filter(|t| only.is_none_or(|n| t.name == n))
+                {
+                    if let Some(s) = t.soil.as_mut() {
+                        s.set(key, *v);
+                    }
+                }
+            }
         }
         let mut rover = self.rover(raw.rover.as_ref(), raw.cases.as_ref())?;
         if let Some(inc) = &included {
             // Checked against every preset and joint when the file was read.
             let set: Vec<_> = (inc.values.iter())
-                .filter(|(n, _)| !n.starts_with("sigma_scale"))
+                .filter(|(n, _)| !n.starts_with("sigma_scale") && !n.starts_with("soil."))
                 .cloned()
                 .collect();
             // The file's own overrides come after, so they win.

@@ -113,23 +113,9 @@ impl Validator<'_> {
                 continue;
             };
             let x = *v.get_ref();
-            match name {
-                "n" => soil.n = x,
-                "k_c" => soil.k_c = x,
-                "k_phi" => soil.k_phi = x,
-                "cohesion_pa" => soil.cohesion = x,
-                "friction_deg" => soil.friction = x.to_radians(),
-                "shear_modulus_m" => {
-                    soil.shear_modulus = x;
-                    if !lateral_given && base.is_none() {
-                        soil.shear_modulus_lateral = x;
-                    }
-                }
-                "shear_modulus_lateral_m" => soil.shear_modulus_lateral = x,
-                "density_kg_per_m3" => soil.density = x,
-                "a0" => soil.a0 = x,
-                "a1" => soil.a1 = x,
-                _ => soil.unload_modulus = x,
+            assert!(soil.set(name, x), "{name} is one of Soil::KEYS");
+            if name == "shear_modulus_m" && !lateral_given && base.is_none() {
+                soil.shear_modulus_lateral = x;
             }
         }
         soil.validated().map_err(

@@ -161,6 +161,46 @@ impl Soil {
         PRESETS.map(|p| p.name).join(", ")
     }
 
+    /// The parameters' names in files (a `[terrain.soil]` table, `soil.<key>` to calibrate).
+    pub const KEYS: [&'static str; 11] = [
+        "n",
+        "k_c",
+        "k_phi",
+        "cohesion_pa",
+        "friction_deg",
+        "shear_modulus_m",
+        "shear_modulus_lateral_m",
+        "density_kg_per_m3",
+        "a0",
+        "a1",
+        "unload_modulus_pa_per_m",
+    ];
+
+    /// Sets the parameter a file names `key` to `value` in the file's units (degrees for
+    /// `friction_deg`, SI otherwise); false for an unknown key. The value is not checked:
+    /// [`Soil::validated`] does that.
+    pub fn set(&mut self, key: &str, value: f64) -> bool {
+        let slot = match key {
+            "n" => &mut self.n,
+            "k_c" => &mut self.k_c,
+            "k_phi" => &mut self.k_phi,
+            "cohesion_pa" => &mut self.cohesion,
+            "friction_deg" => {
+                self.friction = value.to_radians();
+                return true;
+            }
+            "shear_modulus_m" => &mut self.shear_modulus,
+            "shear_modulus_lateral_m" => &mut self.shear_modulus_lateral,
+            "density_kg_per_m3" => &mut self.density,
+            "a0" => &mut self.a0,
+            "a1" => &mut self.a1,
+            "unload_modulus_pa_per_m" => &mut self.unload_modulus,
+            _ => return false,
+        };
+        *slot = value;
+        true
+    }
+
     /// Checks every parameter's range; the first one out of range is the error.
     pub fn validated(self) -> Result<Self, SoilError> {
         let checks: [(&'static str, f64, bool, &'static str); 11] = [
