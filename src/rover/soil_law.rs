@@ -19,8 +19,8 @@
 //!
 //! **Stresses (Wong–Reece).** θm = θn + (a0 + a1 s)(θ₁ − θn), where θn is the original
 //! ground's normal under the arc (0 on level ground, Wong–Reece's own form; α on a slope of
-//! α, so a wheel going downhill bears as one on the level does). In front of θm the normal stress is the
-//! pressure at the rim point; behind it, the pressure at the front angle
+//! α, so a wheel going downhill bears as one on the level does). In front of θm the normal
+//! stress is the pressure at the rim point; behind it, the pressure at the front angle
 //! θ₁ − (θ − θ₂)/(θm − θ₂)·(θ₁ − θm). Shear follows Janosi–Hanamoto,
 //! τ = (c + σ tan φ)(1 − e^(−|j|/K)) sign j, with
 //! j(θ) = r[(θ₁ − θ) − (1 − s)(sin θ₁ − sin θ) + q(cos θ₁ − cos θ)], the rim's slip on the soil
