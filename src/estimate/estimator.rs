@@ -166,10 +166,12 @@ impl Estimate {
         let (mut n, mut k) = (0u64, 0u64);
         let mut failures = Failures::default();
         let (mut distance, mut energy) = (0.0, 0.0);
-        let mut traverses = Vec::new();
+        let (mut immobilised, mut travelled) = (0u64, 0.0);
         for o in outcomes {
             n += 1;
-            traverses.push(Traverse::of(o));
+            let t = Traverse::of(o);
+            immobilised += u64::from(t.immobilised);
+            travelled += t.distance;
             distance += o.distance;
             energy += o.energy;
             match o.outcome {
@@ -193,7 +195,7 @@ impl Estimate {
             failures,
             mean_progress: distance / n as f64,
             energy_per_metre: energy / distance.max(1e-9),
-            hazard: Hazard::from_traverses(&traverses, spec.level),
+            hazard: Hazard::from_counts(immobilised, travelled, spec.level),
         }
     }
 

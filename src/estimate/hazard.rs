@@ -63,10 +63,16 @@ impl Hazard {
     /// when nothing was travelled.
     pub fn from_traverses(traverses: &[Traverse], level: f64) -> Option<Self> {
         let exposure: f64 = traverses.iter().map(|t| t.distance).sum();
+        let d = traverses.iter().filter(|t| t.immobilised).count() as u64;
+        Self::from_counts(d, exposure, level)
+    }
+
+    /// The rate from `d` immobilisations over `exposure` metres. `None` when nothing was
+    /// travelled.
+    pub fn from_counts(d: u64, exposure: f64, level: f64) -> Option<Self> {
         if exposure <= 0.0 {
             return None;
         }
-        let d = traverses.iter().filter(|t| t.immobilised).count() as u64;
         let alpha = 1.0 - level;
         let lo = if d == 0 {
             0.0
