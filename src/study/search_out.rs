@@ -290,6 +290,27 @@ fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
         e.final_trials,
         r.fresh_seed
     );
+    // What racing saved: the search trials it ran against every simulated design at the full
+    // count (the same designs; whether full counts would have made the same decisions is not
+    // checked here).
+    let raced: Vec<u64> = (r.designs.iter())
+        .filter_map(|d| d.estimate.map(|x| x.trials))
+        .collect();
+    let (ran, full) = (
+        raced.iter().sum::<u64>(),
+        raced.len() as u64 * e.full_trials,
+    );
+    if ran > 0 {
+        let _ = writeln!(
+            s,
+            "Racing ran {ran} search trials; the {} simulated designs at the full {} each would \
+             have taken {full}, {:.2} times as many ({} of them were raced to the full count).\n",
+            raced.len(),
+            e.full_trials,
+            full as f64 / ran as f64,
+            raced.iter().filter(|&&t| t >= e.full_trials).count(),
+        );
+    }
     let front = labelled(r);
     let level = study.estimator.interval.level;
     let mission = study.estimator.mission_distance;
