@@ -21,20 +21,11 @@ pub struct Recommendation {
 /// lower bound is at least `required`. Fresh terrains, so the pick carries no winner's curse;
 /// the lower bound, so a design is not picked on a lucky estimate.
 pub fn recommend(front: &[FrontDesign], required: f64) -> Recommendation {
-    let mut by_mass: Vec<usize> = (0..front.len())
-        .filter(|&i| front[i].fresh.lower_bound >= required)
-        .collect();
-    by_mass.sort_by(|&a, &b| {
-        front[a]
-            .evaluated
-            .derived
-            .mass
-            .total_cmp(&front[b].evaluated.derived.mass)
-            .then(a.cmp(&b))
-    });
+    // The front is by mass ascending (`SearchResult::front`).
+    let mut meeting = (0..front.len()).filter(|&i| front[i].fresh.lower_bound >= required);
     Recommendation {
-        chosen: by_mass.first().copied(),
-        runner_up: by_mass.get(1).copied(),
+        chosen: meeting.next(),
+        runner_up: meeting.next(),
     }
 }
 
