@@ -44,3 +44,41 @@ pub(crate) fn write_atomic(
     }
     result
 }
+
+/// Serde for an `f64` that may be infinite: JSON has no infinity (serde_json writes `null`
+/// and cannot read it back), so non-finite values travel as the strings `"inf"`, `"-inf"`.
+pub mod any_f64 {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    /// Writes `x`: a number if finite, else `"inf"` or `"-inf"` (NaN is refused).
+    pub fn serialize<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if x.is_finite() {
+            s.serialize_f64(*x)
+        } else if x.is_nan() {
+            Err(serde::ser::Error::custom("NaN cannot be written"))
+        } else if *x > 0.0 {
+            s.serialize_str("inf")
+        } else {
+            s.serialize_str("-inf")
+        }
+    }
+
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Repr {
+        Number(f64),
+        Text(String),
+    }
+
+    /// Reads what [`serialize`] wrote.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        match Repr::deserialize(d)? {
+            Repr::Number(x) => Ok(x),
+            Repr::Text(t) if t == "inf" => Ok(f64::INFINITY),
+            Repr::Text(t) if t == "-inf" => Ok(f64::NEG_INFINITY),
+            Repr::Text(t) => Err(serde::de::Error::custom(format!(
+                "`{t}`: allowed a number, \"inf\" or \"-inf\""
+            ))),
+        }
+    }
+}

@@ -33,6 +33,7 @@ pub const STANDARD_GRAVITY: f64 = 9.80665;
 
 pub mod calibrate;
 pub mod cli;
+pub mod cluster;
 pub mod estimate;
 mod fnv;
 mod fsutil;

@@ -6,6 +6,7 @@ use std::path::Path;
 use std::sync::Mutex;
 
 use proptest::prelude::*;
+use rover_opt::cluster::BackendError;
 use rover_opt::estimate::{EstimateError, TerrainBank, terrain_seed};
 use rover_opt::optimize::feasible;
 use rover_opt::rover::{Design, RoverParams};
@@ -105,16 +106,16 @@ impl TrialRunner for Surrogate {
         bank: &TerrainBank,
         scale: f64,
         ks: Range<u64>,
-    ) -> Result<Vec<TrialOutcome>, EstimateError> {
+    ) -> Result<Vec<TrialOutcome>, BackendError> {
         let mut calls = self.calls.lock().unwrap();
         let done: u64 = calls.iter().map(|c| c.3.end - c.3.start).sum();
         if let Some(limit) = self.crash_after
             && done + (ks.end - ks.start) > limit
         {
-            return Err(EstimateError::Diverged {
+            return Err(BackendError::Estimate(EstimateError::Diverged {
                 k: ks.start,
                 source: rover_opt::sim::Diverged { time: 0.0 },
-            });
+            }));
         }
         calls.push((*design, bank.seed(), scale.to_bits(), ks.clone()));
         self.on_soil.lock().unwrap().push(bank.soil().is_some());
@@ -360,6 +361,7 @@ fn the_real_search_is_bit_identical_on_one_and_two_threads() {
             let sim = Simulator {
                 protocol: s.protocol,
                 progress: &rover_opt::estimate::Silent,
+                backend: &rover_opt::cluster::Local,
             };
             let r = study::run_search(&s, true, &sim, None, false).unwrap();
             (

@@ -7,7 +7,7 @@ use clap::Args;
 
 use super::CliError;
 use super::study::{
-    Bar, RunArgs, load, manifest, note_replacing, replayed_line, resume_on_interrupt, with_threads,
+    Bar, RunArgs, Runner, load, manifest, note_replacing, replayed_line, resume_on_interrupt, with_threads,
 };
 use crate::study;
 
@@ -30,20 +30,20 @@ pub(super) fn run(a: CalibrateArgs, out: &mut dyn Write) -> Result<(), CliError>
     note_replacing(&study.out_dir, "summary.json");
     let journal = study.out_dir.join("journal.jsonl");
     resume_on_interrupt(&journal);
+    let runner = Runner::new(a.run.backend, &study, a.resume)?;
     let (result, replayed) = with_threads(a.run.threads, || {
         let bar = Bar::new(None, "calibrate");
-        study::calibrate_with(study::FieldSimulator::new(
-            &study,
-            Some(&journal),
-            a.resume,
-            &bar,
-        )?)
+        study::calibrate_with(
+            study::FieldSimulator::new(&study, Some(&journal), a.resume, &bar)?
+                .on(runner.backend()),
+        )
     })??;
     if let Some(line) = replayed_line(a.resume, replayed, &journal) {
         eprintln!("{line}");
     }
     let mut written = study::write_calibration(&study, &result, &study.out_dir)?;
     manifest(&study, (start, a.run.threads), &mut written)?;
+    runner.finish()?;
     let r = study::calibration_report(&study, &result);
     if a.run.json {
         super::print_json(out, &r)?;

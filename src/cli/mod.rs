@@ -39,6 +39,20 @@ enum Command {
     Calibrate(calibrate::CalibrateArgs),
     /// Sweep designs of a study over rougher ground (σ × factor) and report their σ margin.
     Robustness(study::RobustnessArgs),
+    /// Run one batch file of trials and write its result (what a cluster task runs).
+    Worker(WorkerArgs),
+}
+
+#[derive(Debug, clap::Args)]
+struct WorkerArgs {
+    /// The batch file, written by a `--backend slurm` run.
+    batch: std::path::PathBuf,
+    /// The result file to write.
+    #[arg(short, long, value_name = "RESULT")]
+    out: std::path::PathBuf,
+    /// Refuse a batch of any other study fingerprint.
+    #[arg(long, value_name = "HEX")]
+    study: Option<String>,
 }
 
 /// A failure of one command, with the context the user needs to fix it.
@@ -83,6 +97,9 @@ impl CliError {
             CliError::Plot(crate::plot::PlotError::Draw { .. })
             | CliError::Diverged(_)
             | CliError::Study(crate::study::StudyError::Estimate(_))
+            | CliError::Study(crate::study::StudyError::Backend(
+                crate::cluster::BackendError::Estimate(_),
+            ))
             | CliError::Study(crate::study::StudyError::Plot(crate::plot::PlotError::Draw {
                 ..
             })) => 2,
@@ -126,6 +143,10 @@ fn run(cli: Cli) -> Result<(), CliError> {
         Command::Study(args) => study::run_study(args, &mut out)?,
         Command::Robustness(args) => study::run_robustness(args, &mut out)?,
         Command::Calibrate(args) => calibrate::run(args, &mut out)?,
+        Command::Worker(a) => {
+            crate::cluster::run_worker(&a.batch, &a.out, a.study.as_deref(), &crate::estimate::Silent)
+                .map_err(crate::study::StudyError::from)?;
+        }
     }
     out.flush()?;
     Ok(())

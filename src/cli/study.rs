@@ -8,6 +8,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use super::CliError;
+use crate::cluster::{Backend, Local, Slurm, study_fingerprint};
 use crate::estimate::Progress;
 use crate::rover::{self, Design, Joint, Preset, RoverParams};
 use crate::study::{self, Study};
@@ -25,6 +26,57 @@ pub(super) struct RunArgs {
     /// Print the summary as JSON instead of a table.
     #[arg(long)]
     pub(super) json: bool,
+    /// Where the trials run: this machine, or a Slurm cluster (the study's `[backend]` table;
+    /// the results folder must be on a filesystem the nodes share). Results are the same.
+    #[arg(long, value_enum, default_value_t = BackendKind::Local)]
+    pub(super) backend: BackendKind,
+}
+
+/// `--backend`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub(super) enum BackendKind {
+    /// This machine's cores.
+    Local,
+    /// Job arrays on a Slurm cluster, through `sbatch` and `squeue`.
+    Slurm,
+}
+
+/// The backend of one run.
+pub(super) enum Runner {
+    Local(Local),
+    Slurm(Slurm),
+}
+
+impl Runner {
+    /// The backend `kind` for `study`; a Slurm run works in `.slurm` in the results folder,
+    /// kept across an interrupted run for `--resume`.
+    pub(super) fn new(kind: BackendKind, study: &Study, resume: bool) -> Result<Self, CliError> {
+        Ok(match kind {
+            BackendKind::Local => Runner::Local(Local),
+            BackendKind::Slurm => Runner::Slurm(Slurm::new(
+                study.backend.clone(),
+                &study.out_dir.join(".slurm"),
+                &study_fingerprint(&study.text),
+                resume,
+            )
+            .map_err(crate::study::StudyError::from)?),
+        })
+    }
+
+    pub(super) fn backend(&self) -> &dyn Backend {
+        match self {
+            Runner::Local(l) => l,
+            Runner::Slurm(s) => s,
+        }
+    }
+
+    /// Cleans up once the results are written.
+    pub(super) fn finish(self) -> Result<(), CliError> {
+        if let Runner::Slurm(s) = self {
+            s.finish().map_err(crate::study::StudyError::from)?;
+        }
+        Ok(())
+    }
 }
 
 #[derive(Debug, Args)]
@@ -56,6 +108,12 @@ pub(super) struct RobustnessArgs {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long, value_name = "N")]
     threads: Option<usize>,
+    /// Where the trials run (see `study --backend`).
+    #[arg(long, value_enum, default_value_t = BackendKind::Local)]
+    backend: BackendKind,
+    /// Continue an interrupted `--backend slurm` sweep, keeping the batches already done.
+    #[arg(long)]
+    resume: bool,
 }
 
 /// An indicatif bar on stderr; hidden when stderr is not a terminal.
@@ -173,11 +231,11 @@ pub(super) fn run_study(a: StudyArgs, out: &mut dyn Write) -> Result<(), CliErro
     if study.search.is_some() {
         return run_search(&study, &a, out);
     }
-    if a.quick || a.resume {
+    if a.quick || (a.resume && a.run.backend == BackendKind::Local) {
         return Err(CliError::Flag {
             flag: if a.quick { "--quick" } else { "--resume" },
             message: format!(
-                "applies to design searches; {} has no [search] table",
+                "applies to design searches (and to case tables on --backend slurm); {} has no [search] table",
                 study.path.display()
             ),
         });
@@ -194,12 +252,16 @@ pub(super) fn run_study(a: StudyArgs, out: &mut dyn Write) -> Result<(), CliErro
             .into(),
         ));
     }
+    let runner = Runner::new(a.run.backend, &study, a.resume)?;
     let bar = Bar::new(study::planned_trials(&study), &study.name);
-    let result = with_threads(a.run.threads, || study::run_cases(&study, &bar))??
-        .expect("the study has cases");
+    let result = with_threads(a.run.threads, || {
+        study::run_cases_on(&study, runner.backend(), &bar)
+    })??
+    .expect("the study has cases");
     drop(bar);
     let mut written = study::write_cases(&study, &result, &study.out_dir)?;
     manifest(&study, (start, a.run.threads), &mut written)?;
+    runner.finish()?;
     if a.run.json {
         out.write_all(study::summary_json(&study, &result).as_bytes())?;
     } else {
@@ -297,9 +359,11 @@ fn run_search(study: &Study, a: &StudyArgs, out: &mut dyn Write) -> Result<(), C
     let bar = Bar::new(None, &format!("{} search", study.name));
     let journal = study.out_dir.join("journal.jsonl");
     resume_on_interrupt(&journal);
+    let runner = Runner::new(a.run.backend, study, a.resume)?;
     let sim = study::Simulator {
         protocol: study.protocol,
         progress: &bar,
+        backend: runner.backend(),
     };
     let r = with_threads(a.run.threads, || {
         study::run_search(study, a.quick, &sim, Some(&journal), a.resume)
@@ -310,6 +374,7 @@ fn run_search(study: &Study, a: &StudyArgs, out: &mut dyn Write) -> Result<(), C
     }
     let mut written = study::write_search(study, &r, &study.out_dir, a.quick)?;
     manifest(study, (start, a.run.threads), &mut written)?;
+    runner.finish()?;
     if a.run.json {
         out.write_all(std::fs::read(study.out_dir.join("summary.json"))?.as_slice())?;
         return Ok(());
@@ -433,11 +498,21 @@ pub(super) fn run_robustness(a: RobustnessArgs, out: &mut dyn Write) -> Result<(
     let r = &study.robustness;
     let series = 1 + u64::from(r.hurst_delta > 0.0);
     let total = designs.len() as u64 * r.factors.len() as u64 * r.trials * series;
+    if a.resume && a.backend == BackendKind::Local {
+        return Err(CliError::Flag {
+            flag: "--resume",
+            message: "applies to --backend slurm (a local sweep keeps no journal)".into(),
+        });
+    }
+    let runner = Runner::new(a.backend, &study, a.resume)?;
     let bar = Bar::new(Some(total), &format!("{} robustness", study.name));
-    let result = with_threads(a.threads, || study::run_robustness(&study, &designs, &bar))??;
+    let result = with_threads(a.threads, || {
+        study::run_robustness_on(&study, &designs, runner.backend(), &bar)
+    })??;
     drop(bar);
     let mut written = study::write_robustness(&study, &result, &study.out_dir)?;
     manifest(&study, (start, a.threads), &mut written)?;
+    runner.finish()?;
     writeln!(
         out,
         "success against σ × factor on {} (required {}):",

@@ -30,8 +30,10 @@ pub fn terrain_seed(study_seed: u64, k: u64) -> u64 {
 }
 
 /// A bank of fBm terrains of one kind, indexed by trial number. Clones share the heights
-/// generated so far (a clone made of another soil meets the same ground).
-#[derive(Debug, Clone)]
+/// generated so far (a clone made of another soil meets the same ground). It is written (for
+/// a batch file) as its kind and seed; a bank read back regenerates the same heights.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[serde(into = "BankKind", from = "BankKind")]
 pub struct TerrainBank {
     params: FbmParams,
     grid: GridSpec,
@@ -39,6 +41,35 @@ pub struct TerrainBank {
     /// The ground's material: `None` for rigid ground.
     soil: Option<Soil>,
     cache: Arc<Vec<OnceLock<Arc<[f32]>>>>,
+}
+
+/// What a [`TerrainBank`] is written as: everything its terrains depend on, and its cache size.
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BankKind {
+    params: FbmParams,
+    grid: GridSpec,
+    seed: u64,
+    soil: Option<Soil>,
+    cache_bytes: usize,
+}
+
+impl From<TerrainBank> for BankKind {
+    fn from(b: TerrainBank) -> Self {
+        Self {
+            cache_bytes: b.cache_slots() * b.bytes_per_terrain(),
+            params: b.params,
+            grid: b.grid,
+            seed: b.seed,
+            soil: b.soil,
+        }
+    }
+}
+
+impl From<BankKind> for TerrainBank {
+    fn from(k: BankKind) -> Self {
+        TerrainBank::new(k.params, k.grid, k.seed, k.cache_bytes).with_soil(k.soil)
+    }
 }
 
 impl TerrainBank {

@@ -2,9 +2,10 @@
 
 use std::ops::Range;
 
-use super::{EstimateError, Evaluator, Progress, TerrainBank};
+use super::{Progress, TerrainBank};
+use crate::cluster::{Backend, BackendError, Request};
 use crate::rover::{Design, RoverParams};
-use crate::sim::{Protocol, RoverModel, TrialOutcome};
+use crate::sim::{Protocol, TrialOutcome};
 
 /// Runs trials for a search or a calibration: the real simulator, or a stand-in in tests.
 pub trait TrialRunner: Sync {
@@ -16,7 +17,7 @@ pub trait TrialRunner: Sync {
         bank: &TerrainBank,
         scale: f64,
         ks: Range<u64>,
-    ) -> Result<Vec<TrialOutcome>, EstimateError>;
+    ) -> Result<Vec<TrialOutcome>, BackendError>;
 
     /// A fingerprint of the runner's physics, which changes whenever the code would give
     /// different outcomes: a journal written under another one is not resumed.
@@ -26,12 +27,14 @@ pub trait TrialRunner: Sync {
     fn phase(&self, _name: &str, _total: Option<u64>) {}
 }
 
-/// The simulator, under a protocol.
+/// The simulator, under a protocol, on a backend (this machine, or a cluster).
 pub struct Simulator<'a> {
     /// The trial protocol.
     pub protocol: Protocol,
     /// Where finished trials are reported.
     pub progress: &'a dyn Progress,
+    /// Where the trials run: each call to [`TrialRunner::run`] is one wave.
+    pub backend: &'a dyn Backend,
 }
 
 impl TrialRunner for Simulator<'_> {
@@ -50,17 +53,16 @@ impl TrialRunner for Simulator<'_> {
         bank: &TerrainBank,
         scale: f64,
         ks: Range<u64>,
-    ) -> Result<Vec<TrialOutcome>, EstimateError> {
-        let ev = Evaluator {
-            bank,
+    ) -> Result<Vec<TrialOutcome>, BackendError> {
+        let wave = [Request {
+            design: *design,
+            params: params.clone(),
+            bank: bank.clone(),
             scale,
             protocol: self.protocol,
-        };
-        let model = RoverModel::new(design, params);
-        Ok(ev
-            .trials(&model, ks, self.progress)?
-            .into_iter()
-            .map(|r| r.outcome)
-            .collect())
+            ks,
+        }];
+        let mut ran = self.backend.run(&wave, self.progress)?;
+        Ok(ran.pop().expect("one request, one result"))
     }
 }

@@ -11,7 +11,7 @@ use super::params::{Design, RoverParams};
 use crate::sim::GRAVITY;
 
 /// How a design's drive units and struts are sized.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Sizing {
     /// Drive unit (motor + gearbox) stall torque per kilogram, N·m/kg (> 0).
     pub torque_density: f64,

@@ -8,7 +8,7 @@ use super::mass::Sizing;
 use super::tyre::TyreParams;
 
 /// The body joint between the front and rear halves.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum Joint {
     /// The halves roll freely about the longitudinal axis through the centre link.
     Free,
@@ -37,7 +37,7 @@ impl std::str::FromStr for Joint {
 }
 
 /// The design variables.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Design {
     /// Wheel diameter D, m (0.02 ..= 0.5). Paper: 0.09 or 0.06.
     pub wheel_diameter: f64,
@@ -61,7 +61,7 @@ impl Design {
 }
 
 /// How a wheel's mass follows from its size.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum MassLaw {
     /// m = ρ_A · π D w + m_hub: rim and tread by their area, and a hub. `docs/design.md` fits
     /// ρ_A to Table 2's 90 × 55 mm wheel (0.10 kg); the law then gives the 60 × 25 mm wheel
@@ -80,7 +80,7 @@ pub enum MassLaw {
 }
 
 /// How the tyre parameters follow from the wheel diameter.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum TyreLaw {
     /// The same parameters whatever the size.
     Fixed(TyreParams),
@@ -92,7 +92,7 @@ pub enum TyreLaw {
 }
 
 /// The wheel model: mass, tyre and inertia as functions of the design.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct WheelModel {
     /// Mass law.
     pub mass: MassLaw,
@@ -157,7 +157,7 @@ impl WheelModel {
 }
 
 /// Everything about the rover that is not a design variable.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RoverParams {
     /// Mass of each body half, kg (> 0). Table 2: 1.8.
     pub half_mass: f64,

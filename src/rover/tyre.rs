@@ -9,7 +9,7 @@
 //! term was lost in print, and without it the force at small slip would be −2μ f_v.
 
 /// Tyre parameters for one wheel (Table 2 (b)).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TyreParams {
     /// Longitudinal stiffness C_t, N per unit slip (> 0). Table 2: 150 (D 60 mm), 50 (D 90 mm).
     pub longitudinal_stiffness: f64,

@@ -16,7 +16,7 @@ use super::model::RoverModel;
 use crate::terrain::{Ground, Heightmap, Ruts};
 
 /// The protocol's geometry and rules. Positions are fractions of the patch where noted.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Protocol {
     /// Start-area centre along x, as a fraction of the patch length (default 0.2).
     pub start_x: f64,

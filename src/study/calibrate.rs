@@ -9,16 +9,15 @@
 use std::borrow::Cow;
 use std::path::Path;
 
-use rayon::prelude::*;
-
 use super::LoadError;
 use super::journal::Journal;
 use super::{CalibrateSpec, Observed, Study, StudyError, Target};
 use crate::calibrate::{self, Calibration, CellSimulator, Memo, Problem};
-use crate::estimate::{Evaluator, Progress, TerrainBank};
+use crate::cluster::{Backend, Local, Request};
+use crate::estimate::{Progress, TerrainBank};
 use crate::fnv::Fnv;
 use crate::rover::{self, Design, RoverParams};
-use crate::sim::{Outcome, RoverModel, TrialOutcome};
+use crate::sim::Outcome;
 use crate::terrain::Soil;
 
 /// The study's simulator over its observed cells, parameters applied from θ.
@@ -28,6 +27,8 @@ pub struct FieldSimulator<'a> {
     /// One bank per terrain kind, at the file's σ (θ scales it).
     banks: Vec<TerrainBank>,
     progress: &'a dyn Progress,
+    /// Where the cells' trials run (this machine unless [`FieldSimulator::on`] says else).
+    backend: &'a dyn Backend,
     journal: Journal,
     /// Cells simulated (not replayed) so far.
     pub simulated: usize,
@@ -54,9 +55,15 @@ impl<'a> FieldSimulator<'a> {
             spec,
             banks,
             progress,
+            backend: &Local,
             journal,
             simulated: 0,
         })
+    }
+
+    /// The same simulator with its trials run on `backend`: each calibration step is a wave.
+    pub fn on(self, backend: &'a dyn Backend) -> Self {
+        Self { backend, ..self }
     }
 
     /// Cell `c`'s rover and σ scale at `theta`.
@@ -156,51 +163,31 @@ impl CellSimulator for FieldSimulator<'_> {
                     Cow::Owned(bank.clone().with_soil(soil))
                 };
                 let k = key(&d, &p, &bank, scale);
-                (bank, RoverModel::new(&d, &p), scale, k)
+                (bank, (d, p), scale, k)
             })
             .collect();
-        // Every missing trial of every cell in one parallel batch (cells differ in cost).
-        let jobs: Vec<(usize, u64)> = (plans.iter().enumerate())
-            .filter(|(_, pl)| {
-                self.journal
-                    .done
-                    .get(&pl.3)
-                    .is_none_or(|v| (v.len() as u64) < n)
-            })
-            .flat_map(|(i, pl)| {
-                let have = self.journal.done.get(&pl.3).map_or(0, |v| v.len() as u64);
-                (have..n).map(move |k| (i, k))
-            })
+        // Every missing trial of every cell in one wave (cells differ in cost).
+        let missing: Vec<(usize, u64)> = (plans.iter().enumerate())
+            .map(|(i, pl)| (i, self.journal.done.get(&pl.3).map_or(0, |v| v.len() as u64)))
+            .filter(|&(_, have)| have < n)
             .collect();
-        let protocol = self.study.protocol;
-        let progress = self.progress;
-        let ran: Vec<Result<TrialOutcome, StudyError>> = jobs
-            .par_iter()
-            .map(|&(i, k)| {
-                let (bank, model, scale, _) = &plans[i];
-                let ev = Evaluator {
-                    bank,
+        let wave: Vec<Request> = (missing.iter())
+            .map(|&(i, have)| {
+                let (bank, (d, p), scale, _) = &plans[i];
+                Request {
+                    design: *d,
+                    params: p.clone(),
+                    bank: bank.clone().into_owned(),
                     scale: *scale,
-                    protocol,
-                };
-                let r = ev.trial(model, k).map(|r| r.outcome);
-                progress.advance(1);
-                r.map_err(StudyError::from)
+                    protocol: self.study.protocol,
+                    ks: have..n,
+                }
             })
             .collect();
-        let mut ran = ran.into_iter().collect::<Result<Vec<_>, _>>()?.into_iter();
-        let mut jobs = jobs.iter().peekable();
-        for (i, pl) in plans.iter().enumerate() {
-            let mut new = Vec::new();
-            while jobs.peek().is_some_and(|j| j.0 == i) {
-                jobs.next();
-                new.push(ran.next().expect("one outcome per job"));
-            }
-            if !new.is_empty() {
-                let from = self.journal.done.get(&pl.3).map_or(0, |v| v.len() as u64);
-                self.journal.record(&pl.3, from, &new)?;
-                self.simulated += 1;
-            }
+        let ran = self.backend.run(&wave, self.progress)?;
+        for (&(i, have), new) in missing.iter().zip(ran) {
+            self.journal.record(&plans[i].3, have, &new)?;
+            self.simulated += 1;
         }
         Ok(plans
             .iter()

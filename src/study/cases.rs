@@ -4,10 +4,11 @@ use serde::Serialize;
 
 use super::cases_result::{CaseResult, CasesResult, Reading};
 use super::output::write_text;
-use super::{Study, StudyError, report};
-use crate::estimate::{Evaluator, Failures, Progress, StopReason};
-use crate::rover::{Joint, Preset};
-use crate::sim::RoverModel;
+use super::{ReadingSpec, Study, StudyError, report};
+use crate::cluster::{Backend, Local, Request};
+use crate::estimate::{Estimate, Failures, Progress, StopReason, TerrainBank};
+use crate::rover::{Design, Joint, Preset, RoverParams};
+use crate::sim::{RoverModel, TrialOutcome};
 
 /// Trials the case table will run (for a progress bar), or `None` under sequential stopping.
 pub fn planned_trials(study: &Study) -> Option<u64> {
@@ -20,79 +21,132 @@ pub fn planned_trials(study: &Study) -> Option<u64> {
     Some(cells * readings * study.estimator.trials)
 }
 
-/// Runs the study's case table (rayon's current pool; results do not depend on its size).
-/// Returns `None` if the study has no `[cases]`.
+/// Runs the study's case table on this machine (rayon's current pool; results do not depend on
+/// its size). Returns `None` if the study has no `[cases]`.
 pub fn run_cases(
     study: &Study,
+    progress: &dyn Progress,
+) -> Result<Option<CasesResult>, StudyError> {
+    run_cases_on(study, &Local, progress)
+}
+
+/// One cell of the table while it runs.
+struct Cell {
+    reading: usize,
+    terrain: usize,
+    preset: Preset,
+    joint: Joint,
+    design: Design,
+    params: RoverParams,
+    outcomes: Vec<TrialOutcome>,
+    done: bool,
+    stopped: Option<StopReason>,
+}
+
+/// Runs the study's case table on `backend`: every cell of both readings in one wave or, under
+/// sequential stopping, one wave per batch of the cells still running. Returns `None` if the
+/// study has no `[cases]`.
+pub fn run_cases_on(
+    study: &Study,
+    backend: &dyn Backend,
     progress: &dyn Progress,
 ) -> Result<Option<CasesResult>, StudyError> {
     let Some(spec) = &study.cases else {
         return Ok(None);
     };
-    let run_reading = |r: &super::ReadingSpec| -> Result<Reading, StudyError> {
-        let mut cases = Vec::new();
-        for &ti in &spec.terrains {
-            // One bank per terrain, scaled per reading: both readings meet the same shapes.
-            let bank = study.bank(ti, 1.0, 0.0);
-            let ev = Evaluator {
-                bank: &bank,
-                scale: r.sigma_scale,
-                protocol: study.protocol,
-            };
+    let readings: Vec<&ReadingSpec> = std::iter::once(&spec.reading)
+        .chain(&spec.other_reading)
+        .collect();
+    // One bank per terrain, scaled per reading: both readings meet the same shapes.
+    let banks: Vec<TerrainBank> = (spec.terrains.iter())
+        .map(|&ti| study.bank(ti, 1.0, 0.0))
+        .collect();
+    let mut cells = Vec::new();
+    for reading in 0..readings.len() {
+        for terrain in 0..spec.terrains.len() {
             for &preset in &spec.presets {
                 for &joint in &spec.joints {
-                    cases.push(case(study, ti, &ev, preset, joint, progress)?);
+                    let (design, params) = study.rover.build_with(preset, joint);
+                    cells.push(Cell {
+                        reading,
+                        terrain,
+                        preset,
+                        joint,
+                        design,
+                        params,
+                        outcomes: Vec::new(),
+                        done: false,
+                        stopped: None,
+                    });
                 }
             }
         }
-        Ok(Reading {
-            label: r.label.clone(),
-            sigma_scale: r.sigma_scale,
-            why: r.why.clone(),
-            cases,
-        })
+    }
+    let interval = study.estimator.interval;
+    let request = |c: &Cell, ks| Request {
+        design: c.design,
+        params: c.params.clone(),
+        bank: banks[c.terrain].clone(),
+        scale: readings[c.reading].sigma_scale,
+        protocol: study.protocol,
+        ks,
+    };
+    loop {
+        // The cells still running and the trials each needs next.
+        let next: Vec<(usize, std::ops::Range<u64>)> = (cells.iter().enumerate())
+            .filter(|(_, c)| !c.done)
+            .map(|(i, c)| {
+                let n = c.outcomes.len() as u64;
+                let end = match &study.estimator.stopping {
+                    Some(rule) => (n + rule.batch).min(rule.max_trials),
+                    None => study.estimator.trials,
+                };
+                (i, n..end)
+            })
+            .collect();
+        if next.is_empty() {
+            break;
+        }
+        let wave: Vec<Request> = (next.iter())
+            .map(|(i, ks)| request(&cells[*i], ks.clone()))
+            .collect();
+        let ran = backend.run(&wave, progress)?;
+        for ((i, _), outcomes) in next.iter().zip(ran) {
+            let c = &mut cells[*i];
+            c.outcomes.extend(outcomes);
+            c.stopped = (study.estimator.stopping.as_ref())
+                .and_then(|rule| rule.verdict(&Estimate::from_outcomes(&c.outcomes, interval)));
+            c.done = study.estimator.stopping.is_none() || c.stopped.is_some();
+        }
+    }
+    let mut tables: Vec<Vec<CaseResult>> = readings.iter().map(|_| Vec::new()).collect();
+    for c in cells {
+        let bank = &banks[c.terrain];
+        tables[c.reading].push(CaseResult {
+            terrain: study.terrains[spec.terrains[c.terrain]].name.clone(),
+            hurst: bank.params().hurst,
+            sigma: bank.params().sigma * readings[c.reading].sigma_scale,
+            preset: c.preset,
+            joint: c.joint,
+            mass: RoverModel::new(&c.design, &c.params).mass(),
+            estimate: Estimate::from_outcomes(&c.outcomes, interval),
+            stopped: c.stopped,
+            success: (c.outcomes.iter())
+                .map(|o| o.outcome == crate::sim::Outcome::Success)
+                .collect(),
+        });
+    }
+    let mut tables = tables.into_iter();
+    let mut reading = |r: &ReadingSpec| Reading {
+        label: r.label.clone(),
+        sigma_scale: r.sigma_scale,
+        why: r.why.clone(),
+        cases: tables.next().expect("one table per reading"),
     };
     Ok(Some(CasesResult {
-        reading: run_reading(&spec.reading)?,
-        other_reading: spec.other_reading.as_ref().map(run_reading).transpose()?,
+        reading: reading(&spec.reading),
+        other_reading: spec.other_reading.as_ref().map(&mut reading),
     }))
-}
-
-fn case(
-    study: &Study,
-    terrain: usize,
-    ev: &Evaluator,
-    preset: Preset,
-    joint: Joint,
-    progress: &dyn Progress,
-) -> Result<CaseResult, StudyError> {
-    let (design, params) = study.rover.build_with(preset, joint);
-    let model = RoverModel::new(&design, &params);
-    let spec = study.estimator.interval;
-    let (estimate, records, stopped) = match &study.estimator.stopping {
-        Some(rule) => {
-            let s = ev.sequential(&model, rule, spec, progress)?;
-            (s.estimate, s.records, Some(s.reason))
-        }
-        None => {
-            let (e, r) = ev.estimate(&model, study.estimator.trials, spec, progress)?;
-            (e, r, None)
-        }
-    };
-    Ok(CaseResult {
-        terrain: study.terrains[terrain].name.clone(),
-        hurst: ev.bank.params().hurst,
-        sigma: ev.bank.params().sigma * ev.scale,
-        preset,
-        joint,
-        mass: model.mass(),
-        estimate,
-        stopped,
-        success: records
-            .iter()
-            .map(|r| r.outcome.outcome == crate::sim::Outcome::Success)
-            .collect(),
-    })
 }
 
 #[derive(Serialize)]

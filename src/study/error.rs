@@ -51,6 +51,9 @@ pub enum StudyError {
     /// A trial failed.
     #[error(transparent)]
     Estimate(#[from] crate::estimate::EstimateError),
+    /// Trials could not be run on the backend (a batch or result file, or the cluster).
+    #[error(transparent)]
+    Backend(#[from] crate::cluster::BackendError),
     /// A climb figure could not be computed.
     #[error(transparent)]
     Climb(#[from] crate::optimize::ClimbError),

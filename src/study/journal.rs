@@ -11,7 +11,8 @@ use serde::{Deserialize, Serialize};
 use super::StudyError;
 use crate::estimate::{TerrainBank, TrialRunner};
 use crate::rover::{Design, RoverParams};
-use crate::sim::{Cause, Outcome, TrialOutcome, Window};
+use crate::cluster::TrialJson;
+use crate::sim::TrialOutcome;
 
 /// The first line of a journal.
 #[derive(Debug, Serialize, Deserialize)]
@@ -24,79 +25,7 @@ struct Header {
 struct Entry {
     key: String,
     from: u64,
-    trials: Vec<JournalTrial>,
-}
-
-/// A whole trial record, so that a resumed study reports every field an uninterrupted one
-/// does (floats round-trip exactly through serde_json's `float_roundtrip`).
-#[derive(Debug, Serialize, Deserialize)]
-struct JournalTrial {
-    outcome: String,
-    cause: Option<String>,
-    distance_m: f64,
-    time_s: f64,
-    energy_j: f64,
-    peak_pitch_rad: f64,
-    peak_roll_rad: f64,
-    wheel_lift: f64,
-    body_contact_s: f64,
-    /// The last window: body load N, loaded wheels, slip.
-    window: [f64; 3],
-    /// Mean and largest sinkage (m) and mean slip: absent from journals written on rigid
-    /// ground by earlier builds, where they were 0.
-    #[serde(default)]
-    soil: [f64; 3],
-}
-
-impl From<&TrialOutcome> for JournalTrial {
-    fn from(t: &TrialOutcome) -> Self {
-        Self {
-            outcome: t.outcome.name().to_owned(),
-            cause: t.cause.map(|c| c.name().to_owned()),
-            distance_m: t.distance,
-            time_s: t.time,
-            energy_j: t.energy,
-            peak_pitch_rad: t.peak_pitch,
-            peak_roll_rad: t.peak_roll,
-            wheel_lift: t.wheel_lift,
-            body_contact_s: t.body_contact_time,
-            window: [
-                t.last_window.body_load,
-                t.last_window.loaded_wheels,
-                t.last_window.slip,
-            ],
-            soil: [t.mean_sinkage, t.max_sinkage, t.mean_slip],
-        }
-    }
-}
-
-impl JournalTrial {
-    /// The record, or `None` if a name is not one this build writes.
-    fn outcome(&self) -> Option<TrialOutcome> {
-        let cause = match &self.cause {
-            Some(c) => Some(c.parse::<Cause>().ok()?),
-            None => None,
-        };
-        Some(TrialOutcome {
-            outcome: self.outcome.parse::<Outcome>().ok()?,
-            cause,
-            last_window: Window {
-                body_load: self.window[0],
-                loaded_wheels: self.window[1],
-                slip: self.window[2],
-            },
-            distance: self.distance_m,
-            time: self.time_s,
-            energy: self.energy_j,
-            peak_pitch: self.peak_pitch_rad,
-            peak_roll: self.peak_roll_rad,
-            wheel_lift: self.wheel_lift,
-            body_contact_time: self.body_contact_s,
-            mean_sinkage: self.soil[0],
-            max_sinkage: self.soil[1],
-            mean_slip: self.soil[2],
-        })
-    }
+    trials: Vec<TrialJson>,
 }
 
 /// Trials already run, by key, with an append-only journal file.
@@ -167,7 +96,7 @@ impl Journal {
                 if v.len() as u64 != e.from {
                     continue; // out of order: ignore
                 }
-                v.extend(e.trials.iter().filter_map(JournalTrial::outcome));
+                v.extend(e.trials.iter().filter_map(TrialJson::outcome));
             }
         }
         let file = std::fs::OpenOptions::new()
@@ -206,7 +135,7 @@ impl Journal {
             let e = Entry {
                 key: key.to_owned(),
                 from,
-                trials: trials.iter().map(JournalTrial::from).collect(),
+                trials: trials.iter().map(TrialJson::from).collect(),
             };
             let line = serde_json::to_string(&e).expect("plain data") + "\n";
             f.write_all(line.as_bytes())

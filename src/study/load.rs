@@ -4,7 +4,8 @@
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
-use super::schema::{self, RawStudy, S};
+use super::schema::{self, RawBackend, RawStudy, S};
+use crate::cluster::SlurmSpec;
 use super::*;
 
 /// Reads and validates a study file.
@@ -390,6 +391,10 @@ impl Validator<'_> {
             Some(d) => self.resolve(d.get_ref()),
             None => PathBuf::from("results").join(&name),
         };
+        let backend = match &raw.backend {
+            Some(b) => self.backend(b)?,
+            None => SlurmSpec::default(),
+        };
         let search = match &raw.search {
             Some(r) => Some(self.search(r, &robustness, &rover)?),
             None => None,
@@ -421,6 +426,43 @@ impl Validator<'_> {
             observed,
             calibrate,
             calibration: included,
+            backend,
+        })
+    }
+
+    /// The `[backend]` table: every count at least 1, names without spaces.
+    fn backend(&self, b: &RawBackend) -> Result<SlurmSpec, StudyError> {
+        let d = SlurmSpec::default();
+        let word = |v: &Option<S<String>>, key: &str| -> Result<Option<String>, StudyError> {
+            match v {
+                None => Ok(None),
+                Some(s) if !s.get_ref().is_empty() && !s.get_ref().contains(char::is_whitespace) => {
+                    Ok(Some(s.get_ref().clone()))
+                }
+                Some(s) => Err(self.bad(
+                    s.span(),
+                    &format!("backend.{key}"),
+                    format!("\"{}\"", s.get_ref()),
+                    "a non-empty Slurm name without spaces",
+                )),
+            }
+        };
+        let count = |v: &Option<S<i64>>, key: &str, default: u64, hi: i64| match v {
+            None => Ok(default),
+            Some(n) => self.count(n, &format!("backend.{key}"), 1, hi),
+        };
+        Ok(SlurmSpec {
+            partition: word(&b.partition, "partition")?,
+            account: word(&b.account, "account")?,
+            time_limit: word(&b.time_limit, "time_limit")?,
+            tasks_per_array: match &b.tasks_per_array {
+                None => None,
+                Some(n) => Some(self.count(n, "backend.tasks_per_array", 1, 100_000)? as u32),
+            },
+            trials_per_task: count(&b.trials_per_task, "trials_per_task", d.trials_per_task, 1_000_000)?,
+            cpus_per_task: count(&b.cpus_per_task, "cpus_per_task", u64::from(d.cpus_per_task), 1024)? as u32,
+            max_attempts: count(&b.max_attempts, "max_attempts", u64::from(d.max_attempts), 100)? as u32,
+            extra_args: b.extra_args.iter().map(|a| a.get_ref().clone()).collect(),
         })
     }
 

@@ -47,10 +47,11 @@ pub use calibrate_out::{
 };
 pub use calibration::{CalibrateSpec, Included, Observed, Parameter, Target, read_observed_csv};
 pub use cases::summary_json;
-pub use cases::{planned_trials, run_cases, write_cases};
+pub use cases::{planned_trials, run_cases, run_cases_on, write_cases};
 pub use cases_result::{CaseResult, CasesResult, Reading};
 pub use robustness::{
-    RobustnessResult, RobustnessRow, margin_text, run_robustness, write_robustness,
+    RobustnessResult, RobustnessRow, margin_text, run_robustness, run_robustness_on,
+    write_robustness,
 };
 pub use search::{fresh_seed, run_search};
 pub use search_out::{designs_csv, pareto_csv, write_search};

@@ -5,10 +5,10 @@ use serde::Serialize;
 
 use super::output::write_text;
 use super::{Study, StudyError};
-use crate::estimate::{Progress, RobustnessPoint, sigma_margin, sweep};
+use crate::cluster::{Backend, Local, Request};
+use crate::estimate::{Estimate, Progress, RobustnessPoint, sigma_margin};
 use crate::plot::{Band as PlotBand, robustness_svg};
 use crate::rover::{Design, RoverParams};
-use crate::sim::RoverModel;
 
 /// One design's sweep.
 #[derive(Debug, Clone, PartialEq)]
@@ -38,10 +38,21 @@ pub struct RobustnessResult {
     pub rows: Vec<RobustnessRow>,
 }
 
-/// Sweeps each `(label, design, params)` over the study's robustness factors.
+/// Sweeps each `(label, design, params)` over the study's robustness factors on this machine.
 pub fn run_robustness(
     study: &Study,
     designs: &[(String, Design, RoverParams)],
+    progress: &dyn Progress,
+) -> Result<RobustnessResult, StudyError> {
+    run_robustness_on(study, designs, &Local, progress)
+}
+
+/// Sweeps each `(label, design, params)` over the study's robustness factors on `backend`,
+/// the whole sweep in one wave.
+pub fn run_robustness_on(
+    study: &Study,
+    designs: &[(String, Design, RoverParams)],
+    backend: &dyn Backend,
     progress: &dyn Progress,
 ) -> Result<RobustnessResult, StudyError> {
     let spec = &study.robustness;
@@ -50,33 +61,43 @@ pub fn run_robustness(
     // heights scaled after synthesis, not synthesised at another σ, so factor 1 repeats the
     // case table's trials bit for bit (a chaotic run would otherwise diverge on rounding).
     let scale = study.sigma_scale();
-    let bank = study.bank(spec.terrain, 1.0, 0.0);
-    let rough_bank =
-        (spec.hurst_delta > 0.0).then(|| study.bank(spec.terrain, 1.0, spec.hurst_delta));
-    let factors: Vec<f64> = spec.factors.iter().map(|f| f * scale).collect();
-    let mut rows = Vec::new();
-    for (label, design, params) in designs {
-        let model = RoverModel::new(design, params);
-        let run = |b| -> Result<Vec<RobustnessPoint>, StudyError> {
-            let mut points = sweep(
-                &model,
-                b,
-                &study.protocol,
-                &factors,
-                spec.trials,
-                study.estimator.interval,
-                progress,
-            )?;
-            for (p, f) in points.iter_mut().zip(&spec.factors) {
-                p.factor = *f;
+    let mut banks = vec![study.bank(spec.terrain, 1.0, 0.0)];
+    if spec.hurst_delta > 0.0 {
+        banks.push(study.bank(spec.terrain, 1.0, spec.hurst_delta));
+    }
+    // Design-major, then bank (H, then H − δ), then factor.
+    let mut wave = Vec::new();
+    for (_, design, params) in designs {
+        for bank in &banks {
+            for f in &spec.factors {
+                wave.push(Request {
+                    design: *design,
+                    params: params.clone(),
+                    bank: bank.clone(),
+                    scale: f * scale,
+                    protocol: study.protocol,
+                    ks: 0..spec.trials,
+                });
             }
-            Ok(points)
-        };
-        let points = run(&bank)?;
-        let rougher_h = match &rough_bank {
-            Some(b) => run(b)?,
-            None => Vec::new(),
-        };
+        }
+    }
+    let mut ran = backend.run(&wave, progress)?.into_iter();
+    let mut rows = Vec::new();
+    for (label, design, _) in designs {
+        let mut series = banks.iter().map(|bank| -> Vec<RobustnessPoint> {
+            (spec.factors.iter())
+                .map(|&factor| RobustnessPoint {
+                    factor,
+                    hurst: bank.params().hurst,
+                    estimate: Estimate::from_outcomes(
+                        &ran.next().expect("one per request"),
+                        study.estimator.interval,
+                    ),
+                })
+                .collect()
+        });
+        let points = series.next().expect("the bank at H");
+        let rougher_h = series.next().unwrap_or_default();
         rows.push(RobustnessRow {
             label: label.clone(),
             design: *design,

@@ -14,8 +14,8 @@ use crate::rover::{Joint, Preset};
 
 pub(super) type S<T> = Spanned<T>;
 
-/// A value spelled by its name (`paper-d90`, `free`): read through its `FromStr`, so the
-/// library types carry no serde and every name has one spelling.
+/// A value spelled by its name (`paper-d90`, `free`): read through its `FromStr`, so every
+/// name has one spelling in a study file (batch files, machine-written, use serde's own).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct Name<T>(pub T);
 
@@ -39,6 +39,7 @@ pub(super) struct RawStudy {
     pub robustness: Option<RawRobustness>,
     pub search: Option<RawSearch>,
     pub output: Option<RawOutput>,
+    pub backend: Option<RawBackend>,
     /// A `calibrated.toml` written by `rover-opt calibrate`, whose values this study uses.
     pub calibration: Option<S<String>>,
     /// Field counts as a CSV (terrain, preset, joint, successes, trials[, paper_sim_pct]).
@@ -293,4 +294,19 @@ pub(super) struct RawRobustness {
 #[serde(deny_unknown_fields)]
 pub(super) struct RawOutput {
     pub dir: Option<S<String>>,
+}
+
+/// `[backend]`: how `--backend slurm` puts the study's work on the cluster.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawBackend {
+    pub partition: Option<S<String>>,
+    pub account: Option<S<String>>,
+    pub time_limit: Option<S<String>>,
+    pub tasks_per_array: Option<S<i64>>,
+    pub trials_per_task: Option<S<i64>>,
+    pub cpus_per_task: Option<S<i64>>,
+    pub max_attempts: Option<S<i64>>,
+    #[serde(default)]
+    pub extra_args: Vec<S<String>>,
 }

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use super::{CalibrateSpec, Included, Observed};
 use crate::estimate::{IntervalSpec, Stopping, TerrainBank};
 use crate::rover::{self, Design, Joint, MassLaw, Preset, RoverParams, Sizing, TyreLaw};
+use crate::cluster::SlurmSpec;
 use crate::sim::Protocol;
 use crate::terrain::{FbmParams, GridSpec, Soil};
 
@@ -200,6 +201,8 @@ pub struct Study {
     pub calibrate: Option<CalibrateSpec>,
     /// Calibrated values this study includes.
     pub calibration: Option<Included>,
+    /// How `--backend slurm` runs it (`[backend]`; defaults without one).
+    pub backend: SlurmSpec,
 }
 
 impl Study {

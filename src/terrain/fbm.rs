@@ -14,7 +14,7 @@ use super::spectrum::{Fft2, Kernels, signed_frequency};
 use super::{Band, Heightmap, TerrainError};
 
 /// The two fBm parameters and the band the terrain is generated in.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FbmParams {
     /// Hurst exponent H, in (0, 1): 0.5 is Brownian, lower is rougher at small scales.
     pub hurst: f64,
@@ -80,7 +80,7 @@ impl FbmParams {
 }
 
 /// The grid a terrain is generated on: `nx × ny` samples over `lx × ly` metres.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct GridSpec {
     /// Samples along x (≥ 2).
     pub nx: usize,

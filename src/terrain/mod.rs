@@ -32,11 +32,12 @@ pub use soil::{PRESETS as SOIL_PRESETS, Preset as SoilPreset, Soil, SoilError};
 pub use spectrum::{Periodogram, PsdPoint, Window};
 
 /// A band of spatial frequencies `[min, max]` in cycles per metre (radial, |f|).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Band {
     /// Lowest frequency kept, cycles/m (≥ 0).
     pub min_per_m: f64,
     /// Highest frequency kept, cycles/m (> `min_per_m`; may be infinite).
+    #[serde(with = "crate::fsutil::any_f64")]
     pub max_per_m: f64,
 }
 

@@ -6,7 +6,7 @@
 use std::f64::consts::PI;
 
 /// Soil parameters, SI.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Soil {
     /// Sinkage exponent n (> 0).
     pub n: f64,
