@@ -164,6 +164,10 @@ impl Progress for Bar {
         self.0.set_style(Bar::style(total.is_some()));
         self.0.reset_eta();
     }
+
+    fn note(&self, line: &str) {
+        self.0.suspend(|| eprintln!("{line}"));
+    }
 }
 
 impl Drop for Bar {

@@ -70,6 +70,8 @@ pub struct Slurm {
     study: String,
     /// The longest wait between two polls.
     max_poll: Duration,
+    /// Waves run so far (for the user's log lines).
+    waves: std::sync::atomic::AtomicUsize,
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> BackendError + '_ {
@@ -105,6 +107,7 @@ impl Slurm {
             exe,
             study: study.to_owned(),
             max_poll: Duration::from_secs(3),
+            waves: Default::default(),
         })
     }
 
@@ -332,6 +335,13 @@ impl Backend for Slurm {
             .map(|(rs, _)| rs.iter().map(Request::len).collect())
             .collect();
         let read = |i: usize| BatchResult::read(&result_path(&wdir, i), &self.study, &hashes[i], &lens[i]);
+        let number = 1 + self.waves.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let total: u64 = wave.iter().map(Request::len).sum();
+        let what = format!(
+            "slurm: wave {number} ({} batches, {total} trials, {})",
+            batches.len(),
+            wdir.display()
+        );
         let jobs_file = wdir.join("jobs.tsv");
         let mut jobs = read_jobs(&jobs_file);
         let mut results: Vec<Option<Vec<Vec<TrialOutcome>>>> =
@@ -341,10 +351,15 @@ impl Backend for Slurm {
             (0..results.len()).filter(|&i| results[i].is_none()).collect()
         };
         progress.advance((0..batches.len()).filter(|&i| results[i].is_some()).map(trials).sum());
+        if !jobs.is_empty() {
+            let done = batches.len() - missing(&results).len();
+            progress.note(&format!("{what}: resumed, {done} batches already done"));
+        }
         // Re-attach to the job a killed coordinator left running.
         if let Some(id) = jobs.last() {
             let mut pending: Vec<_> = missing(&results).into_iter().map(|i| (i, trials(i))).collect();
             if !pending.is_empty() && self.active(id)? {
+                progress.note(&format!("{what}: re-attached to job {id}"));
                 self.wait(id, &wdir, &mut pending, progress)?;
                 for i in missing(&results) {
                     results[i] = read(i)?;
@@ -364,6 +379,19 @@ impl Backend for Slurm {
                 });
             }
             let id = self.submit(&wdir, &todo)?;
+            let again = if jobs.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    " (attempt {} of {}: the others ended without a result)",
+                    jobs.len() + 1,
+                    self.spec.max_attempts
+                )
+            };
+            progress.note(&format!(
+                "{what}: submitted batches {} as job {id}{again}",
+                ranges(&todo)
+            ));
             let line = format!("{id}\t{}\n", ranges(&todo));
             std::fs::OpenOptions::new()
                 .create(true)
