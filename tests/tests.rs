@@ -4,6 +4,7 @@ mod util;
 
 mod calibrate;
 mod cli_errors;
+mod cluster;
 mod estimate_hazard;
 mod estimate_intervals;
 mod estimate_trials;

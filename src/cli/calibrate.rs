@@ -7,7 +7,8 @@ use clap::Args;
 
 use super::CliError;
 use super::study::{
-    Bar, RunArgs, Runner, load, manifest, note_replacing, replayed_line, resume_on_interrupt, with_threads,
+    Bar, RunArgs, Runner, load, manifest, note_replacing, replayed_line, resume_on_interrupt,
+    with_threads,
 };
 use crate::study;
 
@@ -27,10 +28,10 @@ pub(super) fn run(a: CalibrateArgs, out: &mut dyn Write) -> Result<(), CliError>
     let study = load(&a.file, &a.run.out)?;
     // Refused before anything is announced or written.
     study::calibrate_spec(&study)?;
+    let runner = Runner::new(a.run.backend, &study, a.resume)?;
     note_replacing(&study.out_dir, "summary.json");
     let journal = study.out_dir.join("journal.jsonl");
     resume_on_interrupt(&journal);
-    let runner = Runner::new(a.run.backend, &study, a.resume)?;
     let (result, replayed) = with_threads(a.run.threads, || {
         let bar = Bar::new(None, "calibrate");
         study::calibrate_with(

@@ -144,8 +144,13 @@ fn run(cli: Cli) -> Result<(), CliError> {
         Command::Robustness(args) => study::run_robustness(args, &mut out)?,
         Command::Calibrate(args) => calibrate::run(args, &mut out)?,
         Command::Worker(a) => {
-            crate::cluster::run_worker(&a.batch, &a.out, a.study.as_deref(), &crate::estimate::Silent)
-                .map_err(crate::study::StudyError::from)?;
+            crate::cluster::run_worker(
+                &a.batch,
+                &a.out,
+                a.study.as_deref(),
+                &crate::estimate::Silent,
+            )
+            .map_err(crate::study::StudyError::from)?;
         }
     }
     out.flush()?;

@@ -53,13 +53,15 @@ impl Runner {
     pub(super) fn new(kind: BackendKind, study: &Study, resume: bool) -> Result<Self, CliError> {
         Ok(match kind {
             BackendKind::Local => Runner::Local(Local),
-            BackendKind::Slurm => Runner::Slurm(Slurm::new(
-                study.backend.clone(),
-                &study.out_dir.join(".slurm"),
-                &study_fingerprint(&study.text),
-                resume,
-            )
-            .map_err(crate::study::StudyError::from)?),
+            BackendKind::Slurm => Runner::Slurm(
+                Slurm::new(
+                    study.backend.clone(),
+                    &study.out_dir.join(".slurm"),
+                    &study_fingerprint(&study.text),
+                    resume,
+                )
+                .map_err(crate::study::StudyError::from)?,
+            ),
         })
     }
 
@@ -231,9 +233,11 @@ pub(super) fn run_study(a: StudyArgs, out: &mut dyn Write) -> Result<(), CliErro
         let name = format!("{}-quick", study.name);
         study.out_dir = study.out_dir.with_file_name(name);
     }
-    note_replacing(&study.out_dir, "summary.json");
     if study.search.is_some() {
-        return run_search(&study, &a, out);
+        // Refused before anything is announced or written.
+        let runner = Runner::new(a.run.backend, &study, a.resume)?;
+        note_replacing(&study.out_dir, "summary.json");
+        return run_search(&study, &a, runner, out);
     }
     if a.quick || (a.resume && a.run.backend == BackendKind::Local) {
         return Err(CliError::Flag {
@@ -257,6 +261,7 @@ pub(super) fn run_study(a: StudyArgs, out: &mut dyn Write) -> Result<(), CliErro
         ));
     }
     let runner = Runner::new(a.run.backend, &study, a.resume)?;
+    note_replacing(&study.out_dir, "summary.json");
     let bar = Bar::new(study::planned_trials(&study), &study.name);
     let result = with_threads(a.run.threads, || {
         study::run_cases_on(&study, runner.backend(), &bar)
@@ -358,12 +363,16 @@ pub(super) fn replayed_line(resume: bool, replayed: u64, journal: &Path) -> Opti
     })
 }
 
-fn run_search(study: &Study, a: &StudyArgs, out: &mut dyn Write) -> Result<(), CliError> {
+fn run_search(
+    study: &Study,
+    a: &StudyArgs,
+    runner: Runner,
+    out: &mut dyn Write,
+) -> Result<(), CliError> {
     let start = std::time::Instant::now();
     let bar = Bar::new(None, &format!("{} search", study.name));
     let journal = study.out_dir.join("journal.jsonl");
     resume_on_interrupt(&journal);
-    let runner = Runner::new(a.run.backend, study, a.resume)?;
     let sim = study::Simulator {
         protocol: study.protocol,
         progress: &bar,
@@ -476,7 +485,12 @@ fn parse_design(spec: &str) -> Result<(String, Design, RoverParams), CliError> {
 pub(super) fn run_robustness(a: RobustnessArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let start = std::time::Instant::now();
     let study = load(&a.study, &a.out)?;
-    note_replacing(&study.out_dir, "robustness.json");
+    if a.resume && a.backend == BackendKind::Local {
+        return Err(CliError::Flag {
+            flag: "--resume",
+            message: "applies to --backend slurm (a local sweep keeps no journal)".into(),
+        });
+    }
     let designs: Vec<_> = if a.design.is_empty() {
         match &study.cases {
             Some(c) => c
@@ -502,13 +516,8 @@ pub(super) fn run_robustness(a: RobustnessArgs, out: &mut dyn Write) -> Result<(
     let r = &study.robustness;
     let series = 1 + u64::from(r.hurst_delta > 0.0);
     let total = designs.len() as u64 * r.factors.len() as u64 * r.trials * series;
-    if a.resume && a.backend == BackendKind::Local {
-        return Err(CliError::Flag {
-            flag: "--resume",
-            message: "applies to --backend slurm (a local sweep keeps no journal)".into(),
-        });
-    }
     let runner = Runner::new(a.backend, &study, a.resume)?;
+    note_replacing(&study.out_dir, "robustness.json");
     let bar = Bar::new(Some(total), &format!("{} robustness", study.name));
     let result = with_threads(a.threads, || {
         study::run_robustness_on(&study, &designs, runner.backend(), &bar)

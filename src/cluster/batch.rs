@@ -154,7 +154,10 @@ impl BatchResult {
         if r.format != FORMAT || r.build != build {
             return Err(bad(
                 path,
-                format!("written by rover-opt build {}, this is build {build}", r.build),
+                format!(
+                    "written by rover-opt build {}, this is build {build}",
+                    r.build
+                ),
             ));
         }
         if r.study != study || r.batch != batch {
@@ -167,7 +170,10 @@ impl BatchResult {
             ));
         }
         let fits = r.outcomes.len() == lens.len()
-            && r.outcomes.iter().zip(lens).all(|(o, &n)| o.len() as u64 == n);
+            && r.outcomes
+                .iter()
+                .zip(lens)
+                .all(|(o, &n)| o.len() as u64 == n);
         if !fits {
             return Ok(None);
         }
@@ -184,11 +190,9 @@ impl BatchResult {
 
 /// Writes `bytes` to `path` through a temporary name, so a reader sees all or nothing.
 pub(crate) fn write_file(path: &Path, bytes: &[u8]) -> Result<(), BackendError> {
-    crate::fsutil::write_atomic(path, |w| w.write_all(bytes)).map_err(|source| {
-        BackendError::Io {
-            path: path.to_owned(),
-            source,
-        }
+    crate::fsutil::write_atomic(path, |w| w.write_all(bytes)).map_err(|source| BackendError::Io {
+        path: path.to_owned(),
+        source,
     })
 }
 
@@ -287,4 +291,3 @@ impl TrialJson {
         })
     }
 }
-

@@ -141,7 +141,10 @@ pub fn run_local(
         .iter()
         .map(|r| {
             *banks
-                .entry((format!("{}|{:?}", r.bank.model_text(), r.bank.grid()), r.bank.seed()))
+                .entry((
+                    format!("{}|{:?}", r.bank.model_text(), r.bank.grid()),
+                    r.bank.seed(),
+                ))
                 .or_insert(&r.bank)
         })
         .collect();
@@ -164,6 +167,10 @@ pub fn run_local(
         .collect();
     let mut ran = ran.into_iter();
     wave.iter()
-        .map(|r| (0..r.len()).map(|_| ran.next().expect("one per job")).collect())
+        .map(|r| {
+            (0..r.len())
+                .map(|_| ran.next().expect("one per job"))
+                .collect()
+        })
         .collect()
 }

@@ -90,12 +90,16 @@ impl Slurm {
         study: &str,
         resume: bool,
     ) -> Result<Self, BackendError> {
+        // Slurm's client commands must be there before anything is announced or written.
+        for command in ["sbatch", "squeue"] {
+            run(Command::new(command).arg("--version"), command)?;
+        }
         if !resume && dir.exists() {
             std::fs::remove_dir_all(dir).map_err(io(dir))?;
         }
-        std::fs::create_dir_all(dir).map_err(io(dir))?;
-        // Tasks run elsewhere: every path they see is absolute.
-        let dir = std::fs::canonicalize(dir).map_err(io(dir))?;
+        // Tasks run elsewhere: every path they see is absolute. The folder is made by the
+        // first wave.
+        let dir = std::path::absolute(dir).map_err(io(dir))?;
         let exe = std::env::current_exe().map_err(|e| BackendError::Slurm {
             command: "worker binary".into(),
             message: e.to_string(),
@@ -106,7 +110,7 @@ impl Slurm {
             dir,
             exe,
             study: study.to_owned(),
-            max_poll: Duration::from_secs(3),
+            max_poll: Duration::from_secs(2),
             waves: Default::default(),
         })
     }
@@ -118,33 +122,39 @@ impl Slurm {
 
     /// Removes the work folder, once the run's results are written.
     pub fn finish(self) -> Result<(), BackendError> {
+        if !self.dir.exists() {
+            return Ok(()); // no wave ran (everything came from the journal)
+        }
         std::fs::remove_dir_all(&self.dir).map_err(io(&self.dir))
     }
 
-    /// Cuts `wave` into batches of at most `trials_per_task` trials (a request may be split),
-    /// each with the wave index of every piece.
+    /// Cuts `wave` into ⌈trials / `trials_per_task`⌉ batches, each holding a near-equal slice
+    /// of every request, so that every task gets the same mix of cheap and costly trials (a
+    /// rover stuck early costs less than one that crosses) and the tasks end together. A
+    /// request's remainder trials are dealt on from where the last one's stopped, so batch
+    /// sizes differ by one at most. Each piece comes with the wave index of its request.
     fn split(&self, wave: &[Request]) -> Vec<(Vec<Request>, Vec<usize>)> {
-        let per = self.spec.trials_per_task.max(1);
-        let mut out: Vec<(Vec<Request>, Vec<usize>)> = vec![(Vec::new(), Vec::new())];
-        let mut room = per;
+        let total: u64 = wave.iter().map(Request::len).sum();
+        let n = total.div_ceil(self.spec.trials_per_task.max(1)).max(1);
+        let mut out: Vec<(Vec<Request>, Vec<usize>)> =
+            (0..n).map(|_| (Vec::new(), Vec::new())).collect();
+        let mut deal = 0; // the batch the next remainder trial goes to
         for (i, r) in wave.iter().enumerate() {
+            let (q, rem) = (r.len() / n, r.len() % n);
             let mut k = r.ks.start;
-            while k < r.ks.end {
-                if room == 0 {
-                    out.push((Vec::new(), Vec::new()));
-                    room = per;
+            for (b, batch) in (0..n).zip(out.iter_mut()) {
+                // Pieces in batch order, so that the batches in order give the trials in order.
+                let size = q + u64::from((b + n - deal) % n < rem);
+                if size > 0 {
+                    batch.0.push(Request {
+                        ks: k..k + size,
+                        ..r.clone()
+                    });
+                    batch.1.push(i);
                 }
-                let end = r.ks.end.min(k + room);
-                let piece = Request {
-                    ks: k..end,
-                    ..r.clone()
-                };
-                let last = out.last_mut().expect("never empty");
-                last.0.push(piece);
-                last.1.push(i);
-                room -= end - k;
-                k = end;
+                k += size;
             }
+            deal = (deal + rem) % n;
         }
         out.retain(|b| !b.0.is_empty());
         out
@@ -174,7 +184,10 @@ impl Slurm {
             .arg("--job-name=rover-opt")
             .arg(format!("--chdir={}", wdir.display()))
             .arg(format!("--output={}", wdir.join("log-%A_%a.txt").display()))
-            .arg(format!("--cpus-per-task={}", self.spec.cpus_per_task.max(1)));
+            .arg(format!(
+                "--cpus-per-task={}",
+                self.spec.cpus_per_task.max(1)
+            ));
         if let Some(p) = &self.spec.partition {
             cmd.arg(format!("--partition={p}"));
         }
@@ -230,6 +243,8 @@ impl Slurm {
     ) -> Result<(), BackendError> {
         let mut pause = Duration::from_millis(200);
         loop {
+            // Asked before the results are looked at, so that a task which ends between the
+            // two is seen with its result.
             let active = self.active(id)?;
             pending.retain(|&(i, n)| {
                 let arrived = result_path(wdir, i).exists();
@@ -238,7 +253,8 @@ impl Slurm {
                 }
                 !arrived
             });
-            if !active {
+            // Every result in: done, whether or not Slurm has yet noted the tasks' end.
+            if !active || pending.is_empty() {
                 return Ok(());
             }
             std::thread::sleep(pause);
@@ -322,7 +338,9 @@ impl Backend for Slurm {
                 serde_json::to_string(&b).expect("plain data")
             })
             .collect();
-        let wdir = self.dir.join(format!("wave-{}", hash_hex(texts.join("\n").as_bytes())));
+        let wdir = self
+            .dir
+            .join(format!("wave-{}", hash_hex(texts.join("\n").as_bytes())));
         std::fs::create_dir_all(&wdir).map_err(io(&wdir))?;
         for (i, t) in texts.iter().enumerate() {
             let p = batch_path(&wdir, i);
@@ -334,8 +352,11 @@ impl Backend for Slurm {
         let lens: Vec<Vec<u64>> = (batches.iter())
             .map(|(rs, _)| rs.iter().map(Request::len).collect())
             .collect();
-        let read = |i: usize| BatchResult::read(&result_path(&wdir, i), &self.study, &hashes[i], &lens[i]);
-        let number = 1 + self.waves.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let read =
+            |i: usize| BatchResult::read(&result_path(&wdir, i), &self.study, &hashes[i], &lens[i]);
+        let number = 1 + self
+            .waves
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let total: u64 = wave.iter().map(Request::len).sum();
         let what = format!(
             "slurm: wave {number} ({} batches, {total} trials, {})",
@@ -348,16 +369,26 @@ impl Backend for Slurm {
             (0..batches.len()).map(read).collect::<Result<_, _>>()?;
         let trials = |i: usize| lens[i].iter().sum::<u64>();
         let missing = |results: &[Option<_>]| -> Vec<usize> {
-            (0..results.len()).filter(|&i| results[i].is_none()).collect()
+            (0..results.len())
+                .filter(|&i| results[i].is_none())
+                .collect()
         };
-        progress.advance((0..batches.len()).filter(|&i| results[i].is_some()).map(trials).sum());
+        progress.advance(
+            (0..batches.len())
+                .filter(|&i| results[i].is_some())
+                .map(trials)
+                .sum(),
+        );
         if !jobs.is_empty() {
             let done = batches.len() - missing(&results).len();
             progress.note(&format!("{what}: resumed, {done} batches already done"));
         }
         // Re-attach to the job a killed coordinator left running.
         if let Some(id) = jobs.last() {
-            let mut pending: Vec<_> = missing(&results).into_iter().map(|i| (i, trials(i))).collect();
+            let mut pending: Vec<_> = missing(&results)
+                .into_iter()
+                .map(|i| (i, trials(i)))
+                .collect();
             if !pending.is_empty() && self.active(id)? {
                 progress.note(&format!("{what}: re-attached to job {id}"));
                 self.wait(id, &wdir, &mut pending, progress)?;
@@ -366,25 +397,27 @@ impl Backend for Slurm {
                 }
             }
         }
+        // Attempts are this coordinator's: a resumed run tries a failed batch afresh.
+        let mut attempts = 0u32;
         loop {
             let todo = missing(&results);
             let Some(&first) = todo.first() else { break };
-            if jobs.len() as u32 >= self.spec.max_attempts.max(1) {
+            if attempts >= self.spec.max_attempts.max(1) {
                 let job = jobs.last().cloned().unwrap_or_default();
                 return Err(BackendError::Gave {
                     batch: batch_path(&wdir, first),
-                    attempts: jobs.len() as u32,
+                    attempts,
                     log: wdir.join(format!("log-{job}_{first}.txt")),
                     job,
                 });
             }
             let id = self.submit(&wdir, &todo)?;
-            let again = if jobs.is_empty() {
+            attempts += 1;
+            let again = if attempts == 1 {
                 String::new()
             } else {
                 format!(
-                    " (attempt {} of {}: the others ended without a result)",
-                    jobs.len() + 1,
+                    " (attempt {attempts} of {}: the others ended without a result)",
                     self.spec.max_attempts
                 )
             };
@@ -407,7 +440,10 @@ impl Backend for Slurm {
             }
         }
         // Back into wave order: each request's pieces, in trial order.
-        let mut out: Vec<Vec<TrialOutcome>> = wave.iter().map(|r| Vec::with_capacity(r.len() as usize)).collect();
+        let mut out: Vec<Vec<TrialOutcome>> = wave
+            .iter()
+            .map(|r| Vec::with_capacity(r.len() as usize))
+            .collect();
         for ((_, owners), r) in batches.iter().zip(results) {
             for (&w, outcomes) in owners.iter().zip(r.expect("every batch has its result")) {
                 out[w].extend(outcomes);
@@ -419,7 +455,64 @@ impl Backend for Slurm {
 
 #[cfg(test)]
 mod tests {
-    use super::ranges;
+    use super::*;
+    use crate::estimate::TerrainBank;
+    use crate::rover::{Joint, Preset};
+    use crate::terrain::{Band, FbmParams, GridSpec};
+
+    #[test]
+    fn a_wave_is_cut_into_even_batches_that_cover_every_trial_once() {
+        let slurm = |per| Slurm {
+            spec: SlurmSpec {
+                trials_per_task: per,
+                ..SlurmSpec::default()
+            },
+            dir: PathBuf::new(),
+            exe: PathBuf::new(),
+            study: String::new(),
+            max_poll: Duration::ZERO,
+            waves: Default::default(),
+        };
+        let (design, params) = Preset::PaperD60.build(Joint::Free);
+        let bank = TerrainBank::new(
+            FbmParams::new(0.3, 0.005, Band::ALL).unwrap(),
+            GridSpec::new(16, 16, 1.0, 1.0).unwrap(),
+            1,
+            0,
+        );
+        let req = |ks| Request {
+            design,
+            params: params.clone(),
+            bank: bank.clone(),
+            scale: 1.0,
+            protocol: Default::default(),
+            ks,
+        };
+        let wave = vec![req(0..30), req(5..6), req(10..40)];
+        for per in [1, 7, 20, 61, 1000] {
+            let batches = slurm(per).split(&wave);
+            assert_eq!(batches.len() as u64, 61u64.div_ceil(per), "per {per}");
+            // Each request's trials, gathered in batch order, are its range once, in order.
+            for (i, r) in wave.iter().enumerate() {
+                let got: Vec<u64> = (batches.iter())
+                    .flat_map(|(rs, owners)| rs.iter().zip(owners))
+                    .filter(|(_, o)| **o == i)
+                    .flat_map(|(p, _)| p.ks.clone())
+                    .collect();
+                assert_eq!(
+                    got,
+                    r.ks.clone().collect::<Vec<_>>(),
+                    "per {per}, request {i}"
+                );
+            }
+            // Even, and never above the size asked for.
+            let sizes: Vec<u64> = (batches.iter())
+                .map(|(rs, _)| rs.iter().map(Request::len).sum())
+                .collect();
+            let (lo, hi) = (sizes.iter().min().unwrap(), sizes.iter().max().unwrap());
+            assert!(hi - lo <= 1 && *hi <= per, "per {per}: {sizes:?}");
+        }
+    }
 
     #[test]
     fn array_lists_compress_runs() {

@@ -168,7 +168,12 @@ impl CellSimulator for FieldSimulator<'_> {
             .collect();
         // Every missing trial of every cell in one wave (cells differ in cost).
         let missing: Vec<(usize, u64)> = (plans.iter().enumerate())
-            .map(|(i, pl)| (i, self.journal.done.get(&pl.3).map_or(0, |v| v.len() as u64)))
+            .map(|(i, pl)| {
+                (
+                    i,
+                    self.journal.done.get(&pl.3).map_or(0, |v| v.len() as u64),
+                )
+            })
             .filter(|&(_, have)| have < n)
             .collect();
         let wave: Vec<Request> = (missing.iter())

@@ -9,9 +9,9 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use super::StudyError;
+use crate::cluster::TrialJson;
 use crate::estimate::{TerrainBank, TrialRunner};
 use crate::rover::{Design, RoverParams};
-use crate::cluster::TrialJson;
 use crate::sim::TrialOutcome;
 
 /// The first line of a journal.

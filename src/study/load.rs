@@ -5,8 +5,8 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 use super::schema::{self, RawBackend, RawStudy, S};
-use crate::cluster::SlurmSpec;
 use super::*;
+use crate::cluster::SlurmSpec;
 
 /// Reads and validates a study file.
 pub fn load(path: &Path) -> Result<Study, StudyError> {
@@ -436,7 +436,9 @@ impl Validator<'_> {
         let word = |v: &Option<S<String>>, key: &str| -> Result<Option<String>, StudyError> {
             match v {
                 None => Ok(None),
-                Some(s) if !s.get_ref().is_empty() && !s.get_ref().contains(char::is_whitespace) => {
+                Some(s)
+                    if !s.get_ref().is_empty() && !s.get_ref().contains(char::is_whitespace) =>
+                {
                     Ok(Some(s.get_ref().clone()))
                 }
                 Some(s) => Err(self.bad(
@@ -459,9 +461,24 @@ impl Validator<'_> {
                 None => None,
                 Some(n) => Some(self.count(n, "backend.tasks_per_array", 1, 100_000)? as u32),
             },
-            trials_per_task: count(&b.trials_per_task, "trials_per_task", d.trials_per_task, 1_000_000)?,
-            cpus_per_task: count(&b.cpus_per_task, "cpus_per_task", u64::from(d.cpus_per_task), 1024)? as u32,
-            max_attempts: count(&b.max_attempts, "max_attempts", u64::from(d.max_attempts), 100)? as u32,
+            trials_per_task: count(
+                &b.trials_per_task,
+                "trials_per_task",
+                d.trials_per_task,
+                1_000_000,
+            )?,
+            cpus_per_task: count(
+                &b.cpus_per_task,
+                "cpus_per_task",
+                u64::from(d.cpus_per_task),
+                1024,
+            )? as u32,
+            max_attempts: count(
+                &b.max_attempts,
+                "max_attempts",
+                u64::from(d.max_attempts),
+                100,
+            )? as u32,
             extra_args: b.extra_args.iter().map(|a| a.get_ref().clone()).collect(),
         })
     }

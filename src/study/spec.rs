@@ -3,9 +3,9 @@
 use std::path::PathBuf;
 
 use super::{CalibrateSpec, Included, Observed};
+use crate::cluster::SlurmSpec;
 use crate::estimate::{IntervalSpec, Stopping, TerrainBank};
 use crate::rover::{self, Design, Joint, MassLaw, Preset, RoverParams, Sizing, TyreLaw};
-use crate::cluster::SlurmSpec;
 use crate::sim::Protocol;
 use crate::terrain::{FbmParams, GridSpec, Soil};
 
