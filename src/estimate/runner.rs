@@ -7,6 +7,9 @@ use crate::cluster::{Backend, BackendError, Request};
 use crate::rover::{Design, RoverParams};
 use crate::sim::{Protocol, TrialOutcome};
 
+/// One request of a wave: a design and its parameters on trials `ks` of a bank at σ × scale.
+pub type Ask<'a> = (Design, &'a RoverParams, &'a TerrainBank, f64, Range<u64>);
+
 /// Runs trials for a search or a calibration: the real simulator, or a stand-in in tests.
 pub trait TrialRunner: Sync {
     /// Outcomes of `params`/`design` on trials `ks` of `bank` at σ × `scale`.
@@ -18,6 +21,14 @@ pub trait TrialRunner: Sync {
         scale: f64,
         ks: Range<u64>,
     ) -> Result<Vec<TrialOutcome>, BackendError>;
+
+    /// Outcomes of several such requests, `(design, params, bank, scale, ks)`, in order: one
+    /// wave for a backend that gains from it (a cluster), else one request at a time.
+    fn run_wave(&self, wave: &[Ask]) -> Result<Vec<Vec<TrialOutcome>>, BackendError> {
+        (wave.iter())
+            .map(|(d, p, b, scale, ks)| self.run(d, p, b, *scale, ks.clone()))
+            .collect()
+    }
 
     /// A fingerprint of the runner's physics, which changes whenever the code would give
     /// different outcomes: a journal written under another one is not resumed.
@@ -64,5 +75,19 @@ impl TrialRunner for Simulator<'_> {
         }];
         let mut ran = self.backend.run(&wave, self.progress)?;
         Ok(ran.pop().expect("one request, one result"))
+    }
+
+    fn run_wave(&self, wave: &[Ask]) -> Result<Vec<Vec<TrialOutcome>>, BackendError> {
+        let wave: Vec<Request> = (wave.iter())
+            .map(|(d, p, b, scale, ks)| Request {
+                design: *d,
+                params: (*p).clone(),
+                bank: (*b).clone(),
+                scale: *scale,
+                protocol: self.protocol,
+                ks: ks.clone(),
+            })
+            .collect();
+        self.backend.run(&wave, self.progress)
     }
 }

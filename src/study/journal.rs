@@ -198,4 +198,34 @@ impl Trials<'_> {
         }
         Ok(self.journal.done[&k][..n as usize].to_vec())
     }
+
+    /// Runs, as one wave, every trial that calls of [`Trials::first`] with `asks` in this
+    /// order would run, and journals them as those calls would: the calls then find them all.
+    pub fn prefetch(
+        &mut self,
+        asks: &[(Design, &TerrainBank, f64, u64)],
+    ) -> Result<(), StudyError> {
+        let mut planned: HashMap<String, u64> = HashMap::new();
+        let mut keys = Vec::new();
+        let mut wave = Vec::new();
+        for &(d, bank, scale, n) in asks {
+            let k = key(&d, bank, scale);
+            let have = *planned
+                .entry(k.clone())
+                .or_insert_with(|| self.journal.done.get(&k).map_or(0, |v| v.len() as u64));
+            if have < n {
+                planned.insert(k.clone(), n);
+                keys.push((k, have));
+                wave.push((d, self.params, bank, scale, have..n));
+            }
+        }
+        if wave.is_empty() {
+            return Ok(());
+        }
+        let ran = self.runner.run_wave(&wave)?;
+        for ((k, from), new) in keys.iter().zip(ran) {
+            self.journal.record(k, *from, &new)?;
+        }
+        Ok(())
+    }
 }

@@ -28,7 +28,7 @@ mod spec;
 
 use load::Validator;
 
-pub use crate::estimate::{Simulator, TrialRunner};
+pub use crate::estimate::{Ask, Simulator, TrialRunner};
 pub use error::{LoadError, StudyError};
 pub use load::{load, parse};
 pub use load_soil::read_soil_file;

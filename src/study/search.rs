@@ -14,7 +14,7 @@ use std::path::Path;
 
 use super::LoadError;
 use super::journal::{Journal, Trials, key};
-use super::search_front::{baseline, finish, relief};
+use super::search_front::{baseline, baseline_design, finish, finish_asks, relief};
 use super::search_result::{Evaluated, SearchResult};
 use super::{SearchEffort, Study, StudyError, search_params};
 use crate::estimate::{TerrainBank, TrialRunner, terrain_seed};
@@ -213,6 +213,16 @@ pub fn run_search(
         "front and baseline on fresh terrains",
         Some((front_ids.len() as u64 + 1) * per_design + effort.full_trials),
     );
+    // All of it as one wave (a cluster runs it at once), journalled as the calls below ask.
+    let mut asks = Vec::new();
+    for &id in &front_ids {
+        asks.extend(finish_asks(study, &fresh, effort, s.designs[id].design));
+    }
+    if let Some(base) = baseline_design(study, spec, &params) {
+        asks.push((base, &bank, 1.0, effort.full_trials));
+        asks.extend(finish_asks(study, &fresh, effort, base));
+    }
+    s.trials.prefetch(&asks)?;
     let mut front = Vec::new();
     for id in front_ids {
         let ev = s.designs[id].clone();

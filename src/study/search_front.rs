@@ -6,7 +6,7 @@ use super::search_result::{Evaluated, FrontDesign};
 use super::{SearchEffort, SearchSpec, Study, StudyError};
 use crate::estimate::{Estimate, TerrainBank, sigma_margin, sweep_with};
 use crate::optimize::{Status, climb_capability, derived, feasible};
-use crate::rover::Design;
+use crate::rover::{Design, RoverParams};
 
 /// The relief a design's wheels meet on `bank`'s terrains: the RMS height difference over one
 /// wheel radius.
@@ -44,6 +44,32 @@ pub(super) fn finish(
     })
 }
 
+/// The trials [`finish`] asks for `d`, in its order.
+pub(super) fn finish_asks<'a>(
+    study: &Study,
+    fresh: &'a TerrainBank,
+    effort: SearchEffort,
+    d: Design,
+) -> Vec<(Design, &'a TerrainBank, f64, u64)> {
+    let rougher = (study.robustness.factors.iter())
+        .filter(|f| f.to_bits() != 1f64.to_bits())
+        .map(|&f| (d, fresh, f, effort.robustness_trials));
+    std::iter::once((d, fresh, 1.0, effort.final_trials))
+        .chain(rougher)
+        .collect()
+}
+
+/// The study's rover as the search models it, if it meets the constraints.
+pub(super) fn baseline_design(
+    study: &Study,
+    spec: &SearchSpec,
+    params: &RoverParams,
+) -> Option<Design> {
+    let (mut base, _) = study.rover.build();
+    base.joint = study.rover.joint;
+    feasible(&base, params, &spec.constraints).then_some(base)
+}
+
 /// The study's rover under the search's model, on the search terrains and the fresh ones, if
 /// it meets the constraints (an infeasible design is never simulated).
 pub(super) fn baseline(
@@ -55,11 +81,9 @@ pub(super) fn baseline(
     effort: SearchEffort,
 ) -> Result<Option<FrontDesign>, StudyError> {
     let params = trials.params;
-    let (mut base, _) = study.rover.build();
-    base.joint = study.rover.joint;
-    if !feasible(&base, params, &spec.constraints) {
+    let Some(base) = baseline_design(study, spec, params) else {
         return Ok(None);
-    }
+    };
     let outs = trials.first(&base, bank, 1.0, effort.full_trials)?;
     let ev = Evaluated {
         id: usize::MAX,

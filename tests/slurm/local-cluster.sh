@@ -65,7 +65,7 @@ start() {
     cat > "$conf" <<CONF
 $marker
 ClusterName=roveropt
-SlurmctldHost=$host
+SlurmctldHost=$host(127.0.0.1)
 SlurmUser=root
 SlurmdUser=root
 AuthType=auth/munge
@@ -90,7 +90,7 @@ ReturnToService=2
 InactiveLimit=0
 KillWait=5
 MinJobAge=60
-NodeName=$host CPUs=$cpus RealMemory=$mem State=UNKNOWN
+NodeName=$host NodeAddr=127.0.0.1 CPUs=$cpus RealMemory=$mem State=UNKNOWN
 PartitionName=rover Nodes=$host Default=YES MaxTime=INFINITE State=UP
 CONF
     slurmctld 2>"$dir/log/slurmctld.err" || die "slurmctld did not start: $(cat "$dir/log/slurmctld.err")"
