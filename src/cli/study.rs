@@ -44,7 +44,7 @@ pub(super) enum BackendKind {
 /// The backend of one run.
 pub(super) enum Runner {
     Local(Local),
-    Slurm(Slurm),
+    Slurm(Box<Slurm>),
 }
 
 impl Runner {
@@ -53,7 +53,7 @@ impl Runner {
     pub(super) fn new(kind: BackendKind, study: &Study, resume: bool) -> Result<Self, CliError> {
         Ok(match kind {
             BackendKind::Local => Runner::Local(Local),
-            BackendKind::Slurm => Runner::Slurm(
+            BackendKind::Slurm => Runner::Slurm(Box::new(
                 Slurm::new(
                     study.backend.clone(),
                     &study.out_dir.join(".slurm"),
@@ -61,14 +61,14 @@ impl Runner {
                     resume,
                 )
                 .map_err(crate::study::StudyError::from)?,
-            ),
+            )),
         })
     }
 
     pub(super) fn backend(&self) -> &dyn Backend {
         match self {
             Runner::Local(l) => l,
-            Runner::Slurm(s) => s,
+            Runner::Slurm(s) => s.as_ref(),
         }
     }
 

@@ -4,33 +4,64 @@
 
 use std::cell::RefCell;
 
-use argmin::core::{CostFunction, Error, Executor, State};
+use argmin::core::{CostFunction, Error, Executor, SendAlias, State, SyncAlias};
 use argmin::solver::neldermead::NelderMead;
 use argmin::solver::particleswarm::ParticleSwarm;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-/// An objective that can fail, for argmin: its first error is kept and comes back typed from
-/// `try_*`; the objective is not called again, and the solver sees +∞ until it stops. (argmin's
-/// Nelder–Mead unwraps the costs of its first simplex, so an `Err` from `cost` would panic.)
-struct TryCost<F, E> {
-    f: RefCell<F>,
-    error: RefCell<Option<E>>,
-}
+/// An objective the solvers minimise: a cost per point, and a look at each whole generation
+/// of a swarm before its costs are asked one by one, so that the work behind them can be done
+/// at once (on a cluster, as one wave). Costs are still asked in the solver's order.
+pub trait Objective {
+    /// Why a cost could not be had.
+    type Error;
 
-impl<F, E> TryCost<F, E> {
-    fn new(f: F) -> Self {
-        Self {
-            f: RefCell::new(f),
-            error: RefCell::new(None),
-        }
+    /// The cost at `u`.
+    fn cost(&mut self, u: &[f64]) -> Result<f64, Self::Error>;
+
+    /// The points whose costs will be asked next (a swarm's generation).
+    fn prepare(&mut self, _us: &[Vec<f64>]) -> Result<(), Self::Error> {
+        Ok(())
     }
 }
 
-impl<F, E> CostFunction for TryCost<F, E>
+/// A closure as an [`Objective`] with nothing to prepare.
+pub struct Plain<F>(pub F);
+
+impl<F, E> Objective for Plain<F>
 where
     F: FnMut(&[f64]) -> Result<f64, E>,
 {
+    type Error = E;
+
+    fn cost(&mut self, u: &[f64]) -> Result<f64, E> {
+        (self.0)(u)
+    }
+}
+
+/// An objective that can fail, for argmin: its first error is kept and comes back typed from
+/// `try_*`; the objective is not called again, and the solver sees +∞ until it stops. (argmin's
+/// Nelder–Mead unwraps the costs of its first simplex, so an `Err` from `cost` would panic.)
+struct TryCost<O: Objective> {
+    o: RefCell<O>,
+    error: RefCell<Option<O::Error>>,
+}
+
+impl<O: Objective> TryCost<O> {
+    fn new(o: O) -> Self {
+        Self {
+            o: RefCell::new(o),
+            error: RefCell::new(None),
+        }
+    }
+
+    fn fail(&self, e: O::Error) {
+        *self.error.borrow_mut() = Some(e);
+    }
+}
+
+impl<O: Objective> CostFunction for TryCost<O> {
     type Param = Vec<f64>;
     type Output = f64;
 
@@ -38,13 +69,30 @@ where
         if self.error.borrow().is_some() {
             return Ok(f64::INFINITY);
         }
-        match (self.f.borrow_mut())(p) {
+        let r = self.o.borrow_mut().cost(p);
+        match r {
             Ok(v) => Ok(v),
             Err(e) => {
-                *self.error.borrow_mut() = Some(e);
+                self.fail(e);
                 Ok(f64::INFINITY)
             }
         }
+    }
+
+    fn bulk_cost<P>(&self, params: &[P]) -> Result<Vec<f64>, Error>
+    where
+        P: std::borrow::Borrow<Vec<f64>> + SyncAlias,
+        f64: SendAlias,
+        Self: SyncAlias,
+    {
+        if self.error.borrow().is_none() {
+            let us: Vec<Vec<f64>> = params.iter().map(|p| p.borrow().clone()).collect();
+            let r = self.o.borrow_mut().prepare(&us);
+            if let Err(e) = r {
+                self.fail(e);
+            }
+        }
+        params.iter().map(|p| self.cost(p.borrow())).collect()
     }
 }
 
@@ -58,6 +106,15 @@ impl<C: CostFunction> CostFunction for Shared<C> {
     fn cost(&self, p: &Self::Param) -> Result<Self::Output, Error> {
         self.0.cost(p)
     }
+
+    fn bulk_cost<P>(&self, params: &[P]) -> Result<Vec<Self::Output>, Error>
+    where
+        P: std::borrow::Borrow<Self::Param> + SyncAlias,
+        Self::Output: SendAlias,
+        Self: SyncAlias,
+    {
+        self.0.bulk_cost(params)
+    }
 }
 
 /// Why a fallible search stopped early.
@@ -70,7 +127,10 @@ pub enum SearchFailure<E> {
 }
 
 /// The objective's error if it failed, else the solver's, else the solver's result.
-fn outcome<F, E, T>(cost: &TryCost<F, E>, run: Result<T, Error>) -> Result<T, SearchFailure<E>> {
+fn outcome<O: Objective, T>(
+    cost: &TryCost<O>,
+    run: Result<T, Error>,
+) -> Result<T, SearchFailure<O::Error>> {
     if let Some(e) = cost.error.borrow_mut().take() {
         return Err(SearchFailure::Objective(e));
     }
@@ -97,7 +157,7 @@ where
     let solver = NelderMead::new(simplex)
         .with_sd_tolerance(tolerance)
         .map_err(|e| SearchFailure::Solver(e.to_string()))?;
-    let cost = std::rc::Rc::new(TryCost::new(f));
+    let cost = std::rc::Rc::new(TryCost::new(Plain(f)));
     let run = Executor::new(Shared(cost.clone()), solver)
         .configure(|s| s.max_iters(max_iters))
         .timer(false)
@@ -122,9 +182,20 @@ pub fn try_particle_swarm<F, E>(
 where
     F: FnMut(&[f64]) -> Result<f64, E>,
 {
+    swarm(Plain(f), dim, particles, iters, seed)
+}
+
+/// [`try_particle_swarm`] of an [`Objective`] that is shown each generation before its costs.
+pub fn swarm<O: Objective>(
+    o: O,
+    dim: usize,
+    particles: usize,
+    iters: u64,
+    seed: u64,
+) -> Result<(Vec<f64>, f64), SearchFailure<O::Error>> {
     let solver = ParticleSwarm::new((vec![0.0; dim], vec![1.0; dim]), particles)
         .with_rng_generator(ChaCha8Rng::seed_from_u64(seed));
-    let cost = std::rc::Rc::new(TryCost::new(f));
+    let cost = std::rc::Rc::new(TryCost::new(o));
     let run = Executor::new(Shared(cost.clone()), solver)
         .configure(|s| s.max_iters(iters))
         .timer(false)

@@ -2,7 +2,7 @@
 //! mode gets a seeded particle swarm at the full budget, then Nelder–Mead from the best design
 //! so far under each budget; the Pareto archive collects what the problem evaluates.
 
-use super::search::{SearchFailure, try_nelder_mead, try_particle_swarm};
+use super::search::{Objective, SearchFailure, swarm, try_nelder_mead};
 use super::{Constraints, DIM, DesignSpace, derived, feasible, project};
 use crate::rover::{Design, Joint, RoverParams};
 
@@ -13,6 +13,12 @@ pub trait Problem {
 
     /// The objective of `design` (feasible) under budget `budget` (index `b` of the ladder).
     fn cost(&mut self, design: Design, budget: f64, b: usize) -> Result<f64, Self::Error>;
+
+    /// The designs whose costs will be asked next, in order (a swarm's generation), so that
+    /// their trials can be run at once.
+    fn prepare(&mut self, _designs: &[Design], _budget: f64, _b: usize) -> Result<(), Self::Error> {
+        Ok(())
+    }
 
     /// The best design so far with `joint` under `budget`, normalised.
     fn best_under(&self, budget: f64, joint: Joint) -> Option<[f64; DIM]>;
@@ -88,6 +94,41 @@ fn cost_at<P: Problem>(
     }
 }
 
+/// The swarm's objective: [`cost_at`], each generation's designs shown to the problem first.
+struct SwarmCost<'a, 'b, P> {
+    problem: &'a mut P,
+    at: &'a Setting<'b>,
+    joint: Joint,
+    budget: f64,
+    b: usize,
+}
+
+impl<P: Problem> Objective for SwarmCost<'_, '_, P> {
+    type Error = P::Error;
+
+    fn cost(&mut self, u: &[f64]) -> Result<f64, P::Error> {
+        cost_at(self.problem, self.at, u, self.joint, self.budget, self.b)
+    }
+
+    fn prepare(&mut self, us: &[Vec<f64>]) -> Result<(), P::Error> {
+        let at = self.at;
+        let designs: Vec<Design> = (us.iter())
+            .filter_map(|u| {
+                candidate(
+                    at.space,
+                    at.params,
+                    at.constraints,
+                    u,
+                    self.joint,
+                    self.budget,
+                )
+                .ok()
+            })
+            .collect();
+        self.problem.prepare(&designs, self.budget, self.b)
+    }
+}
+
 /// What a sweep searches over.
 #[derive(Debug, Clone, Copy)]
 pub struct Setting<'a> {
@@ -110,8 +151,14 @@ pub fn epsilon_constraint<P: Problem>(
     let k = budgets.len();
     let full = at.constraints.mass;
     for (j, &joint) in joints.iter().enumerate() {
-        try_particle_swarm(
-            |u| cost_at(problem, &at, u, joint, full, k - 1),
+        swarm(
+            SwarmCost {
+                problem,
+                at: &at,
+                joint,
+                budget: full,
+                b: k - 1,
+            },
             DIM,
             sweep.particles,
             sweep.swarm_iterations,

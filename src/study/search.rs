@@ -120,6 +120,23 @@ impl Problem for Search<'_> {
         Ok(value)
     }
 
+    fn prepare(&mut self, designs: &[Design], _budget: f64, _b: usize) -> Result<(), StudyError> {
+        // The first racing stage of every new, unscreened design, as one wave; `cost` then
+        // finds those trials journalled and races exactly as without this.
+        let params = self.trials.params;
+        let mut asks = Vec::new();
+        for d in designs {
+            if self.by_design.contains_key(&key(d, self.bank, 1.0)) {
+                continue;
+            }
+            if climb_capability(d, params)?.step < relief(self.bank, d) {
+                continue;
+            }
+            asks.push((*d, self.bank, 1.0, self.effort.first_trials));
+        }
+        self.trials.prefetch(&asks)
+    }
+
     fn best_under(&self, budget: f64, joint: Joint) -> Option<[f64; DIM]> {
         self.designs
             .iter()
