@@ -7,7 +7,7 @@ use std::os::unix::fs::PermissionsExt;
 use std::path::Path;
 
 use rover_opt::cluster::{
-    Backend, BackendError, Batch, BatchResult, Local, Request, build_id, run_local, run_worker,
+    Backend, BackendError, Batch, BatchResult, Request, build_id, run_local, run_worker,
     study_fingerprint,
 };
 use rover_opt::estimate::{Progress, Silent};

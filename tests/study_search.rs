@@ -673,3 +673,65 @@ fn a_soil_study_runs_every_trial_on_soil() {
         on_soil.len()
     );
 }
+
+/// The search's front against an exhaustive lattice of the space, on the stand-in: every
+/// design on the lattice's own front (5 levels of each normalised variable × both joints, the
+/// feasible ones, each on the search terrains' full trials) is matched by a design the search
+/// simulated in full — a lower bound at least as high at a mass at most 1% above. The search is
+/// continuous and the lattice coarse, so the search may do better, never worse than that.
+#[test]
+fn the_search_front_matches_an_exhaustive_lattice_on_the_stand_in() {
+    use rover_opt::estimate::Estimate;
+    use rover_opt::optimize::derived;
+    use rover_opt::rover::Joint;
+    let s = parse(&feasible_text());
+    let spec = s.search.clone().unwrap();
+    let params = study::search_params(&s, &spec);
+    let runner = Surrogate::new(None);
+    let r = study::run_search(&s, false, &runner, None, false).unwrap();
+    let bank = s.bank(s.robustness.terrain, s.sigma_scale(), 0.0);
+    let n = r.effort.full_trials;
+    let levels = [0.0, 0.25, 0.5, 0.75, 1.0];
+    let mut lattice = Vec::new();
+    for joint in Joint::ALL {
+        for a in levels {
+            for b in levels {
+                for c in levels {
+                    for e in levels {
+                        let d = spec.space.design(&[a, b, c, e], joint);
+                        if !feasible(&d, &params, &spec.constraints) {
+                            continue;
+                        }
+                        let outs = runner.run(&d, &params, &bank, 1.0, 0..n).unwrap();
+                        let lb = Estimate::from_outcomes(&outs, s.estimator.interval).lower_bound;
+                        lattice.push((d, lb, derived(&d, &params).mass));
+                    }
+                }
+            }
+        }
+    }
+    assert!(
+        lattice.len() > 100,
+        "{} feasible lattice designs",
+        lattice.len()
+    );
+    let front: Vec<_> = (lattice.iter())
+        .filter(|(_, lb, m)| {
+            !(lattice.iter()).any(|(_, lb2, m2)| lb2 >= lb && m2 <= m && (lb2 > lb || m2 < m))
+        })
+        .collect();
+    // The lattice front has a trade-off to match: more than one level of reliability.
+    assert!(front.len() >= 2, "{front:?}");
+    let found: Vec<(f64, f64)> = (r.designs.iter())
+        .filter_map(|e| {
+            let est = e.estimate?;
+            (est.trials == n).then_some((est.lower_bound, e.derived.mass))
+        })
+        .collect();
+    for (d, lb, m) in front {
+        assert!(
+            found.iter().any(|&(lb2, m2)| lb2 >= *lb && m2 <= m * 1.01),
+            "lattice design {d:?} (lower bound {lb:.3}, {m:.3} kg) is beaten by every design the search found: {found:?}"
+        );
+    }
+}
