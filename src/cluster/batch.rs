@@ -14,7 +14,7 @@ use crate::fnv::Fnv;
 use crate::sim::{Cause, Outcome, TrialOutcome, Window};
 
 /// The version of the batch and result formats.
-const FORMAT: u32 = 1;
+pub const FORMAT: u32 = 1;
 
 /// A batch file.
 #[derive(Debug, Serialize, Deserialize)]

@@ -18,7 +18,7 @@ use std::path::PathBuf;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-pub use batch::{Batch, BatchResult, TrialJson, build_id, run_worker, study_fingerprint};
+pub use batch::{Batch, BatchResult, FORMAT, TrialJson, build_id, run_worker, study_fingerprint};
 pub use slurm::{Slurm, SlurmSpec};
 
 use crate::estimate::{EstimateError, Evaluator, Progress, TerrainBank};

@@ -330,7 +330,7 @@ impl Backend for Slurm {
             .iter()
             .map(|(requests, _)| {
                 let b = Batch {
-                    format: 1,
+                    format: super::batch::FORMAT,
                     build: build.to_owned(),
                     study: self.study.clone(),
                     requests: requests.clone(),
