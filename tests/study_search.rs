@@ -275,7 +275,9 @@ fn a_search_interrupted_anywhere_resumes_to_identical_results() {
         study::run_search(&s, false, &runner, None, false).unwrap();
         runner.trials_run()
     };
-    for (i, cut) in [3, total / 5, total / 2, total - 2].into_iter().enumerate() {
+    // A wave's trials are journalled when the wave ends (the swarm's first generation, 3
+    // particles × 3 first trials, is one): a crash inside a wave redoes that wave.
+    for (i, cut) in [10, total / 5, total / 2, total - 2].into_iter().enumerate() {
         let journal = d.path(&format!("j{i}.jsonl"));
         let crashed =
             study::run_search(&s, false, &Surrogate::new(Some(cut)), Some(&journal), false);
@@ -733,5 +735,41 @@ fn the_search_front_matches_an_exhaustive_lattice_on_the_stand_in() {
             found.iter().any(|&(lb2, m2)| lb2 >= *lb && m2 <= m * 1.01),
             "lattice design {d:?} (lower bound {lb:.3}, {m:.3} kg) is beaten by every design the search found: {found:?}"
         );
+    }
+}
+
+/// The stopping rule: per joint, every round but the last added at least the plateau fraction
+/// of the hypervolume, and the last either added less (plateau) or was the round limit; the
+/// hypervolume never falls.
+#[test]
+fn rounds_stop_on_the_hypervolume_plateau_or_at_the_limit() {
+    use rover_opt::optimize::Stop;
+    use rover_opt::rover::Joint;
+    for (rounds, plateau) in [(4, 0.01), (6, 0.0), (2, 0.5)] {
+        let text = feasible_text().replace(
+            "final_trials = 4\n[search.quick]",
+            &format!("final_trials = 4\nmax_rounds = {rounds}\nplateau = {plateau}\n[search.quick]"),
+        );
+        let s = parse(&text);
+        let r = study::run_search(&s, false, &Surrogate::new(None), None, false).unwrap();
+        for joint in Joint::ALL {
+            let rs: Vec<_> = r.rounds.iter().filter(|(_, x)| x.joint == joint).collect();
+            assert!(!rs.is_empty() && rs.len() as u64 <= rounds, "{rs:?}");
+            let (last, earlier) = rs.split_last().unwrap();
+            for (i, (_, x)) in earlier.iter().enumerate() {
+                assert_eq!(x.round, i as u64 + 1);
+                assert!(x.gain >= plateau && x.stopped.is_none(), "{x:?}");
+            }
+            match last.1.stopped {
+                Some(Stop::Plateau) => assert!(last.1.gain < plateau, "{last:?}"),
+                Some(Stop::MaxRounds) => assert_eq!(last.1.round, rounds),
+                None => panic!("the last round must say why it was the last: {last:?}"),
+            }
+        }
+        // The hypervolume recorded at each round's end is the running curve's value there.
+        for (at, x) in &r.rounds {
+            assert_eq!(r.hypervolume[at - 1].to_bits(), x.hypervolume.to_bits());
+        }
+        assert!(r.hypervolume.windows(2).all(|w| w[1] >= w[0]));
     }
 }

@@ -16,7 +16,9 @@ pub use archive::{Archive, ArchivePoint, dominates, hypervolume};
 pub use climb::{ClimbCapability, ClimbError, climb_capability, slope_limit, step_limit};
 pub use racing::{Raced, Racing, Status, score};
 pub use search::{SearchFailure, nelder_mead, particle_swarm, try_nelder_mead, try_particle_swarm};
-pub use sweep::{LIGHT_START, Problem, Setting, Sweep, budgets, epsilon_constraint, lightest_mass};
+pub use sweep::{
+    LIGHT_START, Problem, Round, Setting, Stop, Sweep, budgets, epsilon_constraint, lightest_mass,
+};
 
 use clarabel::algebra::CscMatrix;
 use conic::{NonnegativeConeT, Verdict};

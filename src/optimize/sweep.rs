@@ -20,6 +20,12 @@ pub trait Problem {
         Ok(())
     }
 
+    /// The hypervolume of the front so far (the plateau rule's measure).
+    fn hypervolume(&self) -> f64;
+
+    /// A round of Nelder–Mead under every budget has ended for `joint`.
+    fn round_ended(&mut self, _round: Round) {}
+
     /// The best design so far with `joint` under `budget`, normalised.
     fn best_under(&self, budget: f64, joint: Joint) -> Option<[f64; DIM]>;
 }
@@ -31,10 +37,39 @@ pub struct Sweep {
     pub particles: usize,
     /// Iterations of the swarm.
     pub swarm_iterations: u64,
-    /// Nelder–Mead iterations per budget.
+    /// Nelder–Mead iterations per budget and round.
     pub nelder_mead_iterations: u64,
+    /// Rounds of Nelder–Mead under every budget at most, each restarted from the best design
+    /// so far under its budget.
+    pub max_rounds: u64,
+    /// The plateau: rounds stop once one adds less than this fraction to the hypervolume.
+    pub plateau: f64,
     /// The swarm's seed (joint j uses seed + j).
     pub seed: u64,
+}
+
+/// One round of the sweep for one joint mode: how much it added, and whether it was the last.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Round {
+    /// The joint mode.
+    pub joint: Joint,
+    /// 1, 2, …
+    pub round: u64,
+    /// The hypervolume after it.
+    pub hypervolume: f64,
+    /// What it added, as a fraction of the hypervolume after it.
+    pub gain: f64,
+    /// Why the rounds stopped after it, if they did.
+    pub stopped: Option<Stop>,
+}
+
+/// Why the rounds of a joint mode stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stop {
+    /// A round added less than the plateau fraction.
+    Plateau,
+    /// `max_rounds` were run.
+    MaxRounds,
 }
 
 /// Where a search starts when no design is known under a budget: the lightest corner (smallest
@@ -164,16 +199,38 @@ pub fn epsilon_constraint<P: Problem>(
             sweep.swarm_iterations,
             sweep.seed.wrapping_add(j as u64),
         )?;
-        for (b, &budget) in budgets.iter().enumerate() {
-            let start = problem.best_under(budget, joint).unwrap_or(LIGHT_START);
-            if sweep.nelder_mead_iterations > 0 {
-                try_nelder_mead(
-                    |u| cost_at(problem, &at, u, joint, budget, b),
-                    &start,
-                    0.15,
-                    sweep.nelder_mead_iterations,
-                    1e-6,
-                )?;
+        for round in 1..=sweep.max_rounds.max(1) {
+            let before = problem.hypervolume();
+            for (b, &budget) in budgets.iter().enumerate() {
+                let start = problem.best_under(budget, joint).unwrap_or(LIGHT_START);
+                if sweep.nelder_mead_iterations > 0 {
+                    try_nelder_mead(
+                        |u| cost_at(problem, &at, u, joint, budget, b),
+                        &start,
+                        0.15,
+                        sweep.nelder_mead_iterations,
+                        1e-6,
+                    )?;
+                }
+            }
+            let after = problem.hypervolume();
+            let gain = if after > 0.0 { (after - before) / after } else { 0.0 };
+            let stopped = if gain < sweep.plateau {
+                Some(Stop::Plateau)
+            } else if round >= sweep.max_rounds {
+                Some(Stop::MaxRounds)
+            } else {
+                None
+            };
+            problem.round_ended(Round {
+                joint,
+                round,
+                hypervolume: after,
+                gain,
+                stopped,
+            });
+            if stopped.is_some() {
+                break;
             }
         }
     }

@@ -4,6 +4,8 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+
 use super::{PlotError, msg, render};
 
 /// One design in the Pareto figure.
@@ -228,8 +230,14 @@ pub(crate) fn place_labels(at: &[(i32, i32)], text: &[String], font: u32) -> Vec
     out
 }
 
-/// Hypervolume of the front after each evaluation.
-pub fn convergence_svg(path: &Path, hv: &[f64], title: &str) -> Result<(), PlotError> {
+/// Hypervolume of the front after each evaluation, with a dashed line where each round of the
+/// search ended (`rounds`: designs evaluated by then, and a label).
+pub fn convergence_svg(
+    path: &Path,
+    hv: &[f64],
+    rounds: &[(usize, String)],
+    title: &str,
+) -> Result<(), PlotError> {
     render(path, (900, 520), |root| {
         let top = hv.iter().copied().fold(0.0f64, f64::max).max(1e-9) * 1.1;
         let mut chart = ChartBuilder::on(&root)
@@ -247,6 +255,25 @@ pub fn convergence_svg(path: &Path, hv: &[f64], title: &str) -> Result<(), PlotE
             .y_desc("hypervolume [success × kg]")
             .draw()
             .map_err(msg)?;
+        let grey = RGBColor(120, 120, 120);
+        for (i, (at, label)) in rounds.iter().enumerate() {
+            let x = *at as f64;
+            // Dashes: short segments up the axis.
+            let dashes = (0..20).map(|k| {
+                let y0 = top * k as f64 / 20.0;
+                PathElement::new(vec![(x, y0), (x, y0 + top / 40.0)], grey.stroke_width(1))
+            });
+            chart.draw_series(dashes).map_err(msg)?;
+            // Labels stacked from the top so neighbouring rounds do not overlap.
+            let y = top * (0.97 - 0.06 * (i % 6) as f64);
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    label.clone(),
+                    (x, y),
+                    ("sans-serif", 12).into_font().color(&grey).pos(Pos::new(HPos::Right, VPos::Top)),
+                )))
+                .map_err(msg)?;
+        }
         chart
             .draw_series(LineSeries::new(
                 hv.iter().enumerate().map(|(i, &v)| ((i + 1) as f64, v)),

@@ -8,6 +8,12 @@ use crate::rover::{self, Joint, Preset};
 use crate::sim::Protocol;
 use crate::terrain::{self, Band, FbmParams, FitOptions, GridSpec};
 
+/// Rounds of Nelder–Mead under every budget at most, unless `max_rounds` says otherwise.
+const DEFAULT_MAX_ROUNDS: u64 = 4;
+
+/// The hypervolume gain (fraction) below which a round ends the search, unless `plateau` says.
+const DEFAULT_PLATEAU: f64 = 0.01;
+
 impl Validator<'_> {
     pub(super) fn search(
         &self,
@@ -42,6 +48,10 @@ impl Validator<'_> {
                 "[length, width, height] in (0, 10] m",
             ));
         }
+        let plateau = match &r.plateau {
+            Some(v) => self.real(v, "search.plateau", 0.0, 1.0, false)?,
+            None => DEFAULT_PLATEAU,
+        };
         let effort = |b: &S<i64>,
                       p: &S<i64>,
                       si: &S<i64>,
@@ -50,6 +60,7 @@ impl Validator<'_> {
                       full: &S<i64>,
                       fin: &S<i64>,
                       rob: u64,
+                      rounds: &Option<S<i64>>,
                       prefix: &str|
          -> Result<SearchEffort, StudyError> {
             let k = |name: &str| format!("{prefix}.{name}");
@@ -63,6 +74,11 @@ impl Validator<'_> {
                 full_trials: self.count(full, &k("full_trials"), first_trials as i64, 100_000)?,
                 final_trials: self.count(fin, &k("final_trials"), 1, 100_000)?,
                 robustness_trials: rob,
+                max_rounds: match rounds {
+                    Some(v) => self.count(v, &k("max_rounds"), 1, 100)?,
+                    None => DEFAULT_MAX_ROUNDS,
+                },
+                plateau,
             })
         };
         let main = effort(
@@ -74,6 +90,7 @@ impl Validator<'_> {
             &r.full_trials,
             &r.final_trials,
             robustness.trials,
+            &r.max_rounds,
             "search",
         )?;
         let quick = match &r.quick {
@@ -92,6 +109,7 @@ impl Validator<'_> {
                     1,
                     100_000,
                 )?,
+                &q.max_rounds,
                 "search.quick",
             )?),
         };

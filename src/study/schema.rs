@@ -101,6 +101,8 @@ pub(super) struct RawSearch {
     pub first_trials: S<i64>,
     pub full_trials: S<i64>,
     pub final_trials: S<i64>,
+    pub max_rounds: Option<S<i64>>,
+    pub plateau: Option<S<f64>>,
     pub quick: Option<RawQuick>,
 }
 
@@ -134,6 +136,7 @@ pub(super) struct RawQuick {
     pub full_trials: S<i64>,
     pub final_trials: S<i64>,
     pub robustness_trials: S<i64>,
+    pub max_rounds: Option<S<i64>>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -20,7 +20,7 @@ use super::{SearchEffort, Study, StudyError, search_params};
 use crate::estimate::{TerrainBank, TrialRunner, terrain_seed};
 use crate::fnv::Fnv;
 use crate::optimize::{
-    self, Archive, ArchivePoint, DIM, Problem, Racing, SearchFailure, Setting, Status, Sweep,
+    self, Archive, ArchivePoint, DIM, Problem, Racing, Round, SearchFailure, Setting, Status, Sweep,
     climb_capability, derived, hypervolume,
 };
 use crate::rover::{Design, Joint, RoverParams};
@@ -67,6 +67,8 @@ struct Search<'a> {
     by_design: HashMap<String, usize>,
     archive: Archive,
     hypervolume: Vec<f64>,
+    /// Each round's end: designs evaluated by then, and the round.
+    rounds: Vec<(usize, Round)>,
     mass_budget: f64,
 }
 
@@ -137,6 +139,14 @@ impl Problem for Search<'_> {
         self.trials.prefetch(&asks)
     }
 
+    fn hypervolume(&self) -> f64 {
+        hypervolume(&self.archive.front(), self.mass_budget)
+    }
+
+    fn round_ended(&mut self, round: Round) {
+        self.rounds.push((self.designs.len(), round));
+    }
+
     fn best_under(&self, budget: f64, joint: Joint) -> Option<[f64; DIM]> {
         self.designs
             .iter()
@@ -197,12 +207,15 @@ pub fn run_search(
         by_design: HashMap::new(),
         archive: Archive::new(),
         hypervolume: Vec::new(),
+        rounds: Vec::new(),
         mass_budget: m_hi,
     };
     let sweep = Sweep {
         particles: effort.swarm_particles,
         swarm_iterations: effort.swarm_iterations,
         nelder_mead_iterations: effort.nelder_mead_iterations,
+        max_rounds: effort.max_rounds,
+        plateau: effort.plateau,
         seed: study.estimator.seed,
     };
     let at = Setting {
@@ -251,6 +264,7 @@ pub fn run_search(
         front,
         baseline,
         hypervolume: s.hypervolume,
+        rounds: s.rounds,
         budgets,
         rms_height: bank.params().expected_variance(bank.grid()).sqrt(),
         search_trials: 0..effort.full_trials,

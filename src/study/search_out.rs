@@ -12,7 +12,7 @@ use super::review::{
 use super::robustness::margin_text;
 use super::search_result::{Evaluated, FrontDesign, SearchResult};
 use super::{Study, StudyError};
-use crate::optimize::Status;
+use crate::optimize::{Status, Stop};
 use crate::plot::{
     Band, ParetoDot, SensitivityDot, convergence_svg, pareto_svg, robustness_svg, sensitivity_svg,
 };
@@ -180,6 +180,19 @@ struct SummaryJson {
     front: Vec<DesignJson>,
     baseline: Option<DesignJson>,
     hypervolume: Vec<f64>,
+    /// Each round of Nelder–Mead: joint, round, designs evaluated by its end, hypervolume
+    /// after it, its gain, and why the rounds stopped after it (if they did).
+    rounds: Vec<RoundJson>,
+}
+
+#[derive(Serialize)]
+struct RoundJson {
+    joint: &'static str,
+    round: u64,
+    evaluated: usize,
+    hypervolume: f64,
+    gain: f64,
+    stopped: Option<&'static str>,
 }
 
 fn design_json(label: String, f: &FrontDesign, mission: Option<f64>) -> DesignJson {
@@ -237,8 +250,41 @@ pub fn summary_json(study: &Study, r: &SearchResult) -> String {
             .collect(),
         baseline,
         hypervolume: r.hypervolume.clone(),
+        rounds: (r.rounds.iter())
+            .map(|(at, rd)| RoundJson {
+                joint: rd.joint.name(),
+                round: rd.round,
+                evaluated: *at,
+                hypervolume: rd.hypervolume,
+                gain: rd.gain,
+                stopped: rd.stopped.map(|s| match s {
+                    Stop::Plateau => "plateau",
+                    Stop::MaxRounds => "max_rounds",
+                }),
+            })
+            .collect(),
     };
     serde_json::to_string_pretty(&s).expect("plain data") + "\n"
+}
+
+/// How the rounds went, per joint: "FREE: 2 rounds, plateau (+0.4%); FIXED: …".
+fn rounds_text(r: &SearchResult) -> String {
+    let mut parts = Vec::new();
+    for (_, rd) in &r.rounds {
+        if let Some(stop) = rd.stopped {
+            let why = match stop {
+                Stop::Plateau => format!("stopped on the plateau, the last adding {:.1}%", 100.0 * rd.gain),
+                Stop::MaxRounds => format!("stopped at the round limit, the last adding {:.1}%", 100.0 * rd.gain),
+            };
+            let n = rd.round;
+            parts.push(format!(
+                "{}: {n} round{}, {why}",
+                rd.joint.name().to_uppercase(),
+                if n == 1 { "" } else { "s" }
+            ));
+        }
+    }
+    parts.join("; ")
 }
 
 fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
@@ -272,8 +318,10 @@ fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
     let _ = writeln!(
         s,
         "Search: for each joint mode a seeded particle swarm ({} particles, {} iterations) at the \
-         full budget, then Nelder–Mead ({} iterations) at each of {} mass budgets (ε-constraint: \
-         best traversability under each budget). Objective: −(k + t)/n with t the mean \
+         full budget, then rounds of Nelder–Mead ({} iterations) at each of {} mass budgets \
+         (ε-constraint: best traversability under each budget), each round restarted from the \
+         best design so far under its budget, until a round adds less than {:.0}% to the front's \
+         hypervolume or after {} rounds ({}). Objective: −(k + t)/n with t the mean \
          progress of failed trials. Racing: {} trials first, {} if the interval can reach the \
          budget's incumbent. Designs that cannot hold themselves, by the quasi-static SOCP, on a \
          step of the relief their wheels meet (the terrain's RMS height difference over one wheel \
@@ -284,6 +332,9 @@ fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
         e.swarm_iterations,
         e.nelder_mead_iterations,
         e.budgets,
+        100.0 * e.plateau,
+        e.max_rounds,
+        rounds_text(r),
         e.first_trials,
         e.full_trials,
         1000.0 * r.rms_height,
@@ -531,10 +582,28 @@ pub fn write_search(
     )?;
     written.push(svg);
     let svg = dir.join("convergence.svg");
+    let marks: Vec<(usize, String)> = (r.rounds.iter())
+        .map(|(at, rd)| {
+            let end = match rd.stopped {
+                Some(Stop::Plateau) => ", plateau",
+                Some(Stop::MaxRounds) => ", last",
+                None => "",
+            };
+            (
+                *at,
+                format!("{} round {} +{:.1}%{end}", rd.joint.name(), rd.round, 100.0 * rd.gain),
+            )
+        })
+        .collect();
     convergence_svg(
         &svg,
         &r.hypervolume,
-        &format!("{}: hypervolume of the front", study.name),
+        &marks,
+        &format!(
+            "{}: hypervolume of the front (rounds end below +{:.0}%)",
+            study.name,
+            100.0 * r.effort.plateau
+        ),
     )?;
     written.push(svg);
     let front_set: std::collections::BTreeSet<usize> = front_ids.iter().copied().collect();

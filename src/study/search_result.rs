@@ -55,6 +55,8 @@ pub struct SearchResult {
     pub baseline: Option<FrontDesign>,
     /// Hypervolume of the front after each evaluation.
     pub hypervolume: Vec<f64>,
+    /// Where each round of Nelder–Mead ended (designs evaluated by then) and what it added.
+    pub rounds: Vec<(usize, crate::optimize::Round)>,
     /// The ε budgets, kg.
     pub budgets: Vec<f64>,
     /// The terrain's RMS height on its grid, m.

@@ -139,8 +139,12 @@ pub struct SearchEffort {
     pub swarm_particles: usize,
     /// Iterations of the swarm pass.
     pub swarm_iterations: u64,
-    /// Nelder–Mead iterations per budget.
+    /// Nelder–Mead iterations per budget and round.
     pub nelder_mead_iterations: u64,
+    /// Rounds of Nelder–Mead under every budget at most (the plateau rule may stop sooner).
+    pub max_rounds: u64,
+    /// A round adding less than this fraction of the hypervolume ends the rounds.
+    pub plateau: f64,
     /// Trials every candidate gets first.
     pub first_trials: u64,
     /// Trials a candidate gets if it may beat the incumbent.
