@@ -277,7 +277,10 @@ fn a_search_interrupted_anywhere_resumes_to_identical_results() {
     };
     // A wave's trials are journalled when the wave ends (the swarm's first generation, 3
     // particles × 3 first trials, is one): a crash inside a wave redoes that wave.
-    for (i, cut) in [10, total / 5, total / 2, total - 2].into_iter().enumerate() {
+    for (i, cut) in [10, total / 5, total / 2, total - 2]
+        .into_iter()
+        .enumerate()
+    {
         let journal = d.path(&format!("j{i}.jsonl"));
         let crashed =
             study::run_search(&s, false, &Surrogate::new(Some(cut)), Some(&journal), false);
@@ -748,7 +751,9 @@ fn rounds_stop_on_the_hypervolume_plateau_or_at_the_limit() {
     for (rounds, plateau) in [(4, 0.01), (6, 0.0), (2, 0.5)] {
         let text = feasible_text().replace(
             "final_trials = 4\n[search.quick]",
-            &format!("final_trials = 4\nmax_rounds = {rounds}\nplateau = {plateau}\n[search.quick]"),
+            &format!(
+                "final_trials = 4\nmax_rounds = {rounds}\nplateau = {plateau}\n[search.quick]"
+            ),
         );
         let s = parse(&text);
         let r = study::run_search(&s, false, &Surrogate::new(None), None, false).unwrap();

@@ -214,7 +214,11 @@ pub fn epsilon_constraint<P: Problem>(
                 }
             }
             let after = problem.hypervolume();
-            let gain = if after > 0.0 { (after - before) / after } else { 0.0 };
+            let gain = if after > 0.0 {
+                (after - before) / after
+            } else {
+                0.0
+            };
             let stopped = if gain < sweep.plateau {
                 Some(Stop::Plateau)
             } else if round >= sweep.max_rounds {

@@ -239,7 +239,8 @@ pub fn convergence_svg(
     title: &str,
 ) -> Result<(), PlotError> {
     render(path, (900, 520), |root| {
-        let top = hv.iter().copied().fold(0.0f64, f64::max).max(1e-9) * 1.1;
+        // Headroom above the curve for the rounds' labels.
+        let top = hv.iter().copied().fold(0.0f64, f64::max).max(1e-9) * 1.35;
         let mut chart = ChartBuilder::on(&root)
             .caption(title, ("sans-serif", 19))
             .margin(16)
@@ -252,6 +253,7 @@ pub fn convergence_svg(
             .label_style(("sans-serif", 14))
             .axis_desc_style(("sans-serif", 16))
             .x_desc("designs evaluated")
+            .x_label_formatter(&|x| format!("{x:.0}"))
             .y_desc("hypervolume [success × kg]")
             .draw()
             .map_err(msg)?;
@@ -265,12 +267,15 @@ pub fn convergence_svg(
             });
             chart.draw_series(dashes).map_err(msg)?;
             // Labels stacked from the top so neighbouring rounds do not overlap.
-            let y = top * (0.97 - 0.06 * (i % 6) as f64);
+            let y = top * (0.98 - 0.045 * (i % 5) as f64);
             chart
                 .draw_series(std::iter::once(Text::new(
                     label.clone(),
                     (x, y),
-                    ("sans-serif", 12).into_font().color(&grey).pos(Pos::new(HPos::Right, VPos::Top)),
+                    ("sans-serif", 12)
+                        .into_font()
+                        .color(&grey)
+                        .pos(Pos::new(HPos::Right, VPos::Top)),
                 )))
                 .map_err(msg)?;
         }

@@ -20,8 +20,8 @@ use super::{SearchEffort, Study, StudyError, search_params};
 use crate::estimate::{TerrainBank, TrialRunner, terrain_seed};
 use crate::fnv::Fnv;
 use crate::optimize::{
-    self, Archive, ArchivePoint, DIM, Problem, Racing, Round, SearchFailure, Setting, Status, Sweep,
-    climb_capability, derived, hypervolume,
+    self, Archive, ArchivePoint, DIM, Problem, Racing, Round, SearchFailure, Setting, Status,
+    Sweep, climb_capability, derived, hypervolume,
 };
 use crate::rover::{Design, Joint, RoverParams};
 

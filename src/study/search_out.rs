@@ -273,8 +273,14 @@ fn rounds_text(r: &SearchResult) -> String {
     for (_, rd) in &r.rounds {
         if let Some(stop) = rd.stopped {
             let why = match stop {
-                Stop::Plateau => format!("stopped on the plateau, the last adding {:.1}%", 100.0 * rd.gain),
-                Stop::MaxRounds => format!("stopped at the round limit, the last adding {:.1}%", 100.0 * rd.gain),
+                Stop::Plateau => format!(
+                    "stopped on the plateau, the last adding {:.1}%",
+                    100.0 * rd.gain
+                ),
+                Stop::MaxRounds => format!(
+                    "stopped at the round limit, the last adding {:.1}%",
+                    100.0 * rd.gain
+                ),
             };
             let n = rd.round;
             parts.push(format!(
@@ -591,7 +597,12 @@ pub fn write_search(
             };
             (
                 *at,
-                format!("{} round {} +{:.1}%{end}", rd.joint.name(), rd.round, 100.0 * rd.gain),
+                format!(
+                    "{} round {} +{:.1}%{end}",
+                    rd.joint.name(),
+                    rd.round,
+                    100.0 * rd.gain
+                ),
             )
         })
         .collect();
