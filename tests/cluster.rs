@@ -253,13 +253,20 @@ fn same_results(a: &Path, b: &Path) {
     assert!(!b.join(".slurm").exists(), "the work folder is left behind");
 }
 
-#[test]
-fn slurm_backend_gives_the_local_results_and_resubmits_a_lost_task() {
+/// A scratch folder with the small study, the stand-in Slurm (its PATH returned) and the
+/// study's local results in `local/`.
+fn with_local_run() -> (Dir, String) {
     let d = Dir::new();
     d.write("small.toml", SMALL);
     let path = fake_slurm(&d);
     let local = d.run(&["study", "small.toml", "--out", "local"]);
     assert!(local.status.success(), "{}", stderr(&local));
+    (d, path)
+}
+
+#[test]
+fn slurm_backend_gives_the_local_results_and_resubmits_a_lost_task() {
+    let (d, path) = with_local_run();
     // 16 trials in batches of 4: four tasks; task 2 of the first array ends without a result.
     let o = d.run_env(
         &[
@@ -311,11 +318,7 @@ fn a_batch_that_keeps_failing_is_named_with_its_job_and_log() {
 
 #[test]
 fn a_killed_coordinator_resumes_with_the_batches_it_finished() {
-    let d = Dir::new();
-    d.write("small.toml", SMALL);
-    let path = fake_slurm(&d);
-    let local = d.run(&["study", "small.toml", "--out", "local"]);
-    assert!(local.status.success());
+    let (d, path) = with_local_run();
     // Batch 3 never comes back: the run stops after its attempts with 0-2 done...
     let o = d.run_env(
         &["study", "small.toml", "--out", "res", "--backend", "slurm"],

@@ -33,11 +33,9 @@ pub trait Progress: Sync {
     /// A new phase of the run begins, of `total` trials if known; the count restarts.
     fn phase(&self, _name: &str, _total: Option<u64>) {}
 
-    /// A line for the user about how the run goes (e.g. a cluster submission), printed on
-    /// standard error above any progress display.
-    fn note(&self, line: &str) {
-        eprintln!("{line}");
-    }
+    /// A line for the user about how the run goes (e.g. a cluster submission); the command
+    /// line prints it on standard error above its progress bar, a silent run drops it.
+    fn note(&self, _line: &str) {}
 }
 
 /// A [`Progress`] that shows nothing.
