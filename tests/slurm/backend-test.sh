@@ -6,7 +6,8 @@
 #  2. an array task cancelled mid-run (scancel) is resubmitted, and the results are unchanged;
 #  3. a coordinator killed mid-run (SIGKILL) is completed by --resume without resubmitting a
 #     batch whose result was already written, and the results are unchanged.
-# Starts the cluster and stops it on exit. Needs root; builds target/release/rover-opt.
+# Starts the cluster and stops it on exit. Needs root. Runs the rover-opt that `cargo test` builds
+# (opt-level 2, see Cargo.toml): CI has just built it, and a release build would add minutes.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 repo=$(pwd)
@@ -18,8 +19,9 @@ $cluster start
 tmp=$(mktemp -d)
 trap '$cluster stop; rm -rf "$tmp"' EXIT
 
-cargo build --release --locked --quiet
-bin=$repo/target/release/rover-opt
+# A no-op after `cargo test`; the binary it leaves is the one the tests ran.
+cargo test --locked --no-run --quiet
+bin=${CARGO_TARGET_DIR:-$repo/target}/debug/rover-opt
 
 # The reduced study: absolute paths to its calibration and field cells, 12 trials a cell, and
 # batches of 24 trials (8 array tasks a case table). The fault tests run a copy whose tasks run
