@@ -33,6 +33,11 @@ struct DiskCache {
     /// ascending order. The others cannot: their rim points were too high above the ground to
     /// reach it, or their rays point too far up.
     candidates: Vec<Candidate>,
+    /// Soil only: the angles (rad) of the deepest rim points of the arcs the disk's last
+    /// bearing soil sample found. Unlike the culls these change what is found, on purpose: an
+    /// arc narrower than the rays' spacing (a rim on a sharp asperity) is looked for where it
+    /// was, not lost between the rays. Every arc found this way does bear.
+    probes: Vec<f64>,
 }
 
 /// A sector that may touch, and what bounds its gap to the ground while the disk stays near
@@ -103,6 +108,18 @@ impl ContactCache {
             (centre.y - reach_y, centre.y + reach_y),
         );
         (centre.z - r < top).then_some((centre, top))
+    }
+
+    /// Where disk `disk`'s last bearing soil sample found its arcs, rad (see `DiskCache`).
+    pub(super) fn probes(&self, disk: usize) -> &[f64] {
+        self.disks.get(disk).map_or(&[], |d| &d.probes)
+    }
+
+    /// Keeps the angles of the arcs disk `disk` bears on, for the next sample to look at.
+    pub(super) fn set_probes(&mut self, disk: usize, angles: impl Iterator<Item = f64>) {
+        let probes = &mut self.disks[disk].probes;
+        probes.clear();
+        probes.extend(angles);
     }
 
     /// Forgets every bound if they were taken on another ground, and makes room for `disks`.

@@ -189,6 +189,9 @@ pub struct SoilSection {
     /// How far the arc's deepest rim point lies below the soil's surface as pressed, m: the
     /// wheel, raised by this much, would leave the soil (for the tyre in series).
     pub reach: f64,
+    /// The angle of that deepest rim point (of those the section sampled), rad: where the
+    /// next sample looks for the arc if no ray finds it.
+    pub probe: f64,
 }
 
 /// A section's forces at a slip, in the wheel plane's frame, and their slopes.
@@ -293,6 +296,13 @@ impl Rim {
     fn at(&self, theta: f64) -> Vector3<f64> {
         let (sin, cos) = rim_sin_cos(theta);
         self.at_sin_cos(sin, cos)
+    }
+
+    /// The unit direction from the centre to the rim point at θ.
+    #[inline]
+    fn direction(&self, theta: f64) -> Vector3<f64> {
+        let (sin, cos) = rim_sin_cos(theta);
+        self.f * sin - self.u * cos
     }
 
     /// The rim point at the angle whose sine and cosine are given.
@@ -407,6 +417,7 @@ impl WheelContactModel {
         let bearing = Bearing::new(ground, soil, ruts, self.width, self.radius);
         cache.bind(ground, self.disks);
         let mut bearing_sectors: Vec<(usize, f64)> = Vec::new();
+        let mut probes: Vec<f64> = Vec::new();
         for disk in 0..self.disks {
             let Some((centre, top)) = cache.disk_centre(ground, self, pose, (forward, up), disk)
             else {
@@ -435,19 +446,26 @@ impl WheelContactModel {
                     bearing_sectors.push((c.sector, g));
                 }
             }
-            self.disk_sections(&bearing, &rim, disk, slip, &bearing_sectors, out);
+            probes.clear();
+            probes.extend_from_slice(cache.probes(disk));
+            let first = out.len();
+            self.disk_sections(&bearing, &rim, disk, slip, (&bearing_sectors, &probes), out);
+            if out.len() > first {
+                cache.set_probes(disk, out[first..].iter().map(|s| s.probe));
+            }
         }
     }
 
     /// The narrow phase of one disk: the sections of its bearing sectors (ascending, with how
-    /// far each lies below the soil), appended to `out`.
+    /// far each lies below the soil), then of the arcs found last time (`probes`, angles) that
+    /// no bearing sector is within a ray's spacing of, appended to `out`.
     fn disk_sections(
         &self,
         bearing: &Bearing,
         rim: &Rim,
         disk: usize,
         slip: f64,
-        bearing_sectors: &[(usize, f64)],
+        (bearing_sectors, probes): (&[(usize, f64)], &[f64]),
         out: &mut Vec<SoilSection>,
     ) {
         let step = std::f64::consts::TAU / self.rays.len() as f64;
@@ -458,6 +476,7 @@ impl WheelContactModel {
             (false, true) => 1,
             (false, false) => 0,
         };
+        let first = out.len();
         for run in runs(bearing_sectors, self.rays.len()) {
             let (first, g_first) = run[0];
             let (last, g_last) = run[run.len() - 1];
@@ -467,6 +486,31 @@ impl WheelContactModel {
             let deepest = run.iter().fold(0.0_f64, |m, &(_, g)| m.max(g));
             let mut sec = section(bearing, rim, disk, slice, (entry, exit), slip, edge);
             sec.reach = sec.reach.max(deepest);
+            out.push(sec);
+        }
+        // An arc between two rays: its ends lie within a ray's spacing of the probe, or a ray
+        // would bear and the arc would have been found above.
+        let runs_found = out.len();
+        for &probe in probes {
+            let known = |s: &SoilSection| probe >= s.exit - step && probe <= s.entry + step;
+            if out[first..runs_found].iter().any(known)
+                || out[runs_found..]
+                    .iter()
+                    .any(|s| probe >= s.exit && probe <= s.entry)
+            {
+                continue;
+            }
+            if rim.direction(probe).z > MAX_RAY_RISE {
+                continue;
+            }
+            let g = bearing.below(rim, probe);
+            if g <= 0.0 {
+                continue;
+            }
+            let exit = bearing.end(rim, probe, g, probe - step);
+            let entry = bearing.end(rim, probe, g, probe + step);
+            let mut sec = section(bearing, rim, disk, slice, (entry, exit), slip, edge);
+            sec.reach = sec.reach.max(g);
             out.push(sec);
         }
     }
@@ -544,6 +588,7 @@ fn section(
         d - rebounded(soil, bearing.k, (pressed - bearing.slack).max(0.0))
     };
     let mut reach = reach_at(&rim.at(normal)).max(0.0);
+    let mut probe = normal;
     // Rankine's ½γh²N_φ + 2ch√N_φ with N_φ taken once.
     let n_phi = soil.passive_coefficient();
     let (gamma, two_c_root) = (
@@ -579,7 +624,10 @@ fn section(
             weight: area * rear * w,
             sigma,
         };
-        reach = reach.max(d - rebounded(soil, bearing.k, z_max));
+        let below = d - rebounded(soil, bearing.k, z_max);
+        if below > reach {
+            (reach, probe) = (below, theta);
+        }
         let load = sigma * (front + rear) * w;
         weighted += (p
             + (rim.at_sin_cos(back_sin, back_cos) - p) * (rear / (front + rear).max(1e-300)))
@@ -617,6 +665,7 @@ fn section(
         entry_sin_cos: entry.sin_cos(),
         nodes,
         reach,
+        probe,
         climb: 0.0,
     }
 }

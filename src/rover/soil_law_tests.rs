@@ -9,6 +9,7 @@ fn unculled(
     bearing: &Bearing,
     pose: &WheelPose,
     slip: f64,
+    probes: &[Vec<f64>],
 ) -> Vec<SoilSection> {
     let a = pose.axle;
     let forward = a.cross(&Vector3::z()).normalize();
@@ -30,7 +31,14 @@ fn unculled(
                 (e.z <= MAX_RAY_RISE && g > 0.0).then_some((j, g))
             })
             .collect();
-        model.disk_sections(bearing, &rim, disk, slip, &sectors, &mut out);
+        model.disk_sections(
+            bearing,
+            &rim,
+            disk,
+            slip,
+            (&sectors, &probes[disk]),
+            &mut out,
+        );
     }
     out
 }
@@ -62,20 +70,23 @@ fn culling_never_changes_the_soil_sections_as_the_ruts_deepen() {
             angular_velocity: Vector3::zeros(),
         };
         let slip = 0.3;
+        // The arcs the last sample found are looked for again, culled or not.
+        let probes: Vec<Vec<f64>> = (0..model.disks).map(|d| cache.probes(d).to_vec()).collect();
         model.soil_sections(&ground, &soil, &ruts, &pose, slip, &mut cache, &mut out);
         let bearing = Bearing::new(&ground, &soil, &ruts, model.width, model.radius);
-        assert_eq!(out, unculled(&model, &bearing, &pose, slip), "step {k}");
+        assert_eq!(
+            out,
+            unculled(&model, &bearing, &pose, slip, &probes),
+            "step {k}"
+        );
         touching += usize::from(!out.is_empty());
-        let forward = axle.cross(&Vector3::z()).normalize();
-        let a_h = Vector3::new(axle.x, axle.y, 0.0).normalize();
         for s in &out {
             let c = pose.centre + axle * ((s.disk as f64 + 0.5) * 0.011 - 0.0275);
             let disk = crate::terrain::Disk {
                 centre: [c.x, c.y, c.z],
                 radius: 0.045,
                 width: 0.011,
-                axle: [a_h.x, a_h.y],
-                forward: [forward.x, forward.y],
+                axle: [axle.x, axle.y, axle.z],
             };
             ruts.press(&map, &disk, (0.045 * s.exit.sin(), 0.045 * s.entry.sin()));
         }

@@ -161,8 +161,7 @@ impl Rig {
                         centre: [x, offset, z],
                         radius: r,
                         width: self.width / self.disks as f64,
-                        axle: [0.0, 1.0],
-                        forward: [1.0, 0.0],
+                        axle: [0.0, 1.0, 0.0],
                     };
                     ruts.press(&map, &disk, (r * s.exit.sin(), r * s.entry.sin()));
                 }

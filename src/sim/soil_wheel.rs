@@ -346,17 +346,14 @@ impl SoilWheel<'_> {
         let axle = self.pose.axle;
         let slice = wheel.width() / wheel.disks() as f64;
         let r = wheel.radius();
-        let a_h = Vector3::new(axle.x, axle.y, 0.0).normalize();
         for sec in sections {
             let offset = (sec.disk as f64 + 0.5) * slice - wheel.width() / 2.0;
             let c = centre + axle * offset;
-            let f = sec.forward;
             let disk = Disk {
                 centre: [c.x, c.y, c.z],
                 radius: r,
                 width: slice,
-                axle: [a_h.x, a_h.y],
-                forward: [f.x, f.y],
+                axle: [axle.x, axle.y, axle.z],
             };
             ruts.press(
                 self.ground.map(),

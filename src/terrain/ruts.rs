@@ -4,8 +4,9 @@
 
 use super::{Ground, Heightmap};
 
-/// A rigid disk pressing soil: centre (m), radius and width (m), and the horizontal unit
-/// directions of its axle and of its travel.
+/// A rigid disk pressing soil: centre (m), radius and width (m), and its axle. Its plane is
+/// the wheel's: forward horizontal (axle × z), up = forward × axle, so a rolled wheel's rim
+/// lies where the soil law found it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Disk {
     /// Centre, m (world).
@@ -14,10 +15,8 @@ pub struct Disk {
     pub radius: f64,
     /// Width, m.
     pub width: f64,
-    /// The axle's horizontal direction (unit).
-    pub axle: [f64; 2],
-    /// The travel's horizontal direction (unit).
-    pub forward: [f64; 2],
+    /// The axle's direction (unit).
+    pub axle: [f64; 3],
 }
 
 /// The pressed depth of each node of a ground's grid, m (≥ 0), bilinear between nodes.
@@ -79,27 +78,35 @@ impl Ruts {
     }
 
     /// Presses the nodes under `disk` over the part of its rim between along-track offsets
-    /// `xi` (m from the centre): each node's depth becomes the larger of its own and how far
-    /// the rim bottom lies below the original surface there.
+    /// `xi` (m from the centre). The disk is a Bekker plate with one sinkage across its width:
+    /// at each offset, the depth of its rim below the original surface on its own line (where
+    /// the soil law takes its pressure). Each node within half the width of that rim point,
+    /// across the track, is pressed to the larger of its own depth and that one. Not to the
+    /// rim's height over the node itself: an asperity beside the line bore nothing, and
+    /// cutting it away would sink the line's surface, interpolated between nodes, with no
+    /// force to match.
     pub fn press(&mut self, original: &Heightmap, disk: &Disk, xi: (f64, f64)) {
         let Disk {
             centre: c,
             radius: r,
             width: w,
-            axle,
-            forward,
+            axle: a,
         } = *disk;
+        // The wheel plane (as `wheel_plane`): forward = axle × z, up = forward × axle.
+        let f_len = a[0].hypot(a[1]);
+        let f = [a[1] / f_len, -a[0] / f_len];
+        let u = [f[1] * a[2], -f[0] * a[2], f[0] * a[1] - f[1] * a[0]];
+        // Across the track: the axle's horizontal direction (unit).
+        let across_dir = [a[0] / f_len, a[1] / f_len];
         let (dx, dy) = (original.dx(), original.dy());
         let (ox, oy) = original.origin();
-        // The footprint's box: corners of the rectangle xi × [−w/2, w/2] in the disk's axes.
-        let corners = [
-            (xi.0, -0.5 * w),
-            (xi.0, 0.5 * w),
-            (xi.1, -0.5 * w),
-            (xi.1, 0.5 * w),
-        ];
-        let xs = corners.map(|(a, b)| c[0] + a * forward[0] + b * axle[0]);
-        let ys = corners.map(|(a, b)| c[1] + a * forward[1] + b * axle[1]);
+        // The rim's line shifts across by at most r |u_h| on a rolled wheel.
+        let shift = r * u[0].hypot(u[1]);
+        let half = 0.5 * w + shift;
+        // The footprint's box: corners of the rectangle xi × [−half, half] in the disk's axes.
+        let corners = [(xi.0, -half), (xi.0, half), (xi.1, -half), (xi.1, half)];
+        let xs = corners.map(|(p, q)| c[0] + p * f[0] + q * across_dir[0]);
+        let ys = corners.map(|(p, q)| c[1] + p * f[1] + q * across_dir[1]);
         let lo = |v: [f64; 4], o: f64, d: f64, n: usize| {
             (((v.iter().fold(f64::INFINITY, |a, &b| a.min(b)) - o) / d)
                 .ceil()
@@ -118,13 +125,23 @@ impl Ruts {
         for j in j0..j1 {
             for i in i0..i1 {
                 let (px, py) = (ox + i as f64 * dx - c[0], oy + j as f64 * dy - c[1]);
-                let along = px * forward[0] + py * forward[1];
-                let across = px * axle[0] + py * axle[1];
-                if along < xi.0 || along > xi.1 || across.abs() > 0.5 * w || along.abs() >= r {
+                let along = px * f[0] + py * f[1];
+                if along < xi.0 || along > xi.1 || along.abs() >= r {
                     continue;
                 }
-                let bottom = c[2] - (r * r - along * along).sqrt();
-                let d = original.at(i, j) - bottom;
+                // The rim point at this offset, on the lower half: r sin θ = along.
+                let (sin, cos) = (along / r, (1.0 - (along / r).powi(2)).sqrt());
+                let rim = [
+                    c[0] + r * (sin * f[0] - cos * u[0]),
+                    c[1] + r * (sin * f[1] - cos * u[1]),
+                    c[2] - r * cos * u[2],
+                ];
+                let across = (ox + i as f64 * dx - rim[0]) * across_dir[0]
+                    + (oy + j as f64 * dy - rim[1]) * across_dir[1];
+                if across.abs() > 0.5 * w {
+                    continue;
+                }
+                let d = original.height(rim[0], rim[1]) - rim[2];
                 let k = j * nx + i;
                 if d > depth[k] {
                     depth[k] = d;
@@ -132,5 +149,54 @@ impl Ruts {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A wheel standing across a slope of 0.2 is rolled by it: its rim's lowest point lies
+    /// r sin φ across from the hub, and r (1 − cos φ) higher than an upright rim's. Pressed
+    /// 1 mm into the slope there, the nodes under it take 1 mm, across the disk's width (one
+    /// plate), and no node beyond half the width from the rim's line is touched. Pressing as
+    /// if the rim were upright under the hub (as before) gives 0.11 mm on the hub's line.
+    #[test]
+    fn a_rolled_disk_presses_its_own_sinkage_under_its_rim() {
+        let (n, dx) = (81, 0.0025);
+        let origin = (-0.1, -0.1);
+        let z = (0..n * n)
+            .map(|k| 0.2 * (origin.1 + (k / n) as f64 * dx))
+            .collect();
+        let map = Heightmap::new(n, n, (dx, dx), origin, z).unwrap();
+        let ground = Ground::new(&map);
+        let mut ruts = Ruts::new(&ground);
+        let (r, w) = (0.045, 0.011);
+        let phi = 0.2f64.atan();
+        let axle = [0.0, phi.cos(), phi.sin()];
+        // The rim's lowest point, c − r u with u = (0, −sin φ, cos φ), 1 mm below the slope.
+        let bottom_y = r * phi.sin();
+        let centre_z = 0.2 * bottom_y - 0.001 + r * phi.cos();
+        let disk = Disk {
+            centre: [0.0, 0.0, centre_z],
+            radius: r,
+            width: w,
+            axle,
+        };
+        ruts.press(&map, &disk, (-1e-6, 1e-6));
+        let mut pressed = 0;
+        for j in 0..n {
+            let y = origin.1 + j as f64 * dx;
+            let d = ruts.map().at(40, j);
+            if (y - bottom_y).abs() <= 0.5 * w - 1e-9 {
+                assert!((d - 0.001).abs() < 1e-12, "y {y}: {d}");
+                pressed += 1;
+            } else if (y - bottom_y).abs() > 0.5 * w + 1e-9 {
+                assert_eq!(d, 0.0, "y {y}");
+            }
+        }
+        assert_eq!(pressed, 4, "an 11 mm disk over 2.5 mm nodes");
+        // Nothing beyond the along-track range.
+        assert!((0..n).all(|j| ruts.map().at(39, j) == 0.0 && ruts.map().at(41, j) == 0.0));
     }
 }
