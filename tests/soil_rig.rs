@@ -278,9 +278,9 @@ fn a_rover_driving_straight_leaves_ruts_of_its_wheels_width() {
 }
 
 /// A soil as stiff as the ground the rigid model stands for: k_φ 1e9 N/m³ (the rover's 10 N
-/// wheel sinks 1 µm), Coulomb at the tyre's friction (tan φ = μ = 0.9), no cohesion, and a
-/// shear modulus K of 0.3 mm, which mobilises the shear within the few percent of slip the
-/// rigid model's Gim tyre needs over an arc of a few degrees.
+/// wheel sinks 0.1 mm on flat ground), Coulomb at the tyre's friction (tan φ = μ = 0.9), no
+/// cohesion, and a shear modulus K of 0.3 mm, which mobilises the shear within the few percent
+/// of slip the rigid model's Gim tyre needs over an arc of a few degrees.
 fn stiff() -> Soil {
     Soil {
         n: 1.0,

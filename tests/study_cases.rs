@@ -410,6 +410,32 @@ fn a_long_course_is_a_rectangular_patch_and_crossings_cover_its_length() {
         h.exposure_m,
         cell.estimate.successes
     );
+    // Without a mission distance the results say nothing of one (paper_lab's files).
+    assert!(!study::summary_json(&s, &r).contains("\"mission\""));
+    // With one, each cell's traverses are read in mission distances: the same hazard, the
+    // mean free path its inverse, P(traverse L) = e^(−λL), and a table in the report.
+    let with = study::parse(
+        Path::new("long.toml"),
+        &text.replace("[estimator]\n", "[estimator]\nmission_distance_m = 50.0\n"),
+    )
+    .unwrap();
+    let json: serde_json::Value = serde_json::from_str(&study::summary_json(&with, &r)).unwrap();
+    let m = &json["cases"][0]["mission"];
+    assert_eq!(m["exposure_m"].as_f64().unwrap(), h.exposure_m);
+    assert_eq!(m["immobilisations"].as_u64().unwrap(), h.events);
+    let p = m["p_traverse"].as_f64().unwrap();
+    assert!((p - (-h.rate_per_m * 50.0).exp()).abs() < 1e-12, "{p}");
+    if h.events > 0 {
+        let mfp = m["mean_free_path_m"].as_f64().unwrap();
+        assert!((mfp * h.rate_per_m - 1.0).abs() < 1e-12, "{mfp}");
+    }
+    let dir = Dir::new();
+    study::write_cases(&with, &r, &dir.path("")).unwrap();
+    let report = std::fs::read_to_string(dir.path("report.md")).unwrap();
+    assert!(
+        report.contains("## Mission-scale reliability") && report.contains("P(traverse 50 m)"),
+        "{report}"
+    );
     // A bad size is a one-line error naming the key.
     let bad = SMALL.replace("size_m = 1.0", "size_m = [3.0, -1.0]");
     let e = study::parse(Path::new("bad.toml"), &bad)

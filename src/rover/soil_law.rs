@@ -15,7 +15,10 @@
 //! A run of contiguous sectors that bear pressure is a section; its entry angle θ₁ and exit
 //! angle θ₂ are where the bearing ends, found on the rim between sectors by false position.
 //! A wheel over a ridge has several sections, each with its own θ₁, θ₂ (the law is applied
-//! per section, as if each were a wheel of its own arc).
+//! per section, as if each were a wheel of its own arc). An arc narrower than the rays'
+//! spacing (a rim on a sharp asperity) falls between them; each disk also looks for its last
+//! sample's arcs where they were ([`ContactCache`] keeps their angles), so that an arc once
+//! found is not lost while it bears.
 //!
 //! **Stresses (Wong–Reece).** θm = θn + (a0 + a1 s)(θ₁ − θn), where θn is the original
 //! ground's normal under the arc (0 on level ground, Wong–Reece's own form; α on a slope of

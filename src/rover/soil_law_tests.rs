@@ -16,7 +16,7 @@ fn unculled(
     let up = forward.cross(&a);
     let slice = model.width / model.disks as f64;
     let mut out = Vec::new();
-    for disk in 0..model.disks {
+    for (disk, probes) in probes.iter().enumerate().take(model.disks) {
         let centre = pose.centre + a * ((disk as f64 + 0.5) * slice - model.width / 2.0);
         let rim = Rim {
             c: centre,
@@ -36,7 +36,7 @@ fn unculled(
             &rim,
             disk,
             slip,
-            (&sectors, &probes[disk]),
+            (&sectors, probes),
             &mut out,
         );
     }

@@ -4,6 +4,7 @@ use serde::Serialize;
 
 use super::cases_result::{CaseResult, CasesResult, Reading};
 use super::output::write_text;
+use super::review::MissionJson;
 use super::{ReadingSpec, Study, StudyError, report};
 use crate::cluster::{Backend, Local, Request};
 use crate::estimate::{Estimate, Failures, Progress, StopReason, TerrainBank};
@@ -167,10 +168,14 @@ struct CaseJson<'a> {
     energy_per_m_j: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
     stopped: Option<StopReason>,
+    /// The trials as traverses, when the study names a mission distance.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    mission: Option<MissionJson>,
 }
 
-impl<'a> From<&'a CaseResult> for CaseJson<'a> {
-    fn from(c: &'a CaseResult) -> Self {
+impl<'a> CaseJson<'a> {
+    /// Cell `c`, with its mission-distance figures when `mission` is given.
+    fn new(c: &'a CaseResult, mission: Option<f64>) -> Self {
         let e = &c.estimate;
         Self {
             terrain: &c.terrain,
@@ -188,6 +193,9 @@ impl<'a> From<&'a CaseResult> for CaseJson<'a> {
             mean_progress_m: e.mean_progress,
             energy_per_m_j: e.energy_per_metre,
             stopped: c.stopped,
+            mission: mission
+                .and(e.hazard.as_ref())
+                .map(|h| MissionJson::new(h, mission)),
         }
     }
 }
@@ -214,6 +222,7 @@ struct SummaryJson<'a> {
 
 /// The `summary.json` text of a case study.
 pub fn summary_json(study: &Study, r: &CasesResult) -> String {
+    let mission = study.estimator.mission_distance;
     let s = SummaryJson {
         study: &study.name,
         seed: study.estimator.seed,
@@ -221,11 +230,13 @@ pub fn summary_json(study: &Study, r: &CasesResult) -> String {
         level: study.estimator.interval.level,
         reading: &r.reading.label,
         sigma_scale: r.reading.sigma_scale,
-        cases: r.reading.cases.iter().map(CaseJson::from).collect(),
+        cases: (r.reading.cases.iter())
+            .map(|c| CaseJson::new(c, mission))
+            .collect(),
         other_reading: r.other_reading.as_ref().map(|o| ReadingJson {
             label: &o.label,
             sigma_scale: o.sigma_scale,
-            cases: o.cases.iter().map(CaseJson::from).collect(),
+            cases: o.cases.iter().map(|c| CaseJson::new(c, mission)).collect(),
         }),
     };
     serde_json::to_string_pretty(&s).expect("plain data serialises") + "\n"

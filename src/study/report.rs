@@ -157,6 +157,21 @@ pub(super) fn cases_report(study: &Study, r: &CasesResult) -> String {
             study.robustness.factors,
         );
     }
+    if let Some(l) = est.mission_distance {
+        let cells: Vec<(String, &crate::estimate::Estimate)> = (r.reading.cases.iter())
+            .map(|c| {
+                let label = format!("{} {} {}", c.terrain, c.preset.name(), c.joint.name());
+                (label, &c.estimate)
+            })
+            .collect();
+        s.push('\n');
+        s.push_str(&super::review::mission_md(
+            &cells,
+            est.interval.level,
+            Some(l),
+            "trial",
+        ));
+    }
     field_section(&mut s, study, r);
     paired_section(&mut s, study, r);
     s

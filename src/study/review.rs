@@ -6,7 +6,7 @@ use serde::Serialize;
 
 use super::search_result::FrontDesign;
 use super::spec::MassModel;
-use crate::estimate::Hazard;
+use crate::estimate::{Estimate, Hazard};
 use crate::rover::{MassBreakdown, MassLaw, mass_defaults};
 
 /// The review's pick among the front designs (indices into the front, by mass ascending).
@@ -159,11 +159,17 @@ pub fn recommendation_md(
     s
 }
 
-/// The front in mission distances: immobilisation rate, mean free path and P(traverse L).
-pub fn mission_md(labelled: &[(String, &FrontDesign)], level: f64, mission: Option<f64>) -> String {
+/// Rows in mission distances: immobilisation rate, mean free path and P(traverse L), one per
+/// labelled estimate (`trials` says which trials were read: "fresh trial", "trial").
+pub fn mission_md(
+    labelled: &[(String, &Estimate)],
+    level: f64,
+    mission: Option<f64>,
+    trials: &str,
+) -> String {
     let pct = 100.0 * level;
     let mut s = format!(
-        "## Mission-scale reliability\n\nEach fresh trial is a traverse: immobilised where it \
+        "## Mission-scale reliability\n\nEach {trials} is a traverse: immobilised where it \
          stuck, tipped or timed out, still mobile where it crossed or left the patch's side. \
          With a constant immobilisation rate λ per metre (exponential distances), λ̂ = \
          immobilisations / metres travelled, with the exact (Garwood, χ²) {pct:.0}% interval; \
@@ -182,8 +188,8 @@ pub fn mission_md(labelled: &[(String, &FrontDesign)], level: f64, mission: Opti
         s.push_str(" --- |");
     }
     s.push('\n');
-    for (label, f) in labelled {
-        let Some(h) = &f.fresh.hazard else { continue };
+    for (label, e) in labelled {
+        let Some(h) = &e.hazard else { continue };
         let (mfp, [lo, hi]) = h.mean_free_path_m();
         let _ = write!(
             s,

@@ -12,6 +12,7 @@ use super::review::{
 use super::robustness::margin_text;
 use super::search_result::{Evaluated, FrontDesign, SearchResult};
 use super::{Study, StudyError};
+use crate::estimate::Estimate;
 use crate::optimize::{Status, Stop};
 use crate::plot::{
     Band, ParetoDot, SensitivityDot, convergence_svg, pareto_svg, robustness_svg, sensitivity_svg,
@@ -416,7 +417,10 @@ fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
     s.push('\n');
     s.push_str(&mass_md(&front));
     s.push('\n');
-    s.push_str(&mission_md(&front, level, mission));
+    let fresh: Vec<(String, &Estimate)> = (front.iter())
+        .map(|(label, f)| (label.clone(), &f.fresh))
+        .collect();
+    s.push_str(&mission_md(&fresh, level, mission, "fresh trial"));
     let required = study.estimator.required;
     let _ = writeln!(
         s,

@@ -192,7 +192,7 @@ mod tests {
                 assert!((d - 0.001).abs() < 1e-12, "y {y}: {d}");
                 pressed += 1;
             } else if (y - bottom_y).abs() > 0.5 * w + 1e-9 {
-                assert_eq!(d, 0.0, "y {y}");
+                assert!(d == 0.0, "y {y}: {d}");
             }
         }
         assert_eq!(pressed, 4, "an 11 mm disk over 2.5 mm nodes");
