@@ -31,14 +31,7 @@ fn unculled(
                 (e.z <= MAX_RAY_RISE && g > 0.0).then_some((j, g))
             })
             .collect();
-        model.disk_sections(
-            bearing,
-            &rim,
-            disk,
-            slip,
-            (&sectors, probes),
-            &mut out,
-        );
+        model.disk_sections(bearing, &rim, disk, slip, (&sectors, probes), &mut out);
     }
     out
 }
