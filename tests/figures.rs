@@ -91,7 +91,10 @@ fn freshly_written_figures_parse_and_the_pareto_labels_do_not_collide() {
     .replace("dir = \"../results/mars_gravel\"", "dir = \"out\"")
     // On rigid ground, a fifth of the soil's cost: the figures are drawn by the same code.
     .replace("soil = \"gravel\"\n", "");
-    assert!(!text.contains("soil = "), "the study's soil was not removed");
+    assert!(
+        !text.contains("soil = "),
+        "the study's soil was not removed"
+    );
     d.write("mars.toml", &text);
     let o = d.run(&["study", "mars.toml", "--quick", "--out", "out"]);
     assert!(o.status.success(), "{}", stderr(&o));
