@@ -13,7 +13,9 @@ use crate::terrain::{Ground, KeptMax, ROUNDING_MARGIN};
 /// What one wheel's contact keeps between calls: a ground bound under each disk's rim, and
 /// each disk's candidate sectors with what bounds their gaps to the ground. A disk moves a
 /// fraction of a millimetre per step, so bounds taken with a little slack stand for many
-/// steps; they are only culls, so reusing them changes no force.
+/// steps; they are only culls, so reusing them changes no force. On soil each disk also
+/// keeps where its last arcs were, which does change what is found (see `DiskCache`), so a
+/// cache belongs to one trial.
 #[derive(Debug, Clone, Default)]
 pub struct ContactCache {
     ground: u64,
