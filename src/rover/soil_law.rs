@@ -420,7 +420,6 @@ impl WheelContactModel {
         let bearing = Bearing::new(ground, soil, ruts, self.width, self.radius);
         cache.bind(ground, self.disks);
         let mut bearing_sectors: Vec<(usize, f64)> = Vec::new();
-        let mut probes: Vec<f64> = Vec::new();
         for disk in 0..self.disks {
             let Some((centre, top)) = cache.disk_centre(ground, self, pose, (forward, up), disk)
             else {
@@ -449,10 +448,9 @@ impl WheelContactModel {
                     bearing_sectors.push((c.sector, g));
                 }
             }
-            probes.clear();
-            probes.extend_from_slice(cache.probes(disk));
             let first = out.len();
-            self.disk_sections(&bearing, &rim, disk, slip, (&bearing_sectors, &probes), out);
+            let probes = cache.probes(disk);
+            self.disk_sections(&bearing, &rim, disk, slip, (&bearing_sectors, probes), out);
             if out.len() > first {
                 cache.set_probes(disk, out[first..].iter().map(|s| s.probe));
             }
