@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use rover_opt::calibrate::{
-    self, CellSimulator, Memo, PROFILE_DROP, Problem, ln_binomial, ln_predictive,
+    self, CellSimulator, Memo, PROFILE_DROP, Problem, ln_binomial, ln_predictive, maximise, profile,
 };
 use rover_opt::estimate::{Silent, terrain_seed};
 use rover_opt::study::{self, FieldSimulator};
@@ -298,12 +298,16 @@ fn the_real_simulator_recovers_a_sigma_scale_it_generated() {
         "",
     );
     let cal = study::parse(Path::new("cal.toml"), &text).unwrap();
-    let r = study::run_calibration(&cal, None, false, &Silent).unwrap();
-    let [lo, hi] = r.profiles[0].ci;
+    // The fit and its profile interval, as `calibrate` computes them; the leave-one-out refits
+    // it goes on to do are not what this asserts (and would double its cost).
+    let problem = study::problem(&cal).unwrap();
+    let mut memo = Memo::new(FieldSimulator::new(&cal, None, false, &Silent).unwrap());
+    let fit = maximise(&mut memo, &problem, &[0, 1], &[]).unwrap();
+    let [lo, hi] = profile(&mut memo, &problem, &[0, 1], &fit, 0).unwrap().ci;
     assert!(
         lo <= truth && truth <= hi,
         "σ × {truth} outside [{lo}, {hi}] (fit {:?})",
-        r.fit.theta
+        fit.theta
     );
     assert!(hi - lo < 0.8, "[{lo}, {hi}]");
 }

@@ -346,7 +346,7 @@ pub fn maximise<S: CellSimulator>(
 
 /// The 95% profile interval of parameter `j` around `fit` over `cells`: stepping out from the
 /// fit along the coarse grid until the profile drops by [`PROFILE_DROP`], then bisecting.
-fn profile<S: CellSimulator>(
+pub fn profile<S: CellSimulator>(
     memo: &mut Memo<S>,
     problem: &Problem,
     cells: &[usize],

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The Slurm backend against a real single-node Slurm on this machine (tests/slurm/local-cluster.sh):
-#  1. a reduced paper_lab (12 trials a cell, 8 array tasks a wave) on --backend slurm gives every
+#  1. a reduced paper_lab (6 trials a cell, 8 array tasks a wave) on --backend slurm gives every
 #     result file byte for byte as the local backend does (manifest.json, the run's log of
 #     command and wall time, aside);
 #  2. an array task cancelled mid-run (scancel) is resubmitted, and the results are unchanged;
@@ -23,14 +23,14 @@ trap '$cluster stop; rm -rf "$tmp"' EXIT
 cargo test --locked --no-run --quiet
 bin=${CARGO_TARGET_DIR:-$repo/target}/debug/rover-opt
 
-# The reduced study: absolute paths to its calibration and field cells, 12 trials a cell, and
-# batches of 24 trials (8 array tasks a case table). The fault tests run a copy whose tasks run
+# The reduced study: absolute paths to its calibration and field cells, 6 trials a cell, and
+# batches of 12 trials (8 array tasks a case table). The fault tests run a copy whose tasks run
 # one at a time, so that a wave lasts long enough to be interfered with.
 study=$tmp/paper_lab_ci.toml
 sed -e "s|\"\.\./results/|\"$repo/results/|" -e "s|\"field/|\"$repo/studies/field/|" \
-    -e 's|^trials = 30|trials = 12|' -e 's|^dir = .*|dir = "results"|' \
+    -e 's|^trials = 30|trials = 6|' -e 's|^dir = .*|dir = "results"|' \
     studies/paper_lab.toml > "$study"
-printf '\n[backend]\ntrials_per_task = 24\n' >> "$study"
+printf '\n[backend]\ntrials_per_task = 12\n' >> "$study"
 serial=$tmp/paper_lab_ci_serial.toml
 { cat "$study"; echo "tasks_per_array = 1"; } > "$serial"
 

@@ -70,11 +70,20 @@ impl Moments {
 /// The fitted law tabulated on the bins near DC, for the coherence of neighbouring bins.
 struct LocalLaw {
     taps: &'static [(i32, f64)],
+    /// The taps by offset: `tap_at[a + TAP_REACH]`, zero where there is none (so the
+    /// coherence's inner loop indexes instead of searching).
+    tap_at: [f64; 2 * TAP_REACH + 1],
     /// Half-widths of the table in bins along u and v.
     reach: (i64, i64),
     /// S + floor on bins (l, m), |l| ≤ reach.0, |m| ≤ reach.1; row-major in m.
     power: Vec<f64>,
+    /// Each bin's tapered variance Σₐ tₐ² S(k − a) on the same bins, summed in the order the
+    /// coherence would (taken once per bin, not once per neighbour pair).
+    variance: Vec<f64>,
 }
+
+/// Tap offsets the coherence looks up: a taper's own (|a| ≤ 1) shifted by a lag (|d| ≤ 2).
+const TAP_REACH: usize = 3;
 
 impl LocalLaw {
     fn new(spectrum: &Spectrum, line: &Line, floor: f64) -> Self {
@@ -93,45 +102,112 @@ impl LocalLaw {
                 });
             }
         }
-        Self {
-            taps: spectrum.pg.window.taps(),
+        let taps = spectrum.pg.window.taps();
+        let mut tap_at = [0.0; 2 * TAP_REACH + 1];
+        for &(a, t) in taps {
+            tap_at[(a as i64 + TAP_REACH as i64) as usize] = t;
+        }
+        let mut law = Self {
+            taps,
+            tap_at,
             reach,
             power,
-        }
+            variance: Vec::new(),
+        };
+        law.variance = (-reach.1..=reach.1)
+            .flat_map(|m| (-reach.0..=reach.0).map(move |l| (l, m)))
+            .map(|k| law.tapered_variance(k))
+            .collect();
+        law
+    }
+
+    fn index(&self, l: i64, m: i64) -> Option<usize> {
+        let (rl, rm) = self.reach;
+        (l.abs() <= rl && m.abs() <= rm).then(|| ((m + rm) * (2 * rl + 1) + l + rl) as usize)
     }
 
     fn s(&self, l: i64, m: i64) -> f64 {
-        let (rl, rm) = self.reach;
-        if l.abs() > rl || m.abs() > rm {
-            return 0.0;
+        self.index(l, m).map_or(0.0, |i| self.power[i])
+    }
+
+    /// Σₐ tₐ² S(k − a), in the taps' order.
+    fn tapered_variance(&self, k: (i64, i64)) -> f64 {
+        let mut v = 0.0;
+        for &(ax, tx) in self.taps {
+            for &(ay, ty) in self.taps {
+                let t = tx * ty;
+                v += t * t * self.s(k.0 - ax as i64, k.1 - ay as i64);
+            }
         }
-        self.power[((m + rm) * (2 * rl + 1) + l + rl) as usize]
+        v
+    }
+
+    fn variance_at(&self, k: (i64, i64)) -> f64 {
+        self.index(k.0, k.1)
+            .map_or_else(|| self.tapered_variance(k), |i| self.variance[i])
+    }
+
+    /// The tap at offset `a` (zero where the taper has none).
+    fn tap(&self, a: i64) -> f64 {
+        let i = a + TAP_REACH as i64;
+        if (0..self.tap_at.len() as i64).contains(&i) {
+            self.tap_at[i as usize]
+        } else {
+            0.0
+        }
     }
 
     /// Squared coherence of tapered bins `k` and `k + d`.
     fn coherence(&self, k: (i64, i64), d: (i64, i64)) -> f64 {
-        let tap = |a: i64| {
-            self.taps
-                .iter()
-                .find(|t| t.0 as i64 == a)
-                .map_or(0.0, |t| t.1)
-        };
-        let (mut c, mut vi, mut vj) = (0.0, 0.0, 0.0);
+        let mut c = 0.0;
         for &(ax, tx) in self.taps {
             for &(ay, ty) in self.taps {
                 let (ax, ay) = (ax as i64, ay as i64);
-                let t = tx * ty;
                 let si = self.s(k.0 - ax, k.1 - ay);
-                c += t * tap(ax + d.0) * tap(ay + d.1) * si;
-                vi += t * t * si;
-                vj += t * t * self.s(k.0 + d.0 - ax, k.1 + d.1 - ay);
+                c += tx * ty * self.tap(ax + d.0) * self.tap(ay + d.1) * si;
             }
         }
+        let (vi, vj) = (
+            self.variance_at(k),
+            self.variance_at((k.0 + d.0, k.1 + d.1)),
+        );
         if vi <= 0.0 || vj <= 0.0 {
             0.0
         } else {
             (c * c / (vi * vj)).min(1.0)
         }
+    }
+}
+
+/// Points by their signed bin (l, m), on a dense table over the bins they span.
+struct BinIndex<'a> {
+    reach: (i64, i64),
+    table: Vec<Option<&'a Pt>>,
+}
+
+impl<'a> BinIndex<'a> {
+    fn new(pts: impl Iterator<Item = &'a Pt> + Clone) -> Self {
+        let reach = pts.clone().fold((0, 0), |(rl, rm), p| {
+            (rl.max(p.bin.0.abs()), rm.max(p.bin.1.abs()))
+        });
+        let mut index = Self {
+            reach,
+            table: vec![None; ((2 * reach.0 + 1) * (2 * reach.1 + 1)) as usize],
+        };
+        for p in pts {
+            let i = index.slot(p.bin.0, p.bin.1).expect("within its own reach");
+            index.table[i] = Some(p);
+        }
+        index
+    }
+
+    fn slot(&self, l: i64, m: i64) -> Option<usize> {
+        let (rl, rm) = self.reach;
+        (l.abs() <= rl && m.abs() <= rm).then(|| ((m + rm) * (2 * rl + 1) + l + rl) as usize)
+    }
+
+    fn get(&self, l: i64, m: i64) -> Option<&'a Pt> {
+        self.slot(l, m).and_then(|i| self.table[i])
     }
 }
 
@@ -337,11 +413,11 @@ impl Spectrum {
         let n = pts.len() as f64;
         let wb = |p: &Pt| (p.x - line.x_mean) / line.sxx;
         let wa = |p: &Pt| 1.0 / n - line.x_mean * wb(p);
-        let near: std::collections::HashMap<(i64, i64), &Pt> = pts
-            .iter()
-            .filter(|p| p.leaky || p.f <= (LEAKAGE_BINS + 3.0) * self.max_spacing())
-            .map(|p| (p.bin, *p))
-            .collect();
+        let near = BinIndex::new(
+            pts.iter()
+                .copied()
+                .filter(|p| p.leaky || p.f <= (LEAKAGE_BINS + 3.0) * self.max_spacing()),
+        );
         let law = LocalLaw::new(self, line, floor);
         let scale = line.s2 / dilog(1.0);
         let (mut vb, mut va) = (0.0, 0.0);
@@ -355,7 +431,7 @@ impl Spectrum {
                 for dm in -2..=2 {
                     let (l, m) = (p.bin.0 + dl, p.bin.1 + dm);
                     // The neighbour is stored once per conjugate pair; both have its power.
-                    let Some(q) = near.get(&(l, m)).or_else(|| near.get(&(-l, -m))) else {
+                    let Some(q) = near.get(l, m).or_else(|| near.get(-l, -m)) else {
                         continue;
                     };
                     let c = scale * dilog(law.coherence(p.bin, (dl, dm)));
