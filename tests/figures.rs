@@ -90,10 +90,15 @@ fn freshly_written_figures_parse_and_the_pareto_labels_do_not_collide() {
     .unwrap()
     .replace("dir = \"../results/mars_gravel\"", "dir = \"out\"")
     // On rigid ground, a fifth of the soil's cost: the figures are drawn by the same code.
-    .replace("soil = \"gravel\"\n", "");
+    .replace("soil = \"gravel\"\n", "")
+    // The third objective, so that its projections are drawn too.
+    .replace(
+        "budgets = 2\n",
+        "budgets = 2\nobjectives = [\"success\", \"mass\", \"energy\"]\n",
+    );
     assert!(
-        !text.contains("soil = "),
-        "the study's soil was not removed"
+        !text.contains("soil = ") && text.contains("objectives = "),
+        "the study's soil was not removed, or its objectives not set"
     );
     d.write("mars.toml", &text);
     let o = d.run(&["study", "mars.toml", "--quick", "--out", "out"]);
@@ -105,4 +110,5 @@ fn freshly_written_figures_parse_and_the_pareto_labels_do_not_collide() {
             .unwrap_or_else(|e| panic!("{}: not XML: {e}", p.display()));
     }
     assert_no_overlapping_text(&d.path("out/pareto.svg"));
+    assert_no_overlapping_text(&d.path("out/projections.svg"));
 }

@@ -3,8 +3,8 @@
 
 use proptest::prelude::*;
 use rover_opt::optimize::{
-    Archive, ArchivePoint, Constraints, DesignSpace, derived, feasible, hypervolume, nelder_mead,
-    particle_swarm, project, slope_limit, step_limit,
+    Archive, ArchivePoint, Constraints, DesignSpace, Objectives, derived, dominates, dominates_on,
+    feasible, hypervolume, nelder_mead, particle_swarm, project, slope_limit, step_limit,
 };
 use rover_opt::rover::{Joint, Preset, RoverParams, TyreLaw, TyreParams};
 use rover_opt::sim::GRAVITY;
@@ -190,6 +190,7 @@ fn the_epsilon_constraint_archive_recovers_a_known_front() {
             id,
             score: a,
             mass: 1.0 + a * a + b,
+            energy: f64::NAN,
         });
     }
     let front = archive.front();
@@ -203,4 +204,56 @@ fn the_epsilon_constraint_archive_recovers_a_known_front() {
     // Hypervolume of the true front against (0, 2): ∫₀¹ (2 − 1 − s²) ds = 2/3, approached from below.
     let hv = hypervolume(&front, 2.0);
     assert!(hv > 0.5 && hv <= 2.0 / 3.0 + 1e-9, "{hv}");
+}
+
+proptest! {
+    /// Fronts on two and three objectives over random points (coarse values, so ties occur):
+    /// no front point is dominated, every other point is dominated or ties a front point, the
+    /// three-objective front has every (score, mass) of the two-objective one and the same
+    /// hypervolume, and an unmeasured energy (NaN) ranks after every measured one.
+    #[test]
+    fn fronts_on_two_and_three_objectives_are_the_non_dominated_sets(
+        raw in prop::collection::vec((0u8..6, 0u8..8, prop::option::of(0u8..8)), 1..40)
+    ) {
+        let mut archive = Archive::new();
+        for (id, &(s, m, e)) in raw.iter().enumerate() {
+            archive.add(ArchivePoint {
+                id,
+                score: f64::from(s) / 5.0,
+                mass: 3.0 + f64::from(m) / 10.0,
+                energy: e.map_or(f64::NAN, |e| 5.0 + f64::from(e)),
+            });
+        }
+        let all = archive.points();
+        for objectives in [Objectives::SuccessMass, Objectives::SuccessMassEnergy] {
+            let front = archive.front_on(objectives);
+            let same = |p: &ArchivePoint, q: &ArchivePoint| {
+                p.score == q.score
+                    && p.mass == q.mass
+                    && (!objectives.energy() || p.energy.total_cmp(&q.energy).is_eq())
+            };
+            for p in &front {
+                prop_assert!(!all.iter().any(|q| dominates_on(q, p, objectives)), "{p:?}");
+            }
+            for q in all {
+                prop_assert!(
+                    front.iter().any(|p| p.id == q.id || same(p, q))
+                        || all.iter().any(|p| dominates_on(p, q, objectives)),
+                    "{q:?} neither on the front nor dominated"
+                );
+            }
+            prop_assert!(front.windows(2).all(|w| w[0].mass <= w[1].mass));
+        }
+        let (two, three) = (archive.front(), archive.front_on(Objectives::SuccessMassEnergy));
+        for p in &two {
+            prop_assert!(three.iter().any(|q| q.score == p.score && q.mass == p.mass), "{p:?}");
+            prop_assert!(!all.iter().any(|q| dominates(q, p)));
+        }
+        prop_assert_eq!(hypervolume(&two, 4.0).to_bits(), hypervolume(&three, 4.0).to_bits());
+        // An unmeasured energy loses to any measured one at equal score and mass.
+        let measured = ArchivePoint { id: 0, score: 0.5, mass: 3.0, energy: 50.0 };
+        let unmeasured = ArchivePoint { energy: f64::NAN, id: 1, ..measured };
+        prop_assert!(dominates_on(&measured, &unmeasured, Objectives::SuccessMassEnergy));
+        prop_assert!(!dominates_on(&unmeasured, &measured, Objectives::SuccessMassEnergy));
+    }
 }

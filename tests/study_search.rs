@@ -386,25 +386,19 @@ fn a_killed_study_resumes_from_its_journal_to_the_same_files() {
     d.write("tiny.toml", &feasible_text());
     let full = d.run(&["study", "tiny.toml", "--quick", "--out", "a"]);
     assert!(full.status.success(), "{}", stderr(&full));
-    // Without --out a smoke run writes beside the study's results, never over them.
-    let smoke = d.run(&["study", "tiny.toml", "--quick"]);
-    assert!(smoke.status.success(), "{}", stderr(&smoke));
+    // Start, kill -9 part-way, resume. Without --out a smoke run writes beside the study's
+    // results, never over them.
     let name = parse(&feasible_text()).name;
-    assert!(
-        d.path(&format!("results/{name}-quick/designs.csv"))
-            .exists()
-    );
-    assert!(!d.path(&format!("results/{name}")).exists());
-    // Start, kill -9 part-way, resume.
+    let b = format!("results/{name}-quick");
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_rover-opt"))
-        .args(["study", "tiny.toml", "--quick", "--out", "b"])
+        .args(["study", "tiny.toml", "--quick"])
         .current_dir(d.path(""))
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();
     // Wait until the journal holds something, then kill.
-    let journal = d.path("b/journal.jsonl");
+    let journal = d.path(&format!("{b}/journal.jsonl"));
     for _ in 0..600 {
         if std::fs::metadata(&journal)
             .map(|m| m.len() > 200)
@@ -419,25 +413,26 @@ fn a_killed_study_resumes_from_its_journal_to_the_same_files() {
     let text = std::fs::read_to_string(&journal).unwrap();
     let lines = text.lines().count();
     assert!(lines >= 2, "killed before any trial was journalled");
-    if d.path("b/designs.csv").exists() {
+    if d.path(&format!("{b}/designs.csv")).exists() {
         // The run finished before the kill reached it: cut the journal to its first half and
         // tear its last line, so the resume still has trials to redo.
         let keep: Vec<&str> = text.lines().take(lines.div_ceil(2)).collect();
         let torn = &text.lines().nth(keep.len()).unwrap_or("{")[..1];
         std::fs::write(&journal, keep.join("\n") + "\n" + torn).unwrap();
         for f in ["designs.csv", "pareto.csv", "summary.json"] {
-            std::fs::remove_file(d.path("b").join(f)).unwrap();
+            std::fs::remove_file(d.path(&b).join(f)).unwrap();
         }
     }
-    let resumed = d.run(&["study", "tiny.toml", "--quick", "--out", "b", "--resume"]);
+    let resumed = d.run(&["study", "tiny.toml", "--quick", "--resume"]);
     assert!(resumed.status.success(), "{}", stderr(&resumed));
     for f in ["designs.csv", "pareto.csv", "summary.json"] {
         assert_eq!(
             std::fs::read(d.path("a").join(f)).unwrap(),
-            std::fs::read(d.path("b").join(f)).unwrap(),
+            std::fs::read(d.path(&b).join(f)).unwrap(),
             "{f} differs after resume"
         );
     }
+    assert!(!d.path(&format!("results/{name}")).exists());
 }
 
 #[test]
@@ -487,6 +482,17 @@ fn bad_search_tables_are_one_line_errors() {
             "envelope_m = [0.34, 0.33, 0.16]",
             "envelope_m = [0.34, 0.33, 0.05]",
             "search.envelope_m",
+        ),
+        // The front needs success and mass; energy is the only third objective.
+        (
+            "budgets = 3\n",
+            "budgets = 3\nobjectives = [\"success\", \"energy\"]\n",
+            "search.objectives",
+        ),
+        (
+            "budgets = 3\n",
+            "budgets = 3\nobjectives = [\"success\", \"mass\", \"speed\"]\n",
+            "search.objectives",
         ),
     ] {
         let text = feasible_text().replace(from, to);
@@ -777,4 +783,108 @@ fn rounds_stop_on_the_hypervolume_plateau_or_at_the_limit() {
         }
         assert!(r.hypervolume.windows(2).all(|w| w[1] >= w[0]));
     }
+}
+
+/// Energy per metre as a third objective, on the stand-in (energy 1 + w per trial, so wider
+/// wheels spend more and failures, covering less, spend more per metre): the front is the set
+/// no simulated design beats on all three, it keeps every (score, mass) of the two-objective
+/// front, the hypervolume (on success and mass) is the same, and the results say so.
+#[test]
+fn energy_as_a_third_objective_keeps_the_two_objective_front_and_what_saves_energy() {
+    use rover_opt::optimize::{ArchivePoint, Objectives, dominates_on};
+    let two = parse(&feasible_text());
+    let text = feasible_text().replace(
+        "budgets = 3\n",
+        "budgets = 3\nobjectives = [\"success\", \"mass\", \"energy\"]\n",
+    );
+    let three = parse(&text);
+    assert_eq!(
+        three.search.as_ref().unwrap().objectives,
+        Objectives::SuccessMassEnergy
+    );
+    let r2 = study::run_search(&two, false, &Surrogate::new(None), None, false).unwrap();
+    let r3 = study::run_search(&three, false, &Surrogate::new(None), None, false).unwrap();
+    // The search itself is the same: the same designs, in the same order, and hypervolume.
+    assert_eq!(r2.designs.len(), r3.designs.len());
+    assert_eq!(r2.hypervolume, r3.hypervolume);
+    let point = |e: &study::Evaluated| {
+        e.estimate.map(|x| ArchivePoint {
+            id: e.id,
+            score: x.lower_bound,
+            mass: e.derived.mass,
+            energy: x.energy_per_metre,
+        })
+    };
+    let simulated: Vec<ArchivePoint> = r3.designs.iter().filter_map(point).collect();
+    let front: Vec<ArchivePoint> = (r3.front.iter())
+        .map(|f| point(&f.evaluated).unwrap())
+        .collect();
+    for p in &front {
+        assert!(
+            !simulated
+                .iter()
+                .any(|q| dominates_on(q, p, Objectives::SuccessMassEnergy)),
+            "{p:?} is dominated on three objectives"
+        );
+    }
+    for q in &simulated {
+        let on_front = front.iter().any(|p| p.id == q.id);
+        let beaten_or_tied = simulated.iter().any(|p| {
+            dominates_on(p, q, Objectives::SuccessMassEnergy)
+                || (p.id != q.id
+                    && front.iter().any(|f| f.id == p.id)
+                    && p.score == q.score
+                    && p.mass == q.mass
+                    && p.energy == q.energy)
+        });
+        assert!(on_front || beaten_or_tied, "{q:?} left off the front");
+    }
+    for f in &r2.front {
+        let (lb, m) = (
+            f.evaluated.estimate.unwrap().lower_bound,
+            f.evaluated.derived.mass,
+        );
+        assert!(
+            front.iter().any(|p| p.score == lb && p.mass == m),
+            "two-objective front design ({lb}, {m}) missing from the three-objective front"
+        );
+    }
+    // On the stand-in the narrowest wheels spend least, and the search meets some that the
+    // two objectives leave off.
+    assert!(
+        front.len() > r2.front.len(),
+        "{} {}",
+        front.len(),
+        r2.front.len()
+    );
+    // Written out: the objectives in the summary, the projections drawn and inlined.
+    let d = Dir::new();
+    std::fs::create_dir_all(d.path("out")).unwrap();
+    study::write_search(&three, &r3, &d.path("out"), false).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.path("out/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(
+        summary["objectives"],
+        serde_json::json!(["success", "mass", "energy"])
+    );
+    let svg = std::fs::read_to_string(d.path("out/projections.svg")).unwrap();
+    for axis in ["rover mass [kg]", "energy per metre [J/m, log scale]"] {
+        assert!(svg.contains(axis), "projections.svg lacks the axis {axis}");
+    }
+    let md = std::fs::read_to_string(d.path("out/report.md")).unwrap();
+    assert!(md.contains("energy per metre ↓") && md.contains("(projections.svg)"));
+    let html = std::fs::read_to_string(d.path("out/report.html")).unwrap();
+    assert_eq!(html.matches("<svg").count(), 5, "every figure inline");
+    // Without the key: two objectives, and no projections.
+    std::fs::create_dir_all(d.path("two")).unwrap();
+    study::write_search(&two, &r2, &d.path("two"), false).unwrap();
+    assert!(!d.path("two/projections.svg").exists());
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.path("two/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(
+        summary["objectives"],
+        serde_json::json!(["success", "mass"])
+    );
 }

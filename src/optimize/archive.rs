@@ -1,4 +1,5 @@
-//! The Pareto archive on (success lower bound ↑, mass ↓), and its hypervolume.
+//! The Pareto archive on (success lower bound ↑, mass ↓), or on those and energy per metre ↓
+//! when a study asks for the third objective, and its hypervolume.
 
 /// One archived design's objectives.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -9,11 +10,44 @@ pub struct ArchivePoint {
     pub score: f64,
     /// Minimised: mass, kg.
     pub mass: f64,
+    /// Minimised when it is an objective: mean energy per metre of its trials, J/m (NaN:
+    /// none measured, worse than any measured value).
+    pub energy: f64,
 }
 
-/// True if `a` dominates `b`: no worse in both objectives, better in one.
+/// The objectives a front is taken on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Objectives {
+    /// Success lower bound ↑ and mass ↓.
+    #[default]
+    SuccessMass,
+    /// Those and energy per metre ↓.
+    SuccessMassEnergy,
+}
+
+impl Objectives {
+    /// Whether energy per metre is an objective.
+    pub fn energy(self) -> bool {
+        self == Objectives::SuccessMassEnergy
+    }
+}
+
+/// Energy as an objective: NaN (not measured) ranks after every measured value.
+fn energy_key(e: f64) -> f64 {
+    if e.is_nan() { f64::INFINITY } else { e }
+}
+
+/// True if `a` dominates `b` on (score ↑, mass ↓): no worse in both, better in one.
 pub fn dominates(a: &ArchivePoint, b: &ArchivePoint) -> bool {
-    a.score >= b.score && a.mass <= b.mass && (a.score > b.score || a.mass < b.mass)
+    dominates_on(a, b, Objectives::SuccessMass)
+}
+
+/// True if `a` dominates `b` on `objectives`: no worse in each, better in one.
+pub fn dominates_on(a: &ArchivePoint, b: &ArchivePoint, objectives: Objectives) -> bool {
+    let (ea, eb) = (energy_key(a.energy), energy_key(b.energy));
+    let energy = objectives.energy();
+    let no_worse = a.score >= b.score && a.mass <= b.mass && (!energy || ea <= eb);
+    no_worse && (a.score > b.score || a.mass < b.mass || (energy && ea < eb))
 }
 
 /// The area dominated by `front` and bounded by the reference point (score 0, `mass_ref`):
@@ -58,14 +92,29 @@ impl Archive {
         &self.points
     }
 
-    /// The non-dominated points, by mass ascending (ties of both objectives keep the first).
+    /// The points non-dominated on (score, mass), by mass ascending (ties of both objectives
+    /// keep the first).
     pub fn front(&self) -> Vec<ArchivePoint> {
+        self.front_on(Objectives::SuccessMass)
+    }
+
+    /// The points non-dominated on `objectives`, by mass ascending (ties of every objective
+    /// keep the first). The front on three objectives covers the one on two: a point no other
+    /// beats on (score, mass) is beaten on the three only by one that ties it there, so the
+    /// two fronts have the same (score, mass) values and the same hypervolume.
+    pub fn front_on(&self, objectives: Objectives) -> Vec<ArchivePoint> {
+        let tied = |p: &ArchivePoint, q: &ArchivePoint| {
+            q.score.total_cmp(&p.score).is_eq()
+                && q.mass.total_cmp(&p.mass).is_eq()
+                && (!objectives.energy()
+                    || energy_key(q.energy)
+                        .total_cmp(&energy_key(p.energy))
+                        .is_eq())
+        };
         let mut f: Vec<ArchivePoint> = Vec::new();
         for p in &self.points {
-            let duplicate = f
-                .iter()
-                .any(|q| q.score.total_cmp(&p.score).is_eq() && q.mass.total_cmp(&p.mass).is_eq());
-            if duplicate || self.points.iter().any(|q| dominates(q, p)) {
+            let duplicate = f.iter().any(|q| tied(p, q));
+            if duplicate || self.points.iter().any(|q| dominates_on(q, p, objectives)) {
                 continue;
             }
             f.push(*p);

@@ -12,7 +12,7 @@ mod racing;
 mod search;
 mod sweep;
 
-pub use archive::{Archive, ArchivePoint, dominates, hypervolume};
+pub use archive::{Archive, ArchivePoint, Objectives, dominates, dominates_on, hypervolume};
 pub use climb::{ClimbCapability, ClimbError, climb_capability, slope_limit, step_limit};
 pub use racing::{Raced, Racing, Status, score};
 pub use search::{SearchFailure, nelder_mead, particle_swarm, try_nelder_mead, try_particle_swarm};

@@ -21,7 +21,10 @@ pub use estimate::{Band, BarGroup, cases_svg, robustness_svg};
 pub use psd::psd_svg;
 pub use rig::rig_svg;
 pub use run::run_svg;
-pub use search::{ParetoDot, SensitivityDot, convergence_svg, pareto_svg, sensitivity_svg};
+pub use search::{
+    ObjectiveDot, ParetoDot, SensitivityDot, convergence_svg, pareto_svg, projections_svg,
+    sensitivity_svg,
+};
 pub use terrain::heightmap_svg;
 
 /// A figure that could not be drawn or written.

@@ -408,3 +408,206 @@ pub fn sensitivity_svg(
         Ok(())
     })
 }
+
+/// One design in the projections of a three-objective front: its objectives as the front
+/// takes them (search terrains).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObjectiveDot {
+    /// Mass, kg.
+    pub mass: f64,
+    /// One-sided lower bound of the success rate.
+    pub lower: f64,
+    /// Energy per metre, J/m (> 0).
+    pub energy: f64,
+    /// FREE (true) or FIXED joint.
+    pub free: bool,
+    /// Label, for front designs.
+    pub label: Option<String>,
+}
+
+/// The objectives, as the axes of [`projections_svg`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Objective {
+    Mass,
+    Lower,
+    Energy,
+}
+
+impl Objective {
+    /// The plotted value: energy on a log₁₀ axis (a design that barely moves spends many
+    /// times what a good one does per metre).
+    fn of(self, d: &ObjectiveDot) -> f64 {
+        match self {
+            Objective::Mass => d.mass,
+            Objective::Lower => d.lower,
+            Objective::Energy => d.energy.log10(),
+        }
+    }
+
+    fn better(self, a: f64, b: f64) -> bool {
+        match self {
+            Objective::Lower => a > b,
+            _ => a < b,
+        }
+    }
+
+    fn desc(self) -> &'static str {
+        match self {
+            Objective::Mass => "rover mass [kg]",
+            Objective::Lower => "success lower bound (one-sided 95%)",
+            Objective::Energy => "energy per metre [J/m, log scale]",
+        }
+    }
+}
+
+/// The front on (success ↑, mass ↓, energy ↓) seen two objectives at a time, one panel per
+/// pair: every simulated design (FREE ● blue, FIXED ▲ orange), the front's designs in black
+/// and labelled, and in red the steps through those the pair alone does not dominate.
+/// Designs whose energy is not finite and positive (none measured) are left out.
+pub fn projections_svg(path: &Path, all: &[ObjectiveDot], title: &str) -> Result<(), PlotError> {
+    const PAIRS: [(Objective, Objective); 3] = [
+        (Objective::Mass, Objective::Lower),
+        (Objective::Energy, Objective::Lower),
+        (Objective::Mass, Objective::Energy),
+    ];
+    let shown: Vec<&ObjectiveDot> = all
+        .iter()
+        .filter(|d| d.energy.is_finite() && d.energy > 0.0)
+        .collect();
+    render(path, (1500, 560), |root| {
+        let body = root.titled(title, ("sans-serif", 19)).map_err(msg)?;
+        let height = body.dim_in_pixel().1;
+        let (grid, foot) = body.split_vertically(height - 28);
+        let panels = grid.split_evenly((1, 3));
+        let blue = RGBColor(31, 119, 180);
+        let orange = RGBColor(255, 127, 14);
+        for (panel, &(xo, yo)) in panels.iter().zip(&PAIRS) {
+            let span = |o: Objective| {
+                let (lo, hi) = (shown.iter().map(|d| o.of(d)))
+                    .fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
+                let (lo, hi) = if lo < hi {
+                    (lo, hi)
+                } else {
+                    (lo - 0.1, lo + 0.1)
+                };
+                if o == Objective::Lower {
+                    (0.0, 1.05)
+                } else {
+                    let pad = 0.06 * (hi - lo);
+                    (lo - pad, hi + pad)
+                }
+            };
+            let ((x0, x1), (y0, y1)) = (span(xo), span(yo));
+            let mut chart = ChartBuilder::on(panel)
+                .margin(14)
+                .x_label_area_size(44)
+                .y_label_area_size(58)
+                .build_cartesian_2d(x0..x1, y0..y1)
+                .map_err(msg)?;
+            let ticks = |o: Objective, v: f64| match o {
+                Objective::Energy => format!("{:.3}", 10f64.powf(v))
+                    .trim_end_matches('0')
+                    .trim_end_matches('.')
+                    .to_owned(),
+                Objective::Mass => format!("{v:.2}"),
+                Objective::Lower => format!("{v:.1}"),
+            };
+            chart
+                .configure_mesh()
+                .light_line_style(WHITE)
+                .label_style(("sans-serif", 13))
+                .axis_desc_style(("sans-serif", 15))
+                .x_labels(6)
+                .y_labels(6)
+                .x_label_formatter(&|v| ticks(xo, *v))
+                .y_label_formatter(&|v| ticks(yo, *v))
+                .x_desc(xo.desc())
+                .y_desc(yo.desc())
+                .draw()
+                .map_err(msg)?;
+            let at = |d: &ObjectiveDot| (xo.of(d), yo.of(d));
+            let rest = || shown.iter().filter(|d| d.label.is_none());
+            chart
+                .draw_series(
+                    rest()
+                        .filter(|d| d.free)
+                        .map(|d| Circle::new(at(d), 4, blue.mix(0.55).filled())),
+                )
+                .map_err(msg)?;
+            chart
+                .draw_series(
+                    rest()
+                        .filter(|d| !d.free)
+                        .map(|d| TriangleMarker::new(at(d), 6, orange.mix(0.65).filled())),
+                )
+                .map_err(msg)?;
+            // The pair's own front among the front's designs: the steps through it.
+            let front: Vec<&ObjectiveDot> = shown
+                .iter()
+                .copied()
+                .filter(|d| d.label.is_some())
+                .collect();
+            let beats = |a: &ObjectiveDot, b: &ObjectiveDot| {
+                let (ax, ay, bx, by) = (xo.of(a), yo.of(a), xo.of(b), yo.of(b));
+                !xo.better(bx, ax) && !yo.better(by, ay) && (xo.better(ax, bx) || yo.better(ay, by))
+            };
+            let mut own: Vec<(f64, f64)> = (front.iter())
+                .filter(|d| !front.iter().any(|q| beats(q, d)))
+                .map(|d| at(d))
+                .collect();
+            own.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let mut steps = Vec::new();
+            for (i, &(x, y)) in own.iter().enumerate() {
+                if i > 0 {
+                    steps.push((x, own[i - 1].1));
+                }
+                steps.push((x, y));
+            }
+            chart
+                .draw_series(LineSeries::new(steps, RED.stroke_width(2)))
+                .map_err(msg)?;
+            chart
+                .draw_series(front.iter().map(|d| {
+                    EmptyElement::at(at(d))
+                        + if d.free {
+                            Circle::new((0, 0), 5, BLACK.filled()).into_dyn()
+                        } else {
+                            TriangleMarker::new((0, 0), 7, BLACK.filled()).into_dyn()
+                        }
+                }))
+                .map_err(msg)?;
+            let pixels: Vec<(i32, i32)> =
+                front.iter().map(|d| chart.backend_coord(&at(d))).collect();
+            let labels: Vec<String> = front
+                .iter()
+                .map(|d| d.label.clone().unwrap_or_default())
+                .collect();
+            let offsets = place_labels(&pixels, &labels, LABEL_FONT);
+            chart
+                .draw_series(front.iter().zip(labels.iter().zip(&offsets)).map(
+                    |(d, (label, &off))| {
+                        EmptyElement::at(at(d))
+                            + Text::new(label.clone(), off, ("sans-serif", LABEL_FONT))
+                    },
+                ))
+                .map_err(msg)?;
+        }
+        let legend = [
+            ("● FREE joint (search terrains)", blue),
+            ("▲ FIXED joint", orange),
+            ("● ▲ front design on three objectives (labelled)", BLACK),
+            ("— non-dominated on the panel's two", RED),
+        ];
+        let mut x = 16;
+        for (text, colour) in legend {
+            foot.draw(&Text::new(
+                text,
+                (x, 6),
+                ("sans-serif", 13).into_font().color(&colour),
+            ))
+            .map_err(msg)?;
+            x += 8 * text.chars().count() as i32 + 24;
+        }
+        Ok(())
+    })
+}

@@ -21,7 +21,7 @@ impl Validator<'_> {
         robustness: &RobustnessSpec,
         rover: &RoverSpec,
     ) -> Result<SearchSpec, StudyError> {
-        use crate::optimize::{Constraints, DesignSpace};
+        use crate::optimize::{Constraints, DesignSpace, Objectives};
         if r.joints.is_empty() {
             return Err(self.bad(0..0, "search.joints", "[]", "a non-empty list"));
         }
@@ -143,7 +143,28 @@ impl Validator<'_> {
                 ),
             ));
         }
+        let objectives = match &r.objectives {
+            None => Objectives::SuccessMass,
+            Some(list) => {
+                let names: Vec<&str> = list.get_ref().iter().map(String::as_str).collect();
+                let mut sorted = names.clone();
+                sorted.sort_unstable();
+                match sorted.as_slice() {
+                    ["mass", "success"] => Objectives::SuccessMass,
+                    ["energy", "mass", "success"] => Objectives::SuccessMassEnergy,
+                    _ => {
+                        return Err(self.bad(
+                            list.span(),
+                            "search.objectives",
+                            format!("{names:?}"),
+                            r#"["success", "mass"] or ["success", "mass", "energy"]"#,
+                        ));
+                    }
+                }
+            }
+        };
         Ok(SearchSpec {
+            objectives,
             joints: r.joints.iter().map(|j| j.get_ref().0).collect(),
             space,
             mass,

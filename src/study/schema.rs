@@ -103,6 +103,7 @@ pub(super) struct RawSearch {
     pub final_trials: S<i64>,
     pub max_rounds: Option<S<i64>>,
     pub plateau: Option<S<f64>>,
+    pub objectives: Option<S<Vec<String>>>,
     pub quick: Option<RawQuick>,
 }
 

@@ -115,6 +115,7 @@ impl Problem for Search<'_> {
                 id,
                 score: est.lower_bound,
                 mass: x.mass,
+                energy: est.energy_per_metre,
             });
         }
         self.hypervolume
@@ -232,7 +233,11 @@ pub fn run_search(
     // The rest is known: each front design and the baseline on the fresh terrains at factor 1
     // and at each rougher factor, and the baseline on the search terrains (at most: the
     // journal may already hold some).
-    let front_ids: Vec<usize> = s.archive.front().iter().map(|p| p.id).collect();
+    // On three objectives the front also holds the designs that spend less energy per metre
+    // (the search itself steers on success under each mass budget; see docs/design.md).
+    let front_ids: Vec<usize> = (s.archive.front_on(spec.objectives).iter())
+        .map(|p| p.id)
+        .collect();
     let rougher = study
         .robustness
         .factors

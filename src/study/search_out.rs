@@ -15,7 +15,8 @@ use super::{Study, StudyError};
 use crate::estimate::Estimate;
 use crate::optimize::{Status, Stop};
 use crate::plot::{
-    Band, ParetoDot, SensitivityDot, convergence_svg, pareto_svg, robustness_svg, sensitivity_svg,
+    Band, ObjectiveDot, ParetoDot, SensitivityDot, convergence_svg, pareto_svg, projections_svg,
+    robustness_svg, sensitivity_svg,
 };
 use crate::rover::Joint;
 
@@ -171,6 +172,9 @@ struct SummaryJson {
     simulated: usize,
     budgets_kg: Vec<f64>,
     rms_height_m: f64,
+    /// The front's objectives: "success" (lower bound ↑), "mass" (↓), and "energy" (J/m ↓)
+    /// when the study asks for it.
+    objectives: Vec<&'static str>,
     /// The required success rate the recommendation is judged against.
     required: f64,
     /// The lightest front design whose fresh one-sided lower bound meets `required`, and the
@@ -225,6 +229,7 @@ fn design_json(label: String, f: &FrontDesign, mission: Option<f64>) -> DesignJs
 
 /// `summary.json`.
 pub fn summary_json(study: &Study, r: &SearchResult) -> String {
+    let spec = study.search.as_ref().expect("a search study");
     let mission = study.estimator.mission_distance;
     let mut front = labelled(r);
     let baseline = r.baseline.as_ref().map(|_| {
@@ -242,6 +247,11 @@ pub fn summary_json(study: &Study, r: &SearchResult) -> String {
         simulated: r.designs.iter().filter(|d| d.estimate.is_some()).count(),
         budgets_kg: r.budgets.clone(),
         rms_height_m: r.rms_height,
+        objectives: if spec.objectives.energy() {
+            vec!["success", "mass", "energy"]
+        } else {
+            vec!["success", "mass"]
+        },
         required: study.estimator.required,
         recommended,
         runner_up,
@@ -381,7 +391,18 @@ fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
         level,
         mission,
     ));
-    s.push_str("## Pareto front (success lower bound ↑, mass ↓)\n\n");
+    if spec.objectives.energy() {
+        s.push_str(
+            "## Pareto front (success lower bound ↑, mass ↓, energy per metre ↓)\n\n\
+             Energy per metre on the search terrains is the third objective: the front holds \
+             every simulated design that no other beats on all three (projections.svg shows it \
+             two objectives at a time). The search steers on success under each mass budget, \
+             so the front's energy-saving designs are those it met on the way, not the result \
+             of a search for low energy.\n\n",
+        );
+    } else {
+        s.push_str("## Pareto front (success lower bound ↑, mass ↓)\n\n");
+    }
     s.push_str("| design | joint | D [mm] | w [mm] | clearance [mm] | K_v [N/m] | mass [kg] | size L×W×H [mm] | slope limit [°] | step limit [mm] | search k/n | fresh k/n | fresh p̂ [95%] | σ margin | energy [J/m] |\n");
     s.push_str("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
     for (label, f) in labelled(r) {
@@ -494,8 +515,12 @@ fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
             k.tipped
         );
     }
+    s.push_str("\n![Pareto front](pareto.svg)\n\n");
+    if spec.objectives.energy() {
+        s.push_str("![the front two objectives at a time](projections.svg)\n\n");
+    }
     s.push_str(
-        "\n![Pareto front](pareto.svg)\n\n![success against each design variable](sensitivity.svg)\n\n![robustness](robustness.svg)\n\n![convergence](convergence.svg)\n",
+        "![success against each design variable](sensitivity.svg)\n\n![robustness](robustness.svg)\n\n![convergence](convergence.svg)\n",
     );
     s
 }
@@ -562,6 +587,31 @@ pub fn write_search(
         &format!("{}: traversability against mass", study.name),
     )?;
     written.push(svg);
+    let spec = study.search.as_ref().expect("a search study");
+    if spec.objectives.energy() {
+        let dots: Vec<ObjectiveDot> = (r.designs.iter())
+            .filter_map(|e| {
+                let x = e.estimate?;
+                Some(ObjectiveDot {
+                    mass: e.derived.mass,
+                    lower: x.lower_bound,
+                    energy: x.energy_per_metre,
+                    free: e.design.joint == Joint::Free,
+                    label: label_of(e.id),
+                })
+            })
+            .collect();
+        let svg = dir.join("projections.svg");
+        projections_svg(
+            &svg,
+            &dots,
+            &format!(
+                "{}: the front on success, mass and energy, two at a time (search terrains)",
+                study.name
+            ),
+        )?;
+        written.push(svg);
+    }
     let bands: Vec<Band> = labelled(r)
         .into_iter()
         .map(|(label, f)| Band {
@@ -653,16 +703,27 @@ pub fn write_search(
     written.push(svg);
     let markdown = report(study, r, quick);
     text("report.md", markdown.clone(), &mut written)?;
-    written.push(super::html::write_report_html(
-        dir,
-        &study.name,
-        &markdown,
+    let figures: &[&str] = if spec.objectives.energy() {
+        &[
+            "pareto.svg",
+            "projections.svg",
+            "sensitivity.svg",
+            "robustness.svg",
+            "convergence.svg",
+        ]
+    } else {
         &[
             "pareto.svg",
             "sensitivity.svg",
             "robustness.svg",
             "convergence.svg",
-        ],
+        ]
+    };
+    written.push(super::html::write_report_html(
+        dir,
+        &study.name,
+        &markdown,
+        figures,
     )?);
     text("study.toml", study.text.clone(), &mut written)?;
     Ok(written)

@@ -170,6 +170,8 @@ pub struct SearchSpec {
     pub effort: SearchEffort,
     /// `--quick` effort.
     pub quick: Option<SearchEffort>,
+    /// The front's objectives: success and mass, and energy per metre on request.
+    pub objectives: crate::optimize::Objectives,
 }
 
 /// A validated study.

@@ -24,15 +24,17 @@ cargo test --locked --no-run --quiet
 bin=${CARGO_TARGET_DIR:-$repo/target}/debug/rover-opt
 
 # The reduced study: absolute paths to its calibration and field cells, 6 trials a cell, and
-# batches of 12 trials (8 array tasks a case table). The fault tests run a copy whose tasks run
-# one at a time, so that a wave lasts long enough to be interfered with.
+# batches of 12 trials (8 array tasks a case table). The fault tests run a copy on the gravel
+# cells alone (4 tasks a case table) whose tasks run one at a time, so that a wave lasts long
+# enough to be interfered with.
 study=$tmp/paper_lab_ci.toml
 sed -e "s|\"\.\./results/|\"$repo/results/|" -e "s|\"field/|\"$repo/studies/field/|" \
     -e 's|^trials = 30|trials = 6|' -e 's|^dir = .*|dir = "results"|' \
     studies/paper_lab.toml > "$study"
 printf '\n[backend]\ntrials_per_task = 12\n' >> "$study"
 serial=$tmp/paper_lab_ci_serial.toml
-{ cat "$study"; echo "tasks_per_array = 1"; } > "$serial"
+{ sed 's|^terrains = \["gravel", "brick"\]|terrains = ["gravel"]|' "$study"; echo "tasks_per_array = 1"; } > "$serial"
+grep -q '^terrains = \["gravel"\]$' "$serial" || fail "the serial study kept both terrains"
 
 same() { # local dir, slurm dir
     local n=0
