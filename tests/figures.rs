@@ -90,15 +90,10 @@ fn freshly_written_figures_parse_and_the_pareto_labels_do_not_collide() {
     .unwrap()
     .replace("dir = \"../results/mars_gravel\"", "dir = \"out\"")
     // On rigid ground, a fifth of the soil's cost: the figures are drawn by the same code.
-    .replace("soil = \"gravel\"\n", "")
-    // The third objective, so that its projections are drawn too.
-    .replace(
-        "budgets = 2\n",
-        "budgets = 2\nobjectives = [\"success\", \"mass\", \"energy\"]\n",
-    );
+    .replace("soil = \"gravel\"\n", "");
     assert!(
         !text.contains("soil = ") && text.contains("objectives = "),
-        "the study's soil was not removed, or its objectives not set"
+        "the study's soil was not removed, or it has no third objective (projections.svg)"
     );
     d.write("mars.toml", &text);
     let o = d.run(&["study", "mars.toml", "--quick", "--out", "out"]);

@@ -505,10 +505,16 @@ pub fn projections_svg(path: &Path, all: &[ObjectiveDot], title: &str) -> Result
                 .build_cartesian_2d(x0..x1, y0..y1)
                 .map_err(msg)?;
             let ticks = |o: Objective, v: f64| match o {
-                Objective::Energy => format!("{:.3}", 10f64.powf(v))
-                    .trim_end_matches('0')
-                    .trim_end_matches('.')
-                    .to_owned(),
+                // Two significant figures: the log axis's ticks fall on Renard's R5 numbers
+                // (6.3, 10, 16, 25, 40).
+                Objective::Energy => {
+                    let e = 10f64.powf(v);
+                    if e >= 10.0 {
+                        format!("{e:.0}")
+                    } else {
+                        format!("{e:.1}")
+                    }
+                }
                 Objective::Mass => format!("{v:.2}"),
                 Objective::Lower => format!("{v:.1}"),
             };
