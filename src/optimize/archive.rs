@@ -30,6 +30,14 @@ impl Objectives {
     pub fn energy(self) -> bool {
         self == Objectives::SuccessMassEnergy
     }
+
+    /// Their names in study and result files.
+    pub fn names(self) -> &'static [&'static str] {
+        match self {
+            Objectives::SuccessMass => &["success", "mass"],
+            Objectives::SuccessMassEnergy => &["success", "mass", "energy"],
+        }
+    }
 }
 
 /// Energy as an objective: NaN (not measured) ranks after every measured value.
@@ -100,8 +108,9 @@ impl Archive {
 
     /// The points non-dominated on `objectives`, by mass ascending (ties of every objective
     /// keep the first). The front on three objectives covers the one on two: a point no other
-    /// beats on (score, mass) is beaten on the three only by one that ties it there, so the
-    /// two fronts have the same (score, mass) values and the same hypervolume.
+    /// beats on (score, mass) is beaten on the three only by one that ties it there, so every
+    /// (score, mass) of the two-objective front is on it; what it adds is dominated on (score,
+    /// mass), so the hypervolume is the same.
     pub fn front_on(&self, objectives: Objectives) -> Vec<ArchivePoint> {
         let tied = |p: &ArchivePoint, q: &ArchivePoint| {
             q.score.total_cmp(&p.score).is_eq()

@@ -389,24 +389,34 @@ pub fn sensitivity_svg(
                 .map_err(msg)?;
         }
         // One legend for the four panels, along the foot of the figure.
-        let legend = [
-            ("● FREE joint (search terrains)", blue),
-            ("▲ FIXED joint", orange),
-            ("● front design", BLACK),
-            ("— required rate", RED),
-        ];
-        let mut x = 16;
-        for (text, colour) in legend {
-            foot.draw(&Text::new(
-                text,
-                (x, 6),
-                ("sans-serif", 13).into_font().color(&colour),
-            ))
-            .map_err(msg)?;
-            x += 8 * text.chars().count() as i32 + 24;
-        }
-        Ok(())
+        foot_legend(
+            &foot,
+            &[
+                ("● FREE joint (search terrains)", blue),
+                ("▲ FIXED joint", orange),
+                ("● front design", BLACK),
+                ("— required rate", RED),
+            ],
+        )
     })
+}
+
+/// A legend for every panel of a figure: coloured entries in a row along its foot.
+fn foot_legend<DB: DrawingBackend>(
+    foot: &DrawingArea<DB, plotters::coord::Shift>,
+    entries: &[(&str, RGBColor)],
+) -> Result<(), String> {
+    let mut x = 16;
+    for &(text, colour) in entries {
+        foot.draw(&Text::new(
+            text,
+            (x, 6),
+            ("sans-serif", 13).into_font().color(&colour),
+        ))
+        .map_err(msg)?;
+        x += 8 * text.chars().count() as i32 + 24;
+    }
+    Ok(())
 }
 
 /// One design in the projections of a three-objective front: its objectives as the front
@@ -598,22 +608,14 @@ pub fn projections_svg(path: &Path, all: &[ObjectiveDot], title: &str) -> Result
                 ))
                 .map_err(msg)?;
         }
-        let legend = [
-            ("● FREE joint (search terrains)", blue),
-            ("▲ FIXED joint", orange),
-            ("● ▲ front design on three objectives (labelled)", BLACK),
-            ("— non-dominated on the panel's two", RED),
-        ];
-        let mut x = 16;
-        for (text, colour) in legend {
-            foot.draw(&Text::new(
-                text,
-                (x, 6),
-                ("sans-serif", 13).into_font().color(&colour),
-            ))
-            .map_err(msg)?;
-            x += 8 * text.chars().count() as i32 + 24;
-        }
-        Ok(())
+        foot_legend(
+            &foot,
+            &[
+                ("● FREE joint (search terrains)", blue),
+                ("▲ FIXED joint", orange),
+                ("● ▲ front design on three objectives (labelled)", BLACK),
+                ("— non-dominated on the panel's two", RED),
+            ],
+        )
     })
 }

@@ -174,7 +174,7 @@ struct SummaryJson {
     rms_height_m: f64,
     /// The front's objectives: "success" (lower bound ↑), "mass" (↓), and "energy" (J/m ↓)
     /// when the study asks for it.
-    objectives: Vec<&'static str>,
+    objectives: &'static [&'static str],
     /// The required success rate the recommendation is judged against.
     required: f64,
     /// The lightest front design whose fresh one-sided lower bound meets `required`, and the
@@ -247,11 +247,7 @@ pub fn summary_json(study: &Study, r: &SearchResult) -> String {
         simulated: r.designs.iter().filter(|d| d.estimate.is_some()).count(),
         budgets_kg: r.budgets.clone(),
         rms_height_m: r.rms_height,
-        objectives: if spec.objectives.energy() {
-            vec!["success", "mass", "energy"]
-        } else {
-            vec!["success", "mass"]
-        },
+        objectives: spec.objectives.names(),
         required: study.estimator.required,
         recommended,
         runner_up,
