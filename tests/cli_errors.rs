@@ -51,6 +51,20 @@ fn argument_errors_name_the_argument_and_what_is_allowed() {
         &["simulate", "--preset", "paper-d60", "--joint", "loose"],
         &["loose", "free", "fixed"],
     );
+    // The lattice check: its levels' range, and only for a design search; nothing written.
+    std::fs::create_dir_all(d.path("studies")).unwrap();
+    d.write("studies/tiny.toml", TINY);
+    fails_with(
+        &d,
+        &["study", "studies/tiny.toml", "--lattice", "12"],
+        &["--lattice", "12", "2 to 9"],
+    );
+    fails_with(
+        &d,
+        &["study", "studies/tiny.toml", "--lattice", "3"],
+        &["--lattice", "design searches", "tiny.toml"],
+    );
+    assert!(!d.path("results").exists());
     // Bare `rover-opt`: the help, listing the commands.
     fails_with(
         &d,

@@ -690,6 +690,8 @@ fn a_soil_study_runs_every_trial_on_soil() {
 /// feasible ones, each on the search terrains' full trials) is matched by a design the search
 /// simulated in full — a lower bound at least as high at a mass at most 1% above. The search is
 /// continuous and the lattice coarse, so the search may do better, never worse than that.
+/// `study::lattice_check` (what `study --lattice 5` runs) finds the same lattice, estimates,
+/// front and matches.
 #[test]
 fn the_search_front_matches_an_exhaustive_lattice_on_the_stand_in() {
     use rover_opt::estimate::Estimate;
@@ -705,10 +707,10 @@ fn the_search_front_matches_an_exhaustive_lattice_on_the_stand_in() {
     let levels = [0.0, 0.25, 0.5, 0.75, 1.0];
     let mut lattice = Vec::new();
     for joint in Joint::ALL {
-        for a in levels {
-            for b in levels {
-                for c in levels {
-                    for e in levels {
+        for e in levels {
+            for c in levels {
+                for b in levels {
+                    for a in levels {
                         let d = spec.space.design(&[a, b, c, e], joint);
                         if !feasible(&d, &params, &spec.constraints) {
                             continue;
@@ -726,25 +728,91 @@ fn the_search_front_matches_an_exhaustive_lattice_on_the_stand_in() {
         "{} feasible lattice designs",
         lattice.len()
     );
+    let non_dominated = |all: &[(f64, f64)], lb: f64, m: f64| {
+        !all.iter()
+            .any(|&(lb2, m2)| lb2 >= lb && m2 <= m && (lb2 > lb || m2 < m))
+    };
+    let scores: Vec<(f64, f64)> = lattice.iter().map(|&(_, lb, m)| (lb, m)).collect();
     let front: Vec<_> = (lattice.iter())
-        .filter(|(_, lb, m)| {
-            !(lattice.iter()).any(|(_, lb2, m2)| lb2 >= lb && m2 <= m && (lb2 > lb || m2 < m))
-        })
+        .filter(|&&(_, lb, m)| non_dominated(&scores, lb, m))
         .collect();
     // The lattice front has a trade-off to match: more than one level of reliability.
     assert!(front.len() >= 2, "{front:?}");
-    let found: Vec<(f64, f64)> = (r.designs.iter())
+    let found: Vec<(usize, f64, f64)> = (r.designs.iter())
         .filter_map(|e| {
             let est = e.estimate?;
-            (est.trials == n).then_some((est.lower_bound, e.derived.mass))
+            (est.trials == n).then_some((e.id, est.lower_bound, e.derived.mass))
         })
         .collect();
     for (d, lb, m) in front {
         assert!(
-            found.iter().any(|&(lb2, m2)| lb2 >= *lb && m2 <= m * 1.01),
+            found
+                .iter()
+                .any(|&(_, lb2, m2)| lb2 >= *lb && m2 <= m * 1.01),
             "lattice design {d:?} (lower bound {lb:.3}, {m:.3} kg) is beaten by every design the search found: {found:?}"
         );
     }
+
+    // The library's check: the same feasible designs in the same order, the same estimate
+    // where it simulates (it screens as the search does), its front the non-dominated set of
+    // what it simulated, and each front design's match a search design that does match it.
+    let check = study::lattice_check(&s, &r, &runner, None, 5).unwrap();
+    assert_eq!(check.points.len(), lattice.len());
+    assert_eq!(check.trials, n);
+    let mut simulated = Vec::new();
+    for (p, &(d, lb, m)) in check.points.iter().zip(&lattice) {
+        assert_eq!(p.design, d);
+        assert_eq!(p.derived.mass.to_bits(), m.to_bits());
+        if let Some(x) = p.estimate {
+            assert_eq!(x.lower_bound.to_bits(), lb.to_bits(), "{d:?}");
+            simulated.push((p.id, lb, m));
+        }
+    }
+    assert!(simulated.len() > 50, "{} simulated", simulated.len());
+    let sim_scores: Vec<(f64, f64)> = simulated.iter().map(|&(_, lb, m)| (lb, m)).collect();
+    let mut expected: Vec<usize> = (simulated.iter())
+        .filter(|&&(_, lb, m)| non_dominated(&sim_scores, lb, m))
+        .map(|&(i, _, _)| i)
+        .collect();
+    let mut got: Vec<usize> = check.front.iter().map(|&(i, _)| i).collect();
+    expected.sort_unstable();
+    got.sort_unstable();
+    assert_eq!(got, expected);
+    assert_eq!(check.unmatched().count(), 0);
+    for &(i, by) in &check.front {
+        let (_, lb, m) = simulated.iter().find(|p| p.0 == i).copied().unwrap();
+        let by = by.expect("matched");
+        let &(_, lb2, m2) = found
+            .iter()
+            .find(|f| f.0 == by)
+            .expect("a full search design");
+        assert!(lb2 >= lb && m2 <= m * 1.01, "{i} matched by {by}");
+    }
+    // And it writes that as lattice.csv: a header and one row per lattice design.
+    let csv = study::lattice_csv(&check);
+    assert_eq!(csv.lines().count(), check.points.len() + 1);
+    assert_eq!(
+        csv.lines().filter(|l| l.contains(",true,")).count(),
+        check.front.len()
+    );
+    // With the check in the result, the study writes it and the report says what it found.
+    let mut r = r;
+    let front_len = check.front.len();
+    r.lattice = Some(check);
+    let d = Dir::new();
+    study::write_search(&s, &r, &d.path("out"), false).unwrap();
+    assert_eq!(
+        std::fs::read_to_string(d.path("out/lattice.csv")).unwrap(),
+        csv
+    );
+    let report = std::fs::read_to_string(d.path("out/report.md")).unwrap();
+    assert!(report.contains("## Lattice check"), "{report}");
+    assert!(
+        report.contains(&format!(
+            "Of the {front_len} designs on the lattice's own front (lower bound ↑, mass ↓), {front_len} are matched"
+        )),
+        "{report}"
+    );
 }
 
 /// The stopping rule: per joint, every round but the last added at least the plateau fraction

@@ -93,6 +93,10 @@ pub(super) struct StudyArgs {
     /// Continue an interrupted design search from its journal, redoing no finished trial.
     #[arg(long)]
     resume: bool,
+    /// After a design search, check its front against an exhaustive lattice of N levels of
+    /// each variable (2 to 9) × each joint, on the search's terrains: `lattice.csv`.
+    #[arg(long, value_name = "N")]
+    lattice: Option<usize>,
 }
 
 #[derive(Debug, Args)]
@@ -233,15 +237,31 @@ pub(super) fn run_study(a: StudyArgs, out: &mut dyn Write) -> Result<(), CliErro
         let name = format!("{}-quick", study.name);
         study.out_dir = study.out_dir.with_file_name(name);
     }
+    if let Some(n) = a.lattice.filter(|n| !study::LATTICE_LEVELS.contains(n)) {
+        return Err(CliError::Flag {
+            flag: "--lattice",
+            message: format!(
+                "{n} levels per variable; allowed: {} to {}",
+                study::LATTICE_LEVELS.start(),
+                study::LATTICE_LEVELS.end()
+            ),
+        });
+    }
     if study.search.is_some() {
         // Refused before anything is announced or written.
         let runner = Runner::new(a.run.backend, &study, a.resume)?;
         note_replacing(&study.out_dir, "summary.json");
         return run_search(&study, &a, runner, out);
     }
-    if a.quick || (a.resume && a.run.backend == BackendKind::Local) {
+    if a.quick || a.lattice.is_some() || (a.resume && a.run.backend == BackendKind::Local) {
         return Err(CliError::Flag {
-            flag: if a.quick { "--quick" } else { "--resume" },
+            flag: if a.quick {
+                "--quick"
+            } else if a.lattice.is_some() {
+                "--lattice"
+            } else {
+                "--resume"
+            },
             message: format!(
                 "applies to design searches (and to case tables on --backend slurm); {} has no [search] table",
                 study.path.display()
@@ -379,7 +399,11 @@ fn run_search(
         backend: runner.backend(),
     };
     let r = with_threads(a.run.threads, || {
-        study::run_search(study, a.quick, &sim, Some(&journal), a.resume)
+        let mut r = study::run_search(study, a.quick, &sim, Some(&journal), a.resume)?;
+        if let Some(n) = a.lattice {
+            r.lattice = Some(study::lattice_check(study, &r, &sim, Some(&journal), n)?);
+        }
+        Ok::<_, study::StudyError>(r)
     })??;
     drop(bar);
     if let Some(line) = replayed_line(a.resume, r.replayed, &journal) {
@@ -442,7 +466,45 @@ fn run_search(
             "  (the baseline does not meet the constraints: not simulated)"
         )?;
     }
+    if let Some(check) = &r.lattice {
+        lattice_lines(check, out)?;
+    }
     writeln!(out, "wrote {}", list(&written))?;
+    Ok(())
+}
+
+/// What the lattice check found, for the terminal.
+fn lattice_lines(check: &study::LatticeCheck, out: &mut dyn Write) -> Result<(), CliError> {
+    let simulated = check.points.iter().filter(|p| p.estimate.is_some()).count();
+    let missed: Vec<_> = check.unmatched().collect();
+    writeln!(
+        out,
+        "lattice check ({} levels, {} feasible designs, {simulated} simulated × {} trials): {} of {} lattice-front designs matched by the search (lower bound ≥, mass ≤ +{:.0}%)",
+        check.levels,
+        check.points.len(),
+        check.trials,
+        check.front.len() - missed.len(),
+        check.front.len(),
+        100.0 * study::LATTICE_MASS_TOLERANCE
+    )?;
+    for e in missed {
+        let d = &e.design;
+        let x = e.estimate.expect("front points were simulated");
+        writeln!(
+            out,
+            "  not matched: lattice {} {} D {:.1} mm, w {:.1} mm, clearance {:.1} mm, K {:.0} N/m, {:.3} kg, {}/{} (lower bound {:.3})",
+            e.id,
+            d.joint.name(),
+            1000.0 * d.wheel_diameter,
+            1000.0 * d.wheel_width,
+            1000.0 * d.clearance(),
+            d.radial_stiffness,
+            e.derived.mass,
+            x.successes,
+            x.trials,
+            x.lower_bound
+        )?;
+    }
     Ok(())
 }
 

@@ -12,6 +12,7 @@ mod cases_result;
 mod error;
 mod html;
 mod journal;
+mod lattice;
 mod load;
 mod load_soil;
 mod load_tables;
@@ -30,6 +31,10 @@ use load::Validator;
 
 pub use crate::estimate::{Ask, Simulator, TrialRunner};
 pub use error::{LoadError, StudyError};
+pub use lattice::{
+    LEVELS as LATTICE_LEVELS, LatticeCheck, MASS_TOLERANCE as LATTICE_MASS_TOLERANCE,
+    lattice_check, lattice_csv,
+};
 pub use load::{load, parse};
 pub use load_soil::read_soil_file;
 pub use output::write_manifest;

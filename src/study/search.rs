@@ -34,7 +34,7 @@ pub fn fresh_seed(study_seed: u64) -> u64 {
 
 /// What a journal's outcomes depend on besides the design and the bank (both in every key):
 /// the terrain model, the rover parameters, the protocol and the runner's physics.
-fn fingerprint(
+pub(super) fn fingerprint(
     study: &Study,
     params: &RoverParams,
     bank: &TerrainBank,
@@ -276,5 +276,6 @@ pub fn run_search(
         fresh_seed: fresh.seed(),
         effort,
         replayed: s.trials.journal.replayed,
+        lattice: None,
     })
 }

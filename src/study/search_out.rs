@@ -20,7 +20,7 @@ use crate::plot::{
 };
 use crate::rover::Joint;
 
-fn design_columns(e: &Evaluated) -> String {
+pub(super) fn design_columns(e: &Evaluated) -> String {
     let d = &e.design;
     let x = &e.derived;
     format!(
@@ -40,7 +40,7 @@ fn design_columns(e: &Evaluated) -> String {
     )
 }
 
-const DESIGN_HEADER: &str = "joint,wheel_diameter_m,wheel_width_m,clearance_m,gear_offset_m,radial_stiffness_n_per_m,mass_kg,length_m,width_m,height_m,slope_limit_deg,step_limit_m";
+pub(super) const DESIGN_HEADER: &str = "joint,wheel_diameter_m,wheel_width_m,clearance_m,gear_offset_m,radial_stiffness_n_per_m,mass_kg,length_m,width_m,height_m,slope_limit_deg,step_limit_m";
 
 /// `designs.csv`: every evaluated design.
 pub fn designs_csv(r: &SearchResult) -> String {
@@ -377,6 +377,9 @@ fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
             raced.iter().filter(|&&t| t >= e.full_trials).count(),
         );
     }
+    if let Some(check) = &r.lattice {
+        s.push_str(&super::lattice::lattice_md(check, r));
+    }
     let front = labelled(r);
     let level = study.estimator.interval.level;
     let mission = study.estimator.mission_distance;
@@ -453,8 +456,9 @@ fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
     if let Some(u) = study.robustness.fit_upper {
         let _ = writeln!(
             s,
-            "The terrain was fitted to a scan, so the sweep is anchored on the fit: × {u:.3} is              the fit's 95% upper bound on σ, and a margin m over the estimate is m/{u:.3} over              that bound (a margin below × {u:.3} lies inside the fit's own uncertainty).{}
-",
+            "The terrain was fitted to a scan, so the sweep is anchored on the fit: × {u:.3} is \
+             the fit's 95% upper bound on σ, and a margin m over the estimate is m/{u:.3} over \
+             that bound (a margin below × {u:.3} lies inside the fit's own uncertainty).{}\n",
             match &study.terrains[study.robustness.terrain].source {
                 super::TerrainSource::Fitted { hurst_ci, .. }
                     if study.robustness.hurst_delta > 0.0
@@ -537,6 +541,9 @@ pub fn write_search(
     text("designs.csv", designs_csv(r), &mut written)?;
     text("pareto.csv", pareto_csv(r, factors), &mut written)?;
     text("summary.json", summary_json(study, r), &mut written)?;
+    if let Some(check) = &r.lattice {
+        text("lattice.csv", super::lattice_csv(check), &mut written)?;
+    }
     let front_ids: Vec<usize> = r.front.iter().map(|f| f.evaluated.id).collect();
     let label_of = |id: usize| {
         front_ids

@@ -69,4 +69,6 @@ pub struct SearchResult {
     pub effort: SearchEffort,
     /// Trials replayed from the journal instead of simulated.
     pub replayed: u64,
+    /// The lattice check, when one was run (`study --lattice N`; [`super::lattice_check`]).
+    pub lattice: Option<super::LatticeCheck>,
 }

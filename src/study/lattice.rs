@@ -1,0 +1,253 @@
+//! `study --lattice N`: the search's front checked against an exhaustive lattice of the design
+//! space on the same terrains. Every lattice design (N levels of each normalised variable × each
+//! joint, the feasible ones) gets the search's full trials on the search's bank, screened as the
+//! search screens; the lattice's own front on (lower bound ↑, mass ↓) is then matched against the
+//! designs the search simulated in full. A lattice design is matched by a search design with a
+//! lower bound at least as high at a mass at most [`MASS_TOLERANCE`] above its own: the search is
+//! continuous and the lattice coarse, so the search may do better, and where it does worse, the
+//! lattice has found what it missed.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use super::journal::{Journal, Trials};
+use super::search::fingerprint;
+use super::search_front::relief;
+use super::search_out::{DESIGN_HEADER, design_columns};
+use super::search_result::{Evaluated, SearchResult};
+use super::{Study, StudyError, search_params};
+use crate::estimate::{Estimate, TrialRunner};
+use crate::optimize::{DIM, Status, climb_capability, derived, feasible};
+use crate::rover::Design;
+
+/// How much heavier than a lattice design a search design may be and still match it: 1%,
+/// about what one lattice step of the lightest variable (width, at 5 levels) changes the mass.
+pub const MASS_TOLERANCE: f64 = 0.01;
+
+/// Levels per variable a lattice may have: 2 (the corners) to 9 (9⁴ × 2 = 13,122 designs).
+pub const LEVELS: std::ops::RangeInclusive<usize> = 2..=9;
+
+/// The lattice and what it says of the search's front.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LatticeCheck {
+    /// Levels of each normalised variable.
+    pub levels: usize,
+    /// Trials each simulated lattice design got (the search's full trials).
+    pub trials: u64,
+    /// Every feasible lattice design, in lattice order (`id` its index), screened or simulated.
+    pub points: Vec<Evaluated>,
+    /// The lattice's own front: indices into `points`, by mass ascending, each with the id of
+    /// the lightest search design that matches it (none: the search missed it).
+    pub front: Vec<(usize, Option<usize>)>,
+}
+
+impl LatticeCheck {
+    /// The lattice-front designs no search design matches.
+    pub fn unmatched(&self) -> impl Iterator<Item = &Evaluated> {
+        self.front
+            .iter()
+            .filter(|(_, m)| m.is_none())
+            .map(|&(i, _)| &self.points[i])
+    }
+}
+
+/// Runs the lattice of `levels` levels for `r`, a search of `study` (at the effort `r` ran at),
+/// with `runner`, journalling to `journal` (the search's own: a resumed run replays it).
+pub fn lattice_check(
+    study: &Study,
+    r: &SearchResult,
+    runner: &dyn TrialRunner,
+    journal: Option<&Path>,
+    levels: usize,
+) -> Result<LatticeCheck, StudyError> {
+    let spec = study
+        .search
+        .as_ref()
+        .ok_or_else(|| StudyError::Search("the lattice check needs a [search] table".into()))?;
+    if !LEVELS.contains(&levels) {
+        return Err(StudyError::Search(format!(
+            "--lattice {levels}: levels per variable must be in {}..={}",
+            LEVELS.start(),
+            LEVELS.end()
+        )));
+    }
+    let params = search_params(study, spec);
+    let bank = study.bank(study.robustness.terrain, study.sigma_scale(), 0.0);
+    let n = r.effort.full_trials;
+    let grid: Vec<f64> = (0..levels)
+        .map(|i| i as f64 / (levels - 1) as f64)
+        .collect();
+    let mut designs: Vec<Design> = Vec::new();
+    for &joint in &spec.joints {
+        for index in 0..levels.pow(DIM as u32) {
+            let mut u = [0.0; DIM];
+            let mut rest = index;
+            for v in u.iter_mut() {
+                *v = grid[rest % levels];
+                rest /= levels;
+            }
+            let d = spec.space.design(&u, joint);
+            if feasible(&d, &params, &spec.constraints) {
+                designs.push(d);
+            }
+        }
+    }
+    let journal = Journal::open(journal, true, || fingerprint(study, &params, &bank, runner))?;
+    let mut trials = Trials {
+        journal,
+        runner,
+        params: &params,
+    };
+    runner.phase("lattice check", None);
+    let mut points = Vec::with_capacity(designs.len());
+    let mut asks = Vec::new();
+    for d in designs {
+        let climb = climb_capability(&d, &params)?;
+        let relief = relief(&bank, &d);
+        // Screened as the search screens: a design that cannot hold itself on a step of the
+        // relief its wheels meet is not simulated.
+        let status = if climb.step < relief {
+            Status::Screened
+        } else {
+            asks.push((d, &bank, 1.0, n));
+            Status::Full
+        };
+        points.push(Evaluated {
+            id: points.len(),
+            design: d,
+            derived: derived(&d, &params),
+            climb,
+            status,
+            estimate: None,
+            budget: spec.constraints.mass,
+            relief,
+        });
+    }
+    trials.prefetch(&asks)?;
+    for p in points.iter_mut().filter(|p| p.status == Status::Full) {
+        let outs = trials.first(&p.design, &bank, 1.0, n)?;
+        p.estimate = Some(Estimate::from_outcomes(&outs, study.estimator.interval));
+    }
+    let scored = |e: &Evaluated| e.estimate.map(|x| (x.lower_bound, e.derived.mass));
+    let simulated: Vec<(usize, f64, f64)> = (points.iter())
+        .filter_map(|e| scored(e).map(|(lb, m)| (e.id, lb, m)))
+        .collect();
+    let mut front: Vec<usize> = (simulated.iter())
+        .filter(|&&(_, lb, m)| {
+            !(simulated.iter()).any(|&(_, lb2, m2)| lb2 >= lb && m2 <= m && (lb2 > lb || m2 < m))
+        })
+        .map(|&(i, _, _)| i)
+        .collect();
+    front.sort_by(|&a, &b| points[a].derived.mass.total_cmp(&points[b].derived.mass));
+    // The search's designs simulated in full, lightest first.
+    let mut found: Vec<&Evaluated> = (r.designs.iter())
+        .filter(|e| e.estimate.is_some_and(|x| x.trials >= n))
+        .collect();
+    found.sort_by(|a, b| a.derived.mass.total_cmp(&b.derived.mass));
+    let front = front
+        .into_iter()
+        .map(|i| {
+            let (lb, m) = scored(&points[i]).expect("front points were simulated");
+            let by = found.iter().find(|e| {
+                let (lb2, m2) = scored(e).expect("simulated");
+                lb2 >= lb && m2 <= m * (1.0 + MASS_TOLERANCE)
+            });
+            (i, by.map(|e| e.id))
+        })
+        .collect();
+    Ok(LatticeCheck {
+        levels,
+        trials: n,
+        points,
+        front,
+    })
+}
+
+/// `lattice.csv`: every lattice design with its estimate, whether it is on the lattice's front,
+/// and the search design that matches it there.
+pub fn lattice_csv(check: &LatticeCheck) -> String {
+    let mut s = format!(
+        "id,{DESIGN_HEADER},status,successes,trials,lower_bound,energy_per_m_j,lattice_front,matched_by\n"
+    );
+    for e in &check.points {
+        let stats = match &e.estimate {
+            Some(x) => format!(
+                "{},{},{:.4},{:.4}",
+                x.successes, x.trials, x.lower_bound, x.energy_per_metre
+            ),
+            None => ",,,".to_owned(),
+        };
+        let on_front = check.front.iter().find(|(i, _)| *i == e.id);
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{}",
+            e.id,
+            design_columns(e),
+            Status::name(e.status),
+            stats,
+            on_front.is_some(),
+            on_front
+                .and_then(|(_, m)| *m)
+                .map_or(String::new(), |m| m.to_string())
+        );
+    }
+    s
+}
+
+/// The report's section on the lattice check: what was run, and the lattice's front with the
+/// search design matching each of its designs.
+pub(super) fn lattice_md(check: &LatticeCheck, r: &SearchResult) -> String {
+    let simulated = check.points.iter().filter(|p| p.estimate.is_some()).count();
+    let missed = check.unmatched().count();
+    let label = |id: usize| match r.front.iter().position(|f| f.evaluated.id == id) {
+        Some(i) => format!("{id} (F{})", i + 1),
+        None => id.to_string(),
+    };
+    let mut s = format!(
+        "## Lattice check\n\nThe front was checked against an exhaustive lattice of the space: \
+         {} levels of each variable × each joint, {} feasible designs, {simulated} simulated \
+         (the rest screened as the search screens) with the search's {} trials on its \
+         terrains (`lattice.csv`). Of the {} designs on the lattice's own front (lower bound ↑, \
+         mass ↓), {} {} matched by a design the search simulated in full: a lower bound at \
+         least as high at a mass at most {:.0}% above.{}\n\n",
+        check.levels,
+        check.points.len(),
+        check.trials,
+        check.front.len(),
+        check.front.len() - missed,
+        if check.front.len() - missed == 1 {
+            "is"
+        } else {
+            "are"
+        },
+        100.0 * MASS_TOLERANCE,
+        if missed > 0 {
+            " The search missed the others: the lattice found a better design there."
+        } else {
+            ""
+        }
+    );
+    s.push_str("| lattice design | joint | D [mm] | w [mm] | clearance [mm] | K_v [N/m] | mass [kg] | k/n | lower bound | matched by search design |\n");
+    s.push_str("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+    for &(i, by) in &check.front {
+        let e = &check.points[i];
+        let d = &e.design;
+        let x = e.estimate.expect("front points were simulated");
+        let _ = writeln!(
+            s,
+            "| {i} | {} | {:.1} | {:.1} | {:.1} | {:.0} | {:.3} | {}/{} | {:.3} | {} |",
+            d.joint.name(),
+            1000.0 * d.wheel_diameter,
+            1000.0 * d.wheel_width,
+            1000.0 * d.clearance(),
+            d.radial_stiffness,
+            e.derived.mass,
+            x.successes,
+            x.trials,
+            x.lower_bound,
+            by.map_or("**none**".to_owned(), label)
+        );
+    }
+    s.push('\n');
+    s
+}
