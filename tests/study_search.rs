@@ -712,7 +712,10 @@ fn the_search_front_matches_an_exhaustive_lattice_on_the_stand_in() {
                 for b in levels {
                     for a in levels {
                         let d = spec.space.design(&[a, b, c, e], joint);
-                        if !feasible(&d, &params, &spec.constraints) {
+                        // Lattice points on the clearance's floor (the hub) coincide.
+                        if !feasible(&d, &params, &spec.constraints)
+                            || lattice.iter().any(|&(l, _, _)| l == d)
+                        {
                             continue;
                         }
                         let outs = runner.run(&d, &params, &bank, 1.0, 0..n).unwrap();

@@ -445,15 +445,12 @@ fn run_search(
     for (label, f) in rows {
         let d = &f.evaluated.design;
         let e = &f.fresh;
+        let [dm, wm, cm, k] = d.in_report_units();
         writeln!(
             out,
-            "  {:<9} {:<6} {:>6.1} {:>6.1} {:>6.1} {:>6.0} {:>7.3} {:>7} {:>15} {:>7}",
+            "  {:<9} {:<6} {dm:>6.1} {wm:>6.1} {cm:>6.1} {k:>6.0} {:>7.3} {:>7} {:>15} {:>7}",
             label,
             d.joint.name(),
-            1000.0 * d.wheel_diameter,
-            1000.0 * d.wheel_width,
-            1000.0 * d.clearance(),
-            d.radial_stiffness,
             f.evaluated.derived.mass,
             format!("{}/{}", e.successes, e.trials),
             format!("[{:.2}, {:.2}]", e.ci[0], e.ci[1]),
@@ -490,15 +487,12 @@ fn lattice_lines(check: &study::LatticeCheck, out: &mut dyn Write) -> Result<(),
     for e in missed {
         let d = &e.design;
         let x = e.estimate.expect("front points were simulated");
+        let [dm, wm, cm, k] = d.in_report_units();
         writeln!(
             out,
-            "  not matched: lattice {} {} D {:.1} mm, w {:.1} mm, clearance {:.1} mm, K {:.0} N/m, {:.3} kg, {}/{} (lower bound {:.3})",
+            "  not matched: lattice {} {} D {dm:.1} mm, w {wm:.1} mm, clearance {cm:.1} mm, K {k:.0} N/m, {:.3} kg, {}/{} (lower bound {:.3})",
             e.id,
             d.joint.name(),
-            1000.0 * d.wheel_diameter,
-            1000.0 * d.wheel_width,
-            1000.0 * d.clearance(),
-            d.radial_stiffness,
             e.derived.mass,
             x.successes,
             x.trials,

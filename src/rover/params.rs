@@ -58,6 +58,17 @@ impl Design {
     pub fn clearance(&self) -> f64 {
         self.wheel_diameter / 2.0 + self.gear_offset
     }
+
+    /// The four search variables as tables and figures give them: wheel diameter, wheel width
+    /// and clearance in mm, radial stiffness in N/m.
+    pub fn in_report_units(&self) -> [f64; 4] {
+        [
+            1000.0 * self.wheel_diameter,
+            1000.0 * self.wheel_width,
+            1000.0 * self.clearance(),
+            self.radial_stiffness,
+        ]
+    }
 }
 
 /// How a wheel's mass follows from its size.

@@ -1,16 +1,16 @@
 //! `study --lattice N`: the search's front checked against an exhaustive lattice of the design
 //! space on the same terrains. Every lattice design (N levels of each normalised variable × each
-//! joint, the feasible ones) gets the search's full trials on the search's bank, screened as the
-//! search screens; the lattice's own front on (lower bound ↑, mass ↓) is then matched against the
-//! designs the search simulated in full. A lattice design is matched by a search design with a
-//! lower bound at least as high at a mass at most [`MASS_TOLERANCE`] above its own: the search is
-//! continuous and the lattice coarse, so the search may do better, and where it does worse, the
-//! lattice has found what it missed.
+//! joint, the feasible ones, each distinct design once) gets the search's full trials on the
+//! search's bank, screened as the search screens; the lattice's own front on (lower bound ↑,
+//! mass ↓) is then matched against the designs the search simulated in full. A lattice design
+//! is matched by a search design with a lower bound at least as high at a mass at most
+//! [`MASS_TOLERANCE`] above its own: the search is continuous and the lattice coarse, so the
+//! search may do better, and where it does worse, the lattice has found what it missed.
 
 use std::fmt::Write as _;
 use std::path::Path;
 
-use super::journal::{Journal, Trials};
+use super::journal::{Journal, Trials, key};
 use super::search::fingerprint;
 use super::search_front::relief;
 use super::search_out::{DESIGN_HEADER, design_columns};
@@ -23,6 +23,10 @@ use crate::rover::Design;
 /// How much heavier than a lattice design a search design may be and still match it: 1%,
 /// about what one lattice step of the lightest variable (width, at 5 levels) changes the mass.
 pub const MASS_TOLERANCE: f64 = 0.01;
+
+/// Lattice designs run as one wave: enough trials to keep a machine's cores (or a cluster's
+/// tasks) busy, few enough that an interruption loses minutes, not the whole check.
+const WAVE_DESIGNS: usize = 32;
 
 /// Levels per variable a lattice may have: 2 (the corners) to 9 (9⁴ × 2 = 13,122 designs).
 pub const LEVELS: std::ops::RangeInclusive<usize> = 2..=9;
@@ -78,6 +82,7 @@ pub fn lattice_check(
         .map(|i| i as f64 / (levels - 1) as f64)
         .collect();
     let mut designs: Vec<Design> = Vec::new();
+    let mut seen = std::collections::HashSet::new();
     for &joint in &spec.joints {
         for index in 0..levels.pow(DIM as u32) {
             let mut u = [0.0; DIM];
@@ -87,7 +92,8 @@ pub fn lattice_check(
                 rest /= levels;
             }
             let d = spec.space.design(&u, joint);
-            if feasible(&d, &params, &spec.constraints) {
+            // Lattice points the clearance's floor (the hub) maps onto one design count once.
+            if feasible(&d, &params, &spec.constraints) && seen.insert(key(&d, &bank, 1.0)) {
                 designs.push(d);
             }
         }
@@ -98,7 +104,6 @@ pub fn lattice_check(
         runner,
         params: &params,
     };
-    runner.phase("lattice check", None);
     let mut points = Vec::with_capacity(designs.len());
     let mut asks = Vec::new();
     for d in designs {
@@ -123,7 +128,17 @@ pub fn lattice_check(
             relief,
         });
     }
-    trials.prefetch(&asks)?;
+    let missing: u64 = (asks.iter())
+        .map(|(d, bank, scale, n)| {
+            let have = trials.journal.done.get(&key(d, bank, *scale));
+            n.saturating_sub(have.map_or(0, |v| v.len() as u64))
+        })
+        .sum();
+    runner.phase("lattice check", Some(missing));
+    // In waves, each journalled as it finishes: an interrupted check loses one wave at most.
+    for wave in asks.chunks(WAVE_DESIGNS) {
+        trials.prefetch(wave)?;
+    }
     for p in points.iter_mut().filter(|p| p.status == Status::Full) {
         let outs = trials.first(&p.design, &bank, 1.0, n)?;
         p.estimate = Some(Estimate::from_outcomes(&outs, study.estimator.interval));
@@ -221,10 +236,15 @@ pub(super) fn lattice_md(check: &LatticeCheck, r: &SearchResult) -> String {
             "are"
         },
         100.0 * MASS_TOLERANCE,
-        if missed > 0 {
-            " The search missed the others: the lattice found a better design there."
-        } else {
-            ""
+        match missed {
+            0 => String::new(),
+            1 => " The search missed the other: the lattice found a lighter design at that \
+                  reliability."
+                .to_owned(),
+            m => format!(
+                " The search missed the other {m}: the lattice found lighter designs at \
+                 those reliabilities."
+            ),
         }
     );
     s.push_str("| lattice design | joint | D [mm] | w [mm] | clearance [mm] | K_v [N/m] | mass [kg] | k/n | lower bound | matched by search design |\n");
@@ -233,14 +253,11 @@ pub(super) fn lattice_md(check: &LatticeCheck, r: &SearchResult) -> String {
         let e = &check.points[i];
         let d = &e.design;
         let x = e.estimate.expect("front points were simulated");
+        let [dm, wm, cm, k] = d.in_report_units();
         let _ = writeln!(
             s,
-            "| {i} | {} | {:.1} | {:.1} | {:.1} | {:.0} | {:.3} | {}/{} | {:.3} | {} |",
+            "| {i} | {} | {dm:.1} | {wm:.1} | {cm:.1} | {k:.0} | {:.3} | {}/{} | {:.3} | {} |",
             d.joint.name(),
-            1000.0 * d.wheel_diameter,
-            1000.0 * d.wheel_width,
-            1000.0 * d.clearance(),
-            d.radial_stiffness,
             e.derived.mass,
             x.successes,
             x.trials,

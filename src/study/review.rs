@@ -105,15 +105,12 @@ pub fn recommendation_md(
     let line = |tag: &str, (label, f): &(String, &FrontDesign)| -> String {
         let d = &f.evaluated.design;
         let x = &f.fresh;
+        let [dm, wm, cm, k] = d.in_report_units();
         let mut t = format!(
-            "{tag} **{label}**: {} joint, D {:.1} mm, w {:.1} mm, clearance {:.1} mm, \
-             K_v {:.0} N/m, {:.3} kg. On fresh terrains {}/{} crossed (p̂ {:.2}, one-sided \
+            "{tag} **{label}**: {} joint, D {dm:.1} mm, w {wm:.1} mm, clearance {cm:.1} mm, \
+             K_v {k:.0} N/m, {:.3} kg. On fresh terrains {}/{} crossed (p̂ {:.2}, one-sided \
              {pct:.0}% lower bound {:.3} ≥ {required})",
             d.joint.name(),
-            1000.0 * d.wheel_diameter,
-            1000.0 * d.wheel_width,
-            1000.0 * d.clearance(),
-            d.radial_stiffness,
             f.evaluated.derived.mass,
             x.successes,
             x.trials,

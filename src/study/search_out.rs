@@ -409,14 +409,11 @@ fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
         let d = &ev.design;
         let se = ev.estimate.expect("simulated");
         let x = &f.fresh;
+        let [dm, wm, cm, k] = d.in_report_units();
         let _ = writeln!(
             s,
-            "| {label} | {} | {:.1} | {:.1} | {:.1} | {:.0} | {:.3} | {:.0}×{:.0}×{:.0} | {:.1} | {:.1} | {}/{} | {}/{} | {:.2} [{:.2}, {:.2}] | {} | {:.2} |",
+            "| {label} | {} | {dm:.1} | {wm:.1} | {cm:.1} | {k:.0} | {:.3} | {:.0}×{:.0}×{:.0} | {:.1} | {:.1} | {}/{} | {}/{} | {:.2} [{:.2}, {:.2}] | {} | {:.2} |",
             d.joint.name(),
-            1000.0 * d.wheel_diameter,
-            1000.0 * d.wheel_width,
-            1000.0 * d.clearance(),
-            d.radial_stiffness,
             ev.derived.mass,
             1000.0 * ev.derived.size[0],
             1000.0 * ev.derived.size[1],
@@ -680,12 +677,7 @@ pub fn write_search(
             let x = e.estimate?;
             let d = &e.design;
             Some(SensitivityDot {
-                x: [
-                    1000.0 * d.wheel_diameter,
-                    1000.0 * d.wheel_width,
-                    1000.0 * d.clearance(),
-                    d.radial_stiffness,
-                ],
+                x: d.in_report_units(),
                 p: x.p_hat,
                 ci: x.ci,
                 free: d.joint == Joint::Free,
