@@ -782,6 +782,24 @@ fn the_search_front_matches_an_exhaustive_lattice_on_the_stand_in() {
     got.sort_unstable();
     assert_eq!(got, expected);
     assert_eq!(check.unmatched().count(), 0);
+    assert!(check.fresh.is_empty(), "nothing missed, nothing re-run");
+    // Against a search that found nothing, every lattice-front design is missed, and each is
+    // then run on the front's fresh terrains with the front's trials.
+    let mut none = r.clone();
+    none.designs.clear();
+    let missed = study::lattice_check(&s, &none, &runner, None, 5).unwrap();
+    assert_eq!(missed.unmatched().count(), missed.front.len());
+    assert_eq!(missed.fresh.len(), missed.front.len());
+    let fresh = s
+        .bank(s.robustness.terrain, s.sigma_scale(), 0.0)
+        .reseeded(r.fresh_seed);
+    for (i, x) in &missed.fresh {
+        let d = missed.points[*i].design;
+        let outs = runner
+            .run(&d, &params, &fresh, 1.0, 0..r.effort.final_trials)
+            .unwrap();
+        assert_eq!(*x, Estimate::from_outcomes(&outs, s.estimator.interval));
+    }
     for &(i, by) in &check.front {
         let (_, lb, m) = simulated.iter().find(|p| p.0 == i).copied().unwrap();
         let by = by.expect("matched");

@@ -498,6 +498,13 @@ fn lattice_lines(check: &study::LatticeCheck, out: &mut dyn Write) -> Result<(),
             x.trials,
             x.lower_bound
         )?;
+        if let Some((_, f)) = check.fresh.iter().find(|(i, _)| *i == e.id) {
+            writeln!(
+                out,
+                "    on fresh terrains: {}/{} (lower bound {:.3})",
+                f.successes, f.trials, f.lower_bound
+            )?;
+        }
     }
     Ok(())
 }

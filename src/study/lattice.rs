@@ -11,12 +11,12 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use super::journal::{Journal, Trials, key};
-use super::search::fingerprint;
+use super::search::{fingerprint, fresh_seed};
 use super::search_front::relief;
 use super::search_out::{DESIGN_HEADER, design_columns};
 use super::search_result::{Evaluated, SearchResult};
 use super::{Study, StudyError, search_params};
-use crate::estimate::{Estimate, TrialRunner};
+use crate::estimate::{Estimate, TerrainBank, TrialRunner};
 use crate::optimize::{DIM, Status, climb_capability, derived, feasible};
 use crate::rover::Design;
 
@@ -43,6 +43,9 @@ pub struct LatticeCheck {
     /// The lattice's own front: indices into `points`, by mass ascending, each with the id of
     /// the lightest search design that matches it (none: the search missed it).
     pub front: Vec<(usize, Option<usize>)>,
+    /// Each missed lattice-front design (index into `points`) on the front's fresh terrains,
+    /// with the front's `final_trials`.
+    pub fresh: Vec<(usize, Estimate)>,
 }
 
 impl LatticeCheck {
@@ -169,10 +172,26 @@ pub fn lattice_check(
             });
             (i, by.map(|e| e.id))
         })
+        .collect::<Vec<_>>();
+    // A miss on the search terrains is a place the search did not look; whether the design
+    // there is better is a question for fresh terrains, as for the front.
+    let fresh_bank = bank.reseeded(fresh_seed(study.estimator.seed));
+    let missed: Vec<(Design, &TerrainBank, f64, u64)> = (front.iter())
+        .filter(|(_, by)| by.is_none())
+        .map(|&(i, _)| (points[i].design, &fresh_bank, 1.0, r.effort.final_trials))
         .collect();
+    trials.prefetch(&missed)?;
+    let mut fresh = Vec::new();
+    for &(i, by) in &front {
+        if by.is_none() {
+            let outs = trials.first(&points[i].design, &fresh_bank, 1.0, r.effort.final_trials)?;
+            fresh.push((i, Estimate::from_outcomes(&outs, study.estimator.interval)));
+        }
+    }
     Ok(LatticeCheck {
         levels,
         trials: n,
+        fresh,
         points,
         front,
     })
@@ -182,7 +201,7 @@ pub fn lattice_check(
 /// and the search design that matches it there.
 pub fn lattice_csv(check: &LatticeCheck) -> String {
     let mut s = format!(
-        "id,{DESIGN_HEADER},status,successes,trials,lower_bound,energy_per_m_j,lattice_front,matched_by\n"
+        "id,{DESIGN_HEADER},status,successes,trials,lower_bound,energy_per_m_j,lattice_front,matched_by,fresh_successes,fresh_trials,fresh_lower_bound\n"
     );
     for e in &check.points {
         let stats = match &e.estimate {
@@ -193,9 +212,13 @@ pub fn lattice_csv(check: &LatticeCheck) -> String {
             None => ",,,".to_owned(),
         };
         let on_front = check.front.iter().find(|(i, _)| *i == e.id);
+        let fresh = match check.fresh.iter().find(|(i, _)| *i == e.id) {
+            Some((_, x)) => format!("{},{},{:.4}", x.successes, x.trials, x.lower_bound),
+            None => ",,".to_owned(),
+        };
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{}",
             e.id,
             design_columns(e),
             Status::name(e.status),
@@ -203,7 +226,8 @@ pub fn lattice_csv(check: &LatticeCheck) -> String {
             on_front.is_some(),
             on_front
                 .and_then(|(_, m)| *m)
-                .map_or(String::new(), |m| m.to_string())
+                .map_or(String::new(), |m| m.to_string()),
+            fresh
         );
     }
     s
@@ -266,5 +290,13 @@ pub(super) fn lattice_md(check: &LatticeCheck, r: &SearchResult) -> String {
         );
     }
     s.push('\n');
+    for (i, x) in &check.fresh {
+        let _ = writeln!(
+            s,
+            "On the front's {} fresh terrains, missed lattice design {i} gets {}/{} (p̂ {:.2}, \
+             one-sided lower bound {:.3}).\n",
+            x.trials, x.successes, x.trials, x.p_hat, x.lower_bound
+        );
+    }
     s
 }
