@@ -836,6 +836,38 @@ fn the_search_front_matches_an_exhaustive_lattice_on_the_stand_in() {
     );
 }
 
+/// A lattice check cut off part-way (a crash inside its trials) resumes from the journal it
+/// shares with the search: the same check, with at most the wave the crash was in run again.
+#[test]
+fn an_interrupted_lattice_check_resumes_to_the_same_check() {
+    let s = parse(&feasible_text());
+    let d = Dir::new();
+    let journal = d.path("journal.jsonl");
+    let r = study::run_search(&s, false, &Surrogate::new(None), Some(&journal), false).unwrap();
+    let runner = Surrogate::new(None);
+    let reference = study::lattice_check(&s, &r, &runner, None, 4).unwrap();
+    let total = runner.trials_run();
+    let wave = 32 * r.effort.full_trials;
+    assert!(
+        total > 3 * wave,
+        "{total} trials: too few waves to cut inside"
+    );
+    let cut = total / 2;
+    let crashed = study::lattice_check(&s, &r, &Surrogate::new(Some(cut)), Some(&journal), 4);
+    assert!(
+        crashed.is_err(),
+        "the stand-in crash at {cut} did not happen"
+    );
+    let again = Surrogate::new(None);
+    let resumed = study::lattice_check(&s, &r, &again, Some(&journal), 4).unwrap();
+    assert_eq!(resumed, reference);
+    let redone = again.trials_run();
+    assert!(
+        redone <= total - cut + wave && redone < total,
+        "redid {redone} of {total} after a cut at {cut}"
+    );
+}
+
 /// The stopping rule: per joint, every round but the last added at least the plateau fraction
 /// of the hypervolume, and the last either added less (plateau) or was the round limit; the
 /// hypervolume never falls.
