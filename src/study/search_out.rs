@@ -377,9 +377,6 @@ fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
             raced.iter().filter(|&&t| t >= e.full_trials).count(),
         );
     }
-    if let Some(check) = &r.lattice {
-        s.push_str(&super::lattice::lattice_md(check, r));
-    }
     let front = labelled(r);
     let level = study.estimator.interval.level;
     let mission = study.estimator.mission_distance;
@@ -511,6 +508,11 @@ fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
             k.timeout,
             k.tipped
         );
+    }
+    // A check of the search, after what the review acts on.
+    if let Some(check) = &r.lattice {
+        s.push('\n');
+        s.push_str(&super::lattice::lattice_md(check, r));
     }
     s.push_str("\n![Pareto front](pareto.svg)\n\n");
     if spec.objectives.energy() {
