@@ -122,8 +122,7 @@ impl LocalLaw {
     }
 
     fn index(&self, l: i64, m: i64) -> Option<usize> {
-        let (rl, rm) = self.reach;
-        (l.abs() <= rl && m.abs() <= rm).then(|| ((m + rm) * (2 * rl + 1) + l + rl) as usize)
+        centred_slot(self.reach, l, m)
     }
 
     fn s(&self, l: i64, m: i64) -> f64 {
@@ -179,6 +178,11 @@ impl LocalLaw {
     }
 }
 
+/// Bin (l, m) of a row-major table over |l| ≤ reach.0, |m| ≤ reach.1 (none outside it).
+fn centred_slot((rl, rm): (i64, i64), l: i64, m: i64) -> Option<usize> {
+    (l.abs() <= rl && m.abs() <= rm).then(|| ((m + rm) * (2 * rl + 1) + l + rl) as usize)
+}
+
 /// Points by their signed bin (l, m), on a dense table over the bins they span.
 struct BinIndex<'a> {
     reach: (i64, i64),
@@ -202,8 +206,7 @@ impl<'a> BinIndex<'a> {
     }
 
     fn slot(&self, l: i64, m: i64) -> Option<usize> {
-        let (rl, rm) = self.reach;
-        (l.abs() <= rl && m.abs() <= rm).then(|| ((m + rm) * (2 * rl + 1) + l + rl) as usize)
+        centred_slot(self.reach, l, m)
     }
 
     fn get(&self, l: i64, m: i64) -> Option<&'a Pt> {
