@@ -65,15 +65,21 @@ pub fn hypervolume(front: &[ArchivePoint], mass_ref: f64) -> f64 {
         .iter()
         .filter(|p| p.mass < mass_ref && p.score > 0.0)
         .collect();
-    // Sweep by mass ascending: each point adds a slab from its mass to the next heavier
-    // point's, at the best score seen so far.
+    // Sweep by mass ascending over the points that raise the best score (the staircase's
+    // steps): each adds a slab from its mass to the next step's at its score. A point that
+    // raises nothing splits no slab, so a front with dominated points added (the front on
+    // three objectives) has the same steps and the same area to the bit.
     pts.sort_by(|a, b| a.mass.total_cmp(&b.mass).then(b.score.total_cmp(&a.score)));
+    let mut steps: Vec<&ArchivePoint> = Vec::new();
+    for p in pts {
+        if p.score > steps.last().map_or(0.0, |q| q.score) {
+            steps.push(p);
+        }
+    }
     let mut area = 0.0;
-    let mut best: f64 = 0.0;
-    for (i, p) in pts.iter().enumerate() {
-        best = best.max(p.score);
-        let next = pts.get(i + 1).map_or(mass_ref, |q| q.mass);
-        area += best * (next - p.mass);
+    for (i, p) in steps.iter().enumerate() {
+        let next = steps.get(i + 1).map_or(mass_ref, |q| q.mass);
+        area += p.score * (next - p.mass);
     }
     area
 }
