@@ -52,6 +52,40 @@ fn the_exact_interval_covers_the_true_rate_at_its_level() {
     }
 }
 
+/// The one-sided bound the mean-free-path objective ranks by: the rate lies below
+/// `rate_upper_bound_per_m` (so the mean free path above its lower bound) in at least 95% of
+/// replicates, less three standard errors, and the bound is not slack: it misses at least
+/// 1.5% of the time (the exact bound is conservative, here by about 2 points; a two-sided 95%
+/// upper end would miss at most 2.5%, a bound at 99% at most 1%).
+/// With no immobilisation on 10 m it is the rule of three, −ln(0.05)/10 per metre.
+#[test]
+fn the_one_sided_bound_on_the_mean_free_path_holds_at_its_level() {
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    let replicates = 4000;
+    for rate in [0.1, 0.5, 2.0] {
+        let mut held = 0;
+        for _ in 0..replicates {
+            let t = traverses(&mut rng, 20, rate, 3.0, 0.1);
+            let h = Hazard::from_traverses(&t, 0.95).unwrap();
+            assert!(h.rate_upper_bound_per_m() < h.rate_ci_per_m[1]);
+            if rate <= h.rate_upper_bound_per_m() {
+                held += 1;
+                assert!(1.0 / rate >= h.mean_free_path_lower_bound_m());
+            }
+        }
+        let level = held as f64 / replicates as f64;
+        let se = (0.95 * 0.05 / replicates as f64).sqrt();
+        assert!(
+            level >= 0.95 - 3.0 * se && level <= 0.985,
+            "rate {rate}: bound held in {level}"
+        );
+    }
+    let none = Hazard::from_counts(0, 10.0, 0.95).unwrap();
+    let rule_of_three = -(0.05_f64).ln() / 10.0;
+    assert!((none.rate_upper_bound_per_m() - rule_of_three).abs() < 1e-9 * rule_of_three);
+    assert!((none.mean_free_path_lower_bound_m() - 1.0 / rule_of_three).abs() < 1e-6);
+}
+
 /// On one large sample the exponential fit and Kaplan–Meier agree on P(mobile after L) to
 /// within three Greenwood standard errors of the latter (and within 2% here).
 #[test]

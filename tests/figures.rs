@@ -107,3 +107,51 @@ fn freshly_written_figures_parse_and_the_pareto_labels_do_not_collide() {
     assert_no_overlapping_text(&d.path("out/pareto.svg"));
     assert_no_overlapping_text(&d.path("out/projections.svg"));
 }
+
+/// The mean-free-path front is drawn on a log axis whose ticks are whole decades in metres,
+/// with unbounded estimates at its top and no label over another or outside the plot.
+#[test]
+fn the_mean_free_path_front_is_drawn_on_a_log_axis_of_metres() {
+    let d = Dir::new();
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/mars_mission.toml"),
+    )
+    .unwrap()
+    .replace("dir = \"../results/mars_mission\"", "dir = \"out\"")
+    // Rigid ground on 1.5 m patches: the same figure code at a tenth of the cost.
+    .replace("soil = \"gravel\"\n", "")
+    .replace(
+        "size_m = [5.0, 1.0]\nsamples = 1280",
+        "size_m = [1.5, 1.0]\nsamples = 384",
+    );
+    assert!(!text.contains("soil = ") && text.contains("size_m = [1.5, 1.0]"));
+    d.write("mission.toml", &text);
+    let o = d.run(&["study", "mission.toml", "--quick", "--out", "out"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let svg = std::fs::read_to_string(d.path("out/pareto.svg")).unwrap();
+    roxmltree::Document::parse(&svg).unwrap();
+    assert!(svg.contains("mean distance between immobilisations [m, log scale]"));
+    // Decade ticks: some of 0.01, 0.10, 1.0, 10, 100 m appear, and no half-decade (3.2, 32).
+    let ticks = ["0.01", "0.10", "1.0", "10", "100"];
+    let texts: Vec<String> = roxmltree::Document::parse(&svg)
+        .unwrap()
+        .descendants()
+        .filter(|n| n.has_tag_name("text"))
+        .filter_map(|n| n.text().map(|t| t.trim().to_owned()))
+        .collect();
+    assert!(
+        ticks
+            .iter()
+            .filter(|t| texts.iter().any(|x| x == *t))
+            .count()
+            >= 2,
+        "{texts:?}"
+    );
+    assert!(
+        !texts.iter().any(|t| t == "3.2" || t == "32" || t == "316"),
+        "{texts:?}"
+    );
+    assert_no_overlapping_text(&d.path("out/pareto.svg"));
+    let summary = std::fs::read_to_string(d.path("out/summary.json")).unwrap();
+    assert!(summary.contains("\"mean_free_path\""), "{summary}");
+}

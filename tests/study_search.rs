@@ -8,7 +8,7 @@ use std::sync::Mutex;
 use proptest::prelude::*;
 use rover_opt::cluster::BackendError;
 use rover_opt::estimate::{EstimateError, TerrainBank, terrain_seed};
-use rover_opt::optimize::feasible;
+use rover_opt::optimize::{Reliability, feasible};
 use rover_opt::rover::{Design, RoverParams};
 use rover_opt::sim::{Cause, Outcome, TrialOutcome, Window};
 use rover_opt::study::{self, Simulator, Study, TrialRunner};
@@ -79,6 +79,8 @@ struct Surrogate {
     physics: u64,
     /// Whether each request's terrains were on soil.
     on_soil: Mutex<Vec<bool>>,
+    /// Immobilised after an exponential distance instead (see [`Surrogate::rate`]).
+    traverses: bool,
 }
 
 impl Surrogate {
@@ -94,7 +96,22 @@ impl Surrogate {
             crash_after,
             physics: 1,
             on_soil: Mutex::new(Vec::new()),
+            traverses: false,
         }
+    }
+
+    /// The traverse stand-in: a rover immobilised after an exponential distance whose rate
+    /// per metre falls with the wheel diameter, λ = 2 (0.05 m / D)² (5.6 /m at D = 30 mm,
+    /// 0.41 /m at 110 mm); a trial that gets 0.6 m crosses.
+    fn traverses() -> Self {
+        Self {
+            traverses: true,
+            ..Self::new(None)
+        }
+    }
+
+    fn rate(d: &Design, scale: f64) -> f64 {
+        2.0 * (0.05 / d.wheel_diameter).powi(2) * scale
     }
 }
 
@@ -120,24 +137,26 @@ impl TrialRunner for Surrogate {
         calls.push((*design, bank.seed(), scale.to_bits(), ks.clone()));
         self.on_soil.lock().unwrap().push(bank.soil().is_some());
         let p = ((design.wheel_diameter - 0.03) / 0.07 / scale).clamp(0.0, 1.0);
+        let rate = Self::rate(design, scale);
         Ok(ks
             .map(|k| {
                 let u = (terrain_seed(bank.seed(), k) >> 11) as f64 / (1u64 << 53) as f64;
+                if self.traverses {
+                    let x = -(1.0 - u).ln() / rate;
+                    let ok = x >= 0.6;
+                    return TrialOutcome {
+                        outcome: if ok { Outcome::Success } else { Outcome::Stuck },
+                        cause: (!ok).then_some(Cause::Blocked),
+                        distance: x.min(0.6),
+                        ..outcome(1.0 + design.wheel_width)
+                    };
+                }
                 let ok = u < p;
                 TrialOutcome {
                     outcome: if ok { Outcome::Success } else { Outcome::Stuck },
                     cause: (!ok).then_some(Cause::Blocked),
-                    last_window: Window::default(),
                     distance: if ok { 0.6 } else { 0.6 * p * u },
-                    time: 1.0,
-                    energy: 1.0 + design.wheel_width,
-                    peak_pitch: 0.0,
-                    peak_roll: 0.0,
-                    wheel_lift: 0.0,
-                    body_contact_time: 0.0,
-                    mean_sinkage: 0.0,
-                    max_sinkage: 0.0,
-                    mean_slip: 0.0,
+                    ..outcome(1.0 + design.wheel_width)
                 }
             })
             .collect())
@@ -145,6 +164,25 @@ impl TrialRunner for Surrogate {
 
     fn physics(&self) -> u64 {
         self.physics
+    }
+}
+
+/// A crossing with nothing else set, spending `energy`.
+fn outcome(energy: f64) -> TrialOutcome {
+    TrialOutcome {
+        outcome: Outcome::Success,
+        cause: None,
+        last_window: Window::default(),
+        distance: 0.6,
+        time: 1.0,
+        energy,
+        peak_pitch: 0.0,
+        peak_roll: 0.0,
+        wheel_lift: 0.0,
+        body_contact_time: 0.0,
+        mean_sinkage: 0.0,
+        max_sinkage: 0.0,
+        mean_slip: 0.0,
     }
 }
 
@@ -494,6 +532,33 @@ fn bad_search_tables_are_one_line_errors() {
             "budgets = 3\nobjectives = [\"success\", \"mass\", \"speed\"]\n",
             "search.objectives",
         ),
+        // One reliability objective, not both.
+        (
+            "budgets = 3\n",
+            "budgets = 3\nobjectives = [\"success\", \"mean_free_path\", \"mass\"]\n",
+            "search.objectives",
+        ),
+        // The mean free path needs its required distance, and only it takes one.
+        (
+            "budgets = 3\n",
+            "budgets = 3\nobjectives = [\"mean_free_path\", \"mass\"]\n",
+            "search.required_mean_free_path_m",
+        ),
+        (
+            "budgets = 3\n",
+            "budgets = 3\nrequired_mean_free_path_m = 5.0\n",
+            "search.required_mean_free_path_m",
+        ),
+        (
+            "budgets = 3\n",
+            "budgets = 3\nobjectives = [\"mean_free_path\", \"mass\"]\nrequired_mean_free_path_m = -1.0\n",
+            "search.required_mean_free_path_m",
+        ),
+        (
+            "budgets = 3\n",
+            "budgets = 3\nobjectives = [\"mean_free_path\", \"mass\"]\nrequired_mean_free_path_m = nan\n",
+            "search.required_mean_free_path_m",
+        ),
     ] {
         let text = feasible_text().replace(from, to);
         assert_ne!(text, feasible_text(), "{from}");
@@ -572,7 +637,7 @@ fn the_recommendation_is_the_lightest_design_that_meets_the_bound() {
     let s = parse(&feasible_text());
     let r = study::run_search(&s, false, &Surrogate::new(None), None, false).unwrap();
     let required = s.estimator.required;
-    let pick = study::recommend(&r.front, required);
+    let pick = study::recommend(&r.front, Reliability::Success, required);
     let chosen = pick
         .chosen
         .expect("the feasible space holds designs that meet the bound");
@@ -1008,4 +1073,100 @@ fn energy_as_a_third_objective_keeps_the_two_objective_front_and_what_saves_ener
         summary["objectives"],
         serde_json::json!(["success", "mass"])
     );
+}
+
+/// A study may rank designs by the mean distance between immobilisations instead of the
+/// success rate. On the traverse stand-in (an exponential immobilisation rate that falls with
+/// the wheel diameter): the front is non-dominated on (mean free path lower bound, mass) over
+/// every simulated design; racing stops a design only when its mean free path's upper end
+/// falls short of the incumbent's bound; the recommendation is the lightest front design whose
+/// fresh bound meets `required_mean_free_path_m` (every lighter one falls short); and the
+/// result files carry the objective, its bound and its required distance.
+#[test]
+fn a_search_on_the_mean_free_path_ranks_races_and_recommends_by_it() {
+    let text = feasible_text().replace(
+        "budgets = 3\n",
+        "budgets = 3\nobjectives = [\"mean_free_path\", \"mass\"]\nrequired_mean_free_path_m = 0.3\n",
+    );
+    let s = parse(&text);
+    let spec = s.search.clone().unwrap();
+    assert_eq!(spec.reliability, Reliability::MeanFreePath);
+    assert_eq!(spec.required, 0.3);
+    let r = study::run_search(&s, false, &Surrogate::traverses(), None, false).unwrap();
+    let rel = Reliability::MeanFreePath;
+    let bound = |e: &rover_opt::estimate::Estimate| rel.bound(e);
+    let simulated: Vec<_> = r.designs.iter().filter(|e| e.estimate.is_some()).collect();
+    assert!(simulated.len() > 5, "{} simulated", simulated.len());
+    let front_ids: Vec<usize> = r.front.iter().map(|f| f.evaluated.id).collect();
+    for e in &simulated {
+        let (b, m) = (bound(&e.estimate.unwrap()), e.derived.mass);
+        let beaten = simulated.iter().any(|o| {
+            let (b2, m2) = (bound(&o.estimate.unwrap()), o.derived.mass);
+            b2 >= b && m2 <= m && (b2 > b || m2 < m)
+        });
+        // Designs dominated on success may sit on this front, and the reverse: the axis is
+        // the mean free path's. Of designs that tie on both, the front keeps the first.
+        let tied_on_front = r.front.iter().any(|f| {
+            let x = f.evaluated.estimate.unwrap();
+            bound(&x) == b && f.evaluated.derived.mass == m
+        });
+        assert_eq!(
+            !beaten,
+            front_ids.contains(&e.id) || tied_on_front,
+            "design {} (bound {b:.3} m, {m:.3} kg)",
+            e.id
+        );
+    }
+    // Racing: a design stopped after its first trials could not reach the bound of a design
+    // raced in full before it under the same budget.
+    for (i, e) in r.designs.iter().enumerate() {
+        if e.status != rover_opt::optimize::Status::RacedOut {
+            continue;
+        }
+        let x = e.estimate.unwrap();
+        let upper = rel.upper(&x);
+        assert!(upper.is_finite(), "raced out with no immobilisation");
+        let incumbent = (r.designs[..i].iter())
+            .filter(|o| o.budget == e.budget && o.status == rover_opt::optimize::Status::Full)
+            .map(|o| bound(&o.estimate.unwrap()))
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!(upper < incumbent, "design {i}: {upper} ≥ {incumbent}");
+    }
+    let pick = study::recommend(&r.front, rel, 0.3);
+    let chosen = pick.chosen.expect("the wide wheels meet 0.3 m");
+    assert!(bound(&r.front[chosen].fresh) >= 0.3);
+    for f in &r.front[..chosen] {
+        assert!(bound(&f.fresh) < 0.3, "a lighter front design meets it");
+    }
+    let d = Dir::new();
+    let out = d.path("out");
+    study::write_search(&s, &r, &out, false).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["objectives"][0], "mean_free_path");
+    assert_eq!(summary["required"], 0.3);
+    assert_eq!(summary["recommended"]["label"], format!("F{}", chosen + 1));
+    let fresh_bound = summary["recommended"]["fresh"]["mean_free_path_lower_bound_m"]
+        .as_f64()
+        .unwrap();
+    assert_eq!(fresh_bound, bound(&r.front[chosen].fresh));
+    let csv = std::fs::read_to_string(out.join("designs.csv")).unwrap();
+    assert!(
+        csv.lines()
+            .next()
+            .unwrap()
+            .ends_with(",immobilisations,exposure_m,mean_free_path_lower_bound_m"),
+        "{}",
+        csv.lines().next().unwrap()
+    );
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("## Pareto front (mean free path lower bound ↑, mass ↓)"));
+    assert!(
+        report.contains("≥ 0.3 m)"),
+        "the recommendation states the bound it meets"
+    );
+    // A success study's files are unchanged by the option: no mean-free-path columns.
+    let plain = parse(&feasible_text());
+    let r = study::run_search(&plain, false, &Surrogate::new(None), None, false).unwrap();
+    assert!(!study::designs_csv(&r).contains("mean_free_path"));
 }

@@ -422,9 +422,12 @@ fn run_search(
         r.designs.len(),
         r.designs.iter().filter(|d| d.estimate.is_some()).count()
     )?;
+    // A search on the mean free path shows its one-sided bound too (the front's axis).
+    let rel = r.reliability.0;
+    let mfp = rel == crate::optimize::Reliability::MeanFreePath;
     writeln!(
         out,
-        "  {:<9} {:<6} {:>6} {:>6} {:>6} {:>6} {:>7} {:>7} {:>15} {:>7}",
+        "  {:<9} {:<6} {:>6} {:>6} {:>6} {:>6} {:>7} {:>7} {:>15} {:>7}{}",
         "design",
         "joint",
         "D mm",
@@ -434,7 +437,8 @@ fn run_search(
         "mass kg",
         "k/n",
         "95% interval",
-        "σ margin"
+        "σ margin",
+        if mfp { "   MFP ≥ m" } else { "" }
     )?;
     let rows = r
         .front
@@ -448,13 +452,18 @@ fn run_search(
         let [dm, wm, cm, k] = d.in_report_units();
         writeln!(
             out,
-            "  {:<9} {:<6} {dm:>6.1} {wm:>6.1} {cm:>6.1} {k:>6.0} {:>7.3} {:>7} {:>15} {:>7}",
+            "  {:<9} {:<6} {dm:>6.1} {wm:>6.1} {cm:>6.1} {k:>6.0} {:>7.3} {:>7} {:>15} {:>7}{}",
             label,
             d.joint.name(),
             f.evaluated.derived.mass,
             format!("{}/{}", e.successes, e.trials),
             format!("[{:.2}, {:.2}]", e.ci[0], e.ci[1]),
-            study::margin_text(f.margin, &study.robustness.factors)
+            study::margin_text(f.margin, &study.robustness.factors),
+            if mfp {
+                format!(" {:>9.2}", rel.bound(e))
+            } else {
+                String::new()
+            }
         )?;
     }
     if r.baseline.is_none() {
@@ -464,14 +473,18 @@ fn run_search(
         )?;
     }
     if let Some(check) = &r.lattice {
-        lattice_lines(check, out)?;
+        lattice_lines(check, rel, out)?;
     }
     writeln!(out, "wrote {}", list(&written))?;
     Ok(())
 }
 
 /// What the lattice check found, for the terminal.
-fn lattice_lines(check: &study::LatticeCheck, out: &mut dyn Write) -> Result<(), CliError> {
+fn lattice_lines(
+    check: &study::LatticeCheck,
+    rel: crate::optimize::Reliability,
+    out: &mut dyn Write,
+) -> Result<(), CliError> {
     let simulated = check.points.iter().filter(|p| p.estimate.is_some()).count();
     let missed: Vec<_> = check.unmatched().collect();
     writeln!(
@@ -496,13 +509,15 @@ fn lattice_lines(check: &study::LatticeCheck, out: &mut dyn Write) -> Result<(),
             e.derived.mass,
             x.successes,
             x.trials,
-            x.lower_bound
+            rel.bound(&x)
         )?;
         if let Some((_, f)) = check.fresh.iter().find(|(i, _)| *i == e.id) {
             writeln!(
                 out,
                 "    on fresh terrains: {}/{} (lower bound {:.3})",
-                f.successes, f.trials, f.lower_bound
+                f.successes,
+                f.trials,
+                rel.bound(f)
             )?;
         }
     }

@@ -108,6 +108,19 @@ impl Hazard {
         )
     }
 
+    /// The one-sided upper confidence bound on the rate at `level`, per metre:
+    /// χ²_level(2d + 2) / 2T (the rule of three, −ln(1 − level)/T, when d = 0).
+    pub fn rate_upper_bound_per_m(&self) -> f64 {
+        chi2_quantile(self.level, 2.0 * self.events as f64 + 2.0) / (2.0 * self.exposure_m)
+    }
+
+    /// The one-sided lower confidence bound on the mean distance between immobilisations at
+    /// `level`, m: 1 / [`Hazard::rate_upper_bound_per_m`]. Finite even with no immobilisation
+    /// (it grows with the metres travelled), so it ranks designs that never stuck.
+    pub fn mean_free_path_lower_bound_m(&self) -> f64 {
+        1.0 / self.rate_upper_bound_per_m()
+    }
+
     /// The chance of covering `length` metres without an immobilisation, e^(−λL), and its
     /// interval.
     pub fn p_traverse(&self, length: f64) -> (f64, [f64; 2]) {

@@ -19,5 +19,5 @@ pub use estimator::{
 pub use hazard::{Hazard, Traverse, chi2_quantile, kaplan_meier};
 pub use interval::{Method, chi2_sf, interval, ln_gamma, lower_bound, normal_quantile};
 pub use paired::{Paired, mcnemar_exact, paired};
-pub use robustness::{RobustnessPoint, sigma_margin, sweep, sweep_with};
+pub use robustness::{RobustnessPoint, sigma_margin, sigma_margin_by, sweep, sweep_with};
 pub use runner::{Ask, Simulator, TrialRunner};

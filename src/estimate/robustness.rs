@@ -68,11 +68,20 @@ pub fn sweep_with<E>(
 /// with every smaller factor meeting it too (a margin above a failing factor would not be a
 /// margin). `None` if even the smallest factor fails.
 pub fn sigma_margin(points: &[RobustnessPoint], required: f64) -> Option<f64> {
+    sigma_margin_by(points, |e| e.lower_bound >= required)
+}
+
+/// The σ margin by another criterion: the largest factor whose estimate `meets` it, every
+/// smaller factor's meeting it too.
+pub fn sigma_margin_by(
+    points: &[RobustnessPoint],
+    meets: impl Fn(&Estimate) -> bool,
+) -> Option<f64> {
     let mut sorted: Vec<_> = points.iter().collect();
     sorted.sort_by(|a, b| a.factor.total_cmp(&b.factor));
     let mut margin = None;
     for p in sorted {
-        if p.estimate.lower_bound >= required {
+        if meets(&p.estimate) {
             margin = Some(p.factor);
         } else {
             break;

@@ -14,7 +14,7 @@ mod sweep;
 
 pub use archive::{Archive, ArchivePoint, Objectives, dominates, dominates_on, hypervolume};
 pub use climb::{ClimbCapability, ClimbError, climb_capability, slope_limit, step_limit};
-pub use racing::{Raced, Racing, Status, score};
+pub use racing::{Raced, Racing, Reliability, Status, score};
 pub use search::{SearchFailure, nelder_mead, particle_swarm, try_nelder_mead, try_particle_swarm};
 pub use sweep::{
     LIGHT_START, Problem, Round, Setting, Stop, Sweep, budgets, epsilon_constraint, lightest_mass,

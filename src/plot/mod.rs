@@ -22,8 +22,8 @@ pub use psd::psd_svg;
 pub use rig::rig_svg;
 pub use run::run_svg;
 pub use search::{
-    ObjectiveDot, ParetoDot, SensitivityDot, convergence_svg, pareto_svg, projections_svg,
-    sensitivity_svg,
+    ObjectiveDot, ParetoDot, ReliabilityAxis, SensitivityDot, convergence_svg, pareto_svg,
+    projections_svg, sensitivity_svg,
 };
 pub use terrain::heightmap_svg;
 

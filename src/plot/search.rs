@@ -25,6 +25,49 @@ pub struct ParetoDot {
     pub label: Option<String>,
 }
 
+/// The front's reliability axis: what it shows, its range (the caller puts values outside it
+/// at its ends), whether the values are log₁₀ of the quantity, and the estimate's short name
+/// in legends.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReliabilityAxis<'a> {
+    /// The axis's description, with units.
+    pub desc: &'a str,
+    /// The lower bound's description (the projections' axis).
+    pub bound_desc: &'a str,
+    /// The axis's range, in plotted values.
+    pub range: (f64, f64),
+    /// Plotted values are log₁₀ of the quantity (ticks show the quantity).
+    pub log: bool,
+    /// "p̂", "MFP".
+    pub estimate: &'a str,
+    /// The hypervolume's unit, "success × kg".
+    pub area: &'a str,
+}
+
+impl ReliabilityAxis<'_> {
+    /// The success rate's axis.
+    pub const SUCCESS: ReliabilityAxis<'static> = ReliabilityAxis {
+        desc: "success rate (95% interval)",
+        bound_desc: "success lower bound (one-sided 95%)",
+        range: (0.0, 1.05),
+        log: false,
+        estimate: "p̂",
+        area: "success × kg",
+    };
+
+    /// A tick of a log axis: the quantity on two significant figures.
+    fn log_tick(v: f64) -> String {
+        let x = 10f64.powf(v);
+        if x >= 10.0 {
+            format!("{x:.0}")
+        } else if x >= 1.0 {
+            format!("{x:.1}")
+        } else {
+            format!("{x:.2}")
+        }
+    }
+}
+
 /// Every evaluated design (p̂ with its interval, grey; FREE ● / FIXED ▲), the front on the lower
 /// bound (red steps), the front designs re-estimated on fresh terrains (labelled, bold) and the
 /// baseline (black ◆).
@@ -33,6 +76,7 @@ pub fn pareto_svg(
     all: &[ParetoDot],
     front_fresh: &[ParetoDot],
     baseline: Option<&ParetoDot>,
+    axis: &ReliabilityAxis,
     title: &str,
 ) -> Result<(), PlotError> {
     render(path, (1000, 680), |root| {
@@ -53,17 +97,20 @@ pub fn pareto_svg(
             .margin(16)
             .x_label_area_size(48)
             .y_label_area_size(60)
-            .build_cartesian_2d((lo - pad)..(hi + pad), 0.0..1.05)
+            .build_cartesian_2d((lo - pad)..(hi + pad), axis.range.0..axis.range.1)
             .map_err(msg)?;
-        chart
-            .configure_mesh()
-            .light_line_style(WHITE)
+        let log_tick = |v: &f64| ReliabilityAxis::log_tick(*v);
+        let mut mesh = chart.configure_mesh();
+        mesh.light_line_style(WHITE)
             .label_style(("sans-serif", 14))
             .axis_desc_style(("sans-serif", 16))
             .x_desc("rover mass [kg]")
-            .y_desc("success rate (95% interval)")
-            .draw()
-            .map_err(msg)?;
+            .y_desc(axis.desc);
+        if axis.log {
+            // Few enough ticks that they fall on whole decades.
+            mesh.y_labels(6).y_label_formatter(&log_tick);
+        }
+        mesh.draw().map_err(msg)?;
         let grey = RGBColor(150, 150, 150);
         chart
             .draw_series(
@@ -81,7 +128,10 @@ pub fn pareto_svg(
                     .map(|d| Circle::new((d.mass, d.p), 4, blue.mix(0.6).filled())),
             )
             .map_err(msg)?
-            .label("evaluated, FREE joint (p̂ on search terrains)")
+            .label(format!(
+                "evaluated, FREE joint ({} on search terrains)",
+                axis.estimate
+            ))
             .legend(move |(x, y)| Circle::new((x + 8, y), 4, blue.filled()));
         chart
             .draw_series(
@@ -115,7 +165,10 @@ pub fn pareto_svg(
                 ErrorBar::new_vertical(d.mass, d.ci[0], d.p, d.ci[1], BLACK.stroke_width(2), 8)
             }))
             .map_err(msg)?
-            .label("front designs on fresh terrains (p̂, interval)")
+            .label(format!(
+                "front designs on fresh terrains ({}, interval)",
+                axis.estimate
+            ))
             .legend(|(x, y)| {
                 PathElement::new(vec![(x + 8, y - 6), (x + 8, y + 6)], BLACK.stroke_width(2))
             });
@@ -142,7 +195,13 @@ pub fn pareto_svg(
         let labels: Vec<String> = (front_fresh.iter().chain(baseline))
             .map(|d| d.label.clone().unwrap_or_else(|| "baseline".into()))
             .collect();
-        let offsets = place_labels(&at, &labels, LABEL_FONT);
+        let (px, py) = chart.plotting_area().get_pixel_range();
+        let offsets = place_labels(
+            &at,
+            &labels,
+            LABEL_FONT,
+            [px.start, py.start, px.end, py.end],
+        );
         chart
             .draw_series(
                 (front_fresh.iter().chain(baseline))
@@ -174,9 +233,14 @@ pub fn pareto_svg(
                 .label(format!("{label} (fresh terrains)"))
                 .legend(|(x, y)| Cross::new((x + 8, y), 6, RGBColor(120, 0, 120).stroke_width(3)));
         }
+        // A log axis's front climbs to the upper right and leaves the upper left clear.
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
+            .position(if axis.log {
+                SeriesLabelPosition::UpperLeft
+            } else {
+                SeriesLabelPosition::LowerRight
+            })
             .background_style(WHITE.mix(0.9))
             .border_style(BLACK)
             .label_font(("sans-serif", 13))
@@ -190,9 +254,15 @@ const LABEL_FONT: u32 = 14;
 
 /// Offsets (px, from each point to its label's top-left corner) for labels `text` at pixel
 /// points `at`, each the first of a ring of candidates around its point whose box (0.6 em a
-/// character by 1 em, kept half an em clear) overlaps no label placed before it and no other
-/// point's marker.
-pub(crate) fn place_labels(at: &[(i32, i32)], text: &[String], font: u32) -> Vec<(i32, i32)> {
+/// character by 1 em, kept half an em clear) lies inside the plotting area `area` ([left,
+/// top, right, bottom], px), and overlaps no label placed before it and no other point's
+/// marker.
+pub(crate) fn place_labels(
+    at: &[(i32, i32)],
+    text: &[String],
+    font: u32,
+    area: [i32; 4],
+) -> Vec<(i32, i32)> {
     let f = font as i32;
     let size = |t: &str| (t.chars().count() as i32 * f * 6 / 10, f);
     let overlaps =
@@ -220,7 +290,10 @@ pub(crate) fn place_labels(at: &[(i32, i32)], text: &[String], font: u32) -> Vec
             .flat_map(|k| ring(k * (h + 2)))
             .find(|&(dx, dy)| {
                 let b = [x + dx, y + dy, x + dx + w, y + dy + h];
-                placed.iter().all(|p| !overlaps(*p, b))
+                let inside =
+                    b[0] >= area[0] && b[1] >= area[1] && b[2] <= area[2] && b[3] <= area[3];
+                inside
+                    && placed.iter().all(|p| !overlaps(*p, b))
                     && (markers.iter().enumerate()).all(|(j, m)| j == i || !overlaps(*m, b))
             })
             .unwrap_or((8, -h - 4));
@@ -236,6 +309,7 @@ pub fn convergence_svg(
     path: &Path,
     hv: &[f64],
     rounds: &[(usize, String)],
+    area: &str,
     title: &str,
 ) -> Result<(), PlotError> {
     render(path, (900, 520), |root| {
@@ -254,7 +328,7 @@ pub fn convergence_svg(
             .axis_desc_style(("sans-serif", 16))
             .x_desc("designs evaluated")
             .x_label_formatter(&|x| format!("{x:.0}"))
-            .y_desc("hypervolume [success × kg]")
+            .y_desc(format!("hypervolume [{area}]"))
             .draw()
             .map_err(msg)?;
         let grey = RGBColor(120, 120, 120);
@@ -461,10 +535,10 @@ impl Objective {
         }
     }
 
-    fn desc(self) -> &'static str {
+    fn desc<'a>(self, axis: &ReliabilityAxis<'a>) -> &'a str {
         match self {
             Objective::Mass => "rover mass [kg]",
-            Objective::Lower => "success lower bound (one-sided 95%)",
+            Objective::Lower => axis.bound_desc,
             Objective::Energy => "energy per metre [J/m, log scale]",
         }
     }
@@ -474,7 +548,12 @@ impl Objective {
 /// pair: every simulated design (FREE ● blue, FIXED ▲ orange), the front's designs in black
 /// and labelled, and in red the steps through those the pair alone does not dominate.
 /// Designs whose energy is not finite and positive (none measured) are left out.
-pub fn projections_svg(path: &Path, all: &[ObjectiveDot], title: &str) -> Result<(), PlotError> {
+pub fn projections_svg(
+    path: &Path,
+    all: &[ObjectiveDot],
+    axis: &ReliabilityAxis,
+    title: &str,
+) -> Result<(), PlotError> {
     const PAIRS: [(Objective, Objective); 3] = [
         (Objective::Mass, Objective::Lower),
         (Objective::Energy, Objective::Lower),
@@ -501,7 +580,7 @@ pub fn projections_svg(path: &Path, all: &[ObjectiveDot], title: &str) -> Result
                     (lo - 0.1, lo + 0.1)
                 };
                 if o == Objective::Lower {
-                    (0.0, 1.05)
+                    axis.range
                 } else {
                     let pad = 0.06 * (hi - lo);
                     (lo - pad, hi + pad)
@@ -526,6 +605,7 @@ pub fn projections_svg(path: &Path, all: &[ObjectiveDot], title: &str) -> Result
                     }
                 }
                 Objective::Mass => format!("{v:.2}"),
+                Objective::Lower if axis.log => ReliabilityAxis::log_tick(v),
                 Objective::Lower => format!("{v:.1}"),
             };
             chart
@@ -537,8 +617,8 @@ pub fn projections_svg(path: &Path, all: &[ObjectiveDot], title: &str) -> Result
                 .y_labels(6)
                 .x_label_formatter(&|v| ticks(xo, *v))
                 .y_label_formatter(&|v| ticks(yo, *v))
-                .x_desc(xo.desc())
-                .y_desc(yo.desc())
+                .x_desc(xo.desc(axis))
+                .y_desc(yo.desc(axis))
                 .draw()
                 .map_err(msg)?;
             let at = |d: &ObjectiveDot| (xo.of(d), yo.of(d));
@@ -598,7 +678,13 @@ pub fn projections_svg(path: &Path, all: &[ObjectiveDot], title: &str) -> Result
                 .iter()
                 .map(|d| d.label.clone().unwrap_or_default())
                 .collect();
-            let offsets = place_labels(&pixels, &labels, LABEL_FONT);
+            let (px, py) = chart.plotting_area().get_pixel_range();
+            let offsets = place_labels(
+                &pixels,
+                &labels,
+                LABEL_FONT,
+                [px.start, py.start, px.end, py.end],
+            );
             chart
                 .draw_series(front.iter().zip(labels.iter().zip(&offsets)).map(
                     |(d, (label, &off))| {

@@ -17,7 +17,7 @@ use super::search_out::{DESIGN_HEADER, design_columns};
 use super::search_result::{Evaluated, SearchResult};
 use super::{Study, StudyError, search_params};
 use crate::estimate::{Estimate, TerrainBank, TrialRunner};
-use crate::optimize::{DIM, Status, climb_capability, derived, feasible};
+use crate::optimize::{DIM, Reliability, Status, climb_capability, derived, feasible};
 use crate::rover::Design;
 
 /// How much heavier than a lattice design a search design may be and still match it: 1%,
@@ -46,6 +46,8 @@ pub struct LatticeCheck {
     /// Each missed lattice-front design (index into `points`) on the front's fresh terrains,
     /// with the front's `final_trials`.
     pub fresh: Vec<(usize, Estimate)>,
+    /// The axis the fronts are taken and matched on (the search's).
+    pub reliability: Reliability,
 }
 
 impl LatticeCheck {
@@ -146,7 +148,9 @@ pub fn lattice_check(
         let outs = trials.first(&p.design, &bank, 1.0, n)?;
         p.estimate = Some(Estimate::from_outcomes(&outs, study.estimator.interval));
     }
-    let scored = |e: &Evaluated| e.estimate.map(|x| (x.lower_bound, e.derived.mass));
+    // On the search's own reliability axis: the success rate, or the mean free path.
+    let rel = r.reliability.0;
+    let scored = |e: &Evaluated| e.estimate.map(|x| (rel.bound(&x), e.derived.mass));
     let simulated: Vec<(usize, f64, f64)> = (points.iter())
         .filter_map(|e| scored(e).map(|(lb, m)| (e.id, lb, m)))
         .collect();
@@ -194,6 +198,7 @@ pub fn lattice_check(
         fresh,
         points,
         front,
+        reliability: rel,
     })
 }
 
@@ -201,8 +206,19 @@ pub fn lattice_check(
 /// and the search design that matches it there.
 pub fn lattice_csv(check: &LatticeCheck) -> String {
     let mut s = format!(
-        "id,{DESIGN_HEADER},status,successes,trials,lower_bound,energy_per_m_j,lattice_front,matched_by,fresh_successes,fresh_trials,fresh_lower_bound\n"
+        "id,{DESIGN_HEADER},status,successes,trials,lower_bound,energy_per_m_j,lattice_front,matched_by,fresh_successes,fresh_trials,fresh_lower_bound{}\n",
+        match check.reliability {
+            Reliability::Success => "",
+            Reliability::MeanFreePath =>
+                ",mean_free_path_lower_bound_m,fresh_mean_free_path_lower_bound_m",
+        }
     );
+    // The mean free path's bound of an estimate, as a column (none on success).
+    let mfp = |x: Option<&Estimate>| match (check.reliability, x) {
+        (Reliability::Success, _) => String::new(),
+        (Reliability::MeanFreePath, Some(x)) => format!(",{:.4}", check.reliability.bound(x)),
+        (Reliability::MeanFreePath, None) => ",".to_owned(),
+    };
     for e in &check.points {
         let stats = match &e.estimate {
             Some(x) => format!(
@@ -212,13 +228,14 @@ pub fn lattice_csv(check: &LatticeCheck) -> String {
             None => ",,,".to_owned(),
         };
         let on_front = check.front.iter().find(|(i, _)| *i == e.id);
-        let fresh = match check.fresh.iter().find(|(i, _)| *i == e.id) {
-            Some((_, x)) => format!("{},{},{:.4}", x.successes, x.trials, x.lower_bound),
+        let fresh_estimate = check.fresh.iter().find(|(i, _)| *i == e.id).map(|(_, x)| x);
+        let fresh = match fresh_estimate {
+            Some(x) => format!("{},{},{:.4}", x.successes, x.trials, x.lower_bound),
             None => ",,".to_owned(),
         };
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{}{}{}",
             e.id,
             design_columns(e),
             Status::name(e.status),
@@ -227,7 +244,9 @@ pub fn lattice_csv(check: &LatticeCheck) -> String {
             on_front
                 .and_then(|(_, m)| *m)
                 .map_or(String::new(), |m| m.to_string()),
-            fresh
+            fresh,
+            mfp(e.estimate.as_ref()),
+            mfp(fresh_estimate)
         );
     }
     s
@@ -285,17 +304,24 @@ pub(super) fn lattice_md(check: &LatticeCheck, r: &SearchResult) -> String {
             e.derived.mass,
             x.successes,
             x.trials,
-            x.lower_bound,
+            check.reliability.bound(&x),
             by.map_or("**none**".to_owned(), label)
         );
     }
     s.push('\n');
     for (i, x) in &check.fresh {
+        let bound = match check.reliability {
+            Reliability::Success => format!("one-sided lower bound {:.3}", x.lower_bound),
+            Reliability::MeanFreePath => format!(
+                "mean free path one-sided lower bound {:.2} m",
+                check.reliability.bound(x)
+            ),
+        };
         let _ = writeln!(
             s,
             "On the front's {} fresh terrains, missed lattice design {i} gets {}/{} (p̂ {:.2}, \
-             one-sided lower bound {:.3}).\n",
-            x.trials, x.successes, x.trials, x.p_hat, x.lower_bound
+             {bound}).\n",
+            x.trials, x.successes, x.trials, x.p_hat
         );
     }
     s

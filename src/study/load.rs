@@ -396,7 +396,7 @@ impl Validator<'_> {
             None => SlurmSpec::default(),
         };
         let search = match &raw.search {
-            Some(r) => Some(self.search(r, &robustness, &rover)?),
+            Some(r) => Some(self.search(r, &robustness, &rover, estimator.required)?),
             None => None,
         };
         let observed = self.observed(&raw.observed, raw.observed_csv.as_ref(), &terrains)?;

@@ -20,8 +20,9 @@ impl Validator<'_> {
         r: &schema::RawSearch,
         robustness: &RobustnessSpec,
         rover: &RoverSpec,
+        required_success: f64,
     ) -> Result<SearchSpec, StudyError> {
-        use crate::optimize::{Constraints, DesignSpace, Objectives};
+        use crate::optimize::{Constraints, DesignSpace, Objectives, Reliability};
         if r.joints.is_empty() {
             return Err(self.bad(0..0, "search.joints", "[]", "a non-empty list"));
         }
@@ -143,28 +144,63 @@ impl Validator<'_> {
                 ),
             ));
         }
-        let objectives = match &r.objectives {
-            None => Objectives::SuccessMass,
+        let (reliability, objectives) = match &r.objectives {
+            None => (Reliability::Success, Objectives::SuccessMass),
             Some(list) => {
                 let names: Vec<&str> = list.get_ref().iter().map(String::as_str).collect();
                 let mut sorted = names.clone();
                 sorted.sort_unstable();
                 match sorted.as_slice() {
-                    ["mass", "success"] => Objectives::SuccessMass,
-                    ["energy", "mass", "success"] => Objectives::SuccessMassEnergy,
+                    ["mass", "success"] => (Reliability::Success, Objectives::SuccessMass),
+                    ["energy", "mass", "success"] => {
+                        (Reliability::Success, Objectives::SuccessMassEnergy)
+                    }
+                    ["mass", "mean_free_path"] => {
+                        (Reliability::MeanFreePath, Objectives::SuccessMass)
+                    }
+                    ["energy", "mass", "mean_free_path"] => {
+                        (Reliability::MeanFreePath, Objectives::SuccessMassEnergy)
+                    }
                     _ => {
                         return Err(self.bad(
                             list.span(),
                             "search.objectives",
                             format!("{names:?}"),
-                            r#"["success", "mass"] or ["success", "mass", "energy"]"#,
+                            r#"one of "success" or "mean_free_path", then "mass", optionally "energy""#,
                         ));
                     }
                 }
             }
         };
+        // What the recommendation and the σ margin require, in the reliability's own units.
+        let required = match (reliability, &r.required_mean_free_path_m) {
+            (Reliability::Success, None) => required_success,
+            (Reliability::MeanFreePath, Some(m)) => {
+                self.real(m, "search.required_mean_free_path_m", 0.0, 1e7, true)?
+            }
+            (Reliability::MeanFreePath, None) => {
+                let at = r.objectives.as_ref().map_or(0..0, |o| o.span());
+                return Err(self.bad(
+                    at,
+                    "search.required_mean_free_path_m",
+                    "missing",
+                    "a distance in metres > 0 when search.objectives holds \"mean_free_path\"",
+                ));
+            }
+            (Reliability::Success, Some(m)) => {
+                return Err(self.bad(
+                    m.span(),
+                    "search.required_mean_free_path_m",
+                    m.get_ref(),
+                    "only with \"mean_free_path\" in search.objectives (the success objective \
+                     requires estimator.required)",
+                ));
+            }
+        };
         Ok(SearchSpec {
             objectives,
+            reliability,
+            required,
             joints: r.joints.iter().map(|j| j.get_ref().0).collect(),
             space,
             mass,

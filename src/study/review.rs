@@ -7,6 +7,7 @@ use serde::Serialize;
 use super::search_result::FrontDesign;
 use super::spec::MassModel;
 use crate::estimate::{Estimate, Hazard};
+use crate::optimize::Reliability;
 use crate::rover::{MassBreakdown, MassLaw, mass_defaults};
 
 /// The review's pick among the front designs (indices into the front, by mass ascending).
@@ -20,11 +21,12 @@ pub struct Recommendation {
 }
 
 /// The rule: of the front designs, lightest first, the first two whose fresh one-sided
-/// lower bound is at least `required`. Fresh terrains, so the pick carries no winner's curse;
+/// lower bound on `rel` (the success rate, or the mean free path in metres) is at least
+/// `required`. Fresh terrains, so the pick carries no winner's curse;
 /// the lower bound, so a design is not picked on a lucky estimate.
-pub fn recommend(front: &[FrontDesign], required: f64) -> Recommendation {
+pub fn recommend(front: &[FrontDesign], rel: Reliability, required: f64) -> Recommendation {
     // The front is by mass ascending (`SearchResult::front`).
-    let mut meeting = (0..front.len()).filter(|&i| front[i].fresh.lower_bound >= required);
+    let mut meeting = (0..front.len()).filter(|&i| rel.bound(&front[i].fresh) >= required);
     Recommendation {
         chosen: meeting.next(),
         runner_up: meeting.next(),
@@ -87,18 +89,22 @@ fn metres(x: f64) -> String {
 pub fn recommendation_md(
     labelled: &[(String, &FrontDesign)],
     pick: Recommendation,
-    required: f64,
+    (rel, required): (Reliability, f64),
     level: f64,
     mission: Option<f64>,
 ) -> String {
     let mut s = String::from("## Recommendation\n\n");
     let pct = 100.0 * level;
+    let (what, less) = match rel {
+        Reliability::Success => (format!("success rate {required}"), "a lower rate"),
+        Reliability::MeanFreePath => (format!("mean free path {required} m"), "a shorter one"),
+    };
     let Some(i) = pick.chosen else {
         let _ = writeln!(
             s,
-            "**No front design meets the required success rate {required}** with its one-sided \
+            "**No front design meets the required {what}** with its one-sided \
              {pct:.0}% lower bound on fresh terrains. Relax the constraints, widen the design \
-             space, or accept a lower rate; the front below shows how close each design comes.\n"
+             space, or accept {less}; the front below shows how close each design comes.\n"
         );
         return s;
     };
@@ -108,15 +114,28 @@ pub fn recommendation_md(
         let [dm, wm, cm, k] = d.in_report_units();
         let mut t = format!(
             "{tag} **{label}**: {} joint, D {dm:.1} mm, w {wm:.1} mm, clearance {cm:.1} mm, \
-             K_v {k:.0} N/m, {:.3} kg. On fresh terrains {}/{} crossed (p̂ {:.2}, one-sided \
-             {pct:.0}% lower bound {:.3} ≥ {required})",
+             K_v {k:.0} N/m, {:.3} kg. On fresh terrains {}/{} crossed ",
             d.joint.name(),
             f.evaluated.derived.mass,
             x.successes,
             x.trials,
-            x.p_hat,
-            x.lower_bound,
         );
+        let _ = match (rel, &x.hazard) {
+            (Reliability::MeanFreePath, Some(h)) => write!(
+                t,
+                "with {} immobilisation{} in {:.1} m (mean free path: one-sided {pct:.0}% lower \
+                 bound {:.1} m ≥ {required} m)",
+                h.events,
+                if h.events == 1 { "" } else { "s" },
+                h.exposure_m,
+                h.mean_free_path_lower_bound_m()
+            ),
+            _ => write!(
+                t,
+                "(p̂ {:.2}, one-sided {pct:.0}% lower bound {:.3} ≥ {required})",
+                x.p_hat, x.lower_bound
+            ),
+        };
         let b = &f.evaluated.derived.breakdown;
         let _ = write!(
             t,
@@ -144,10 +163,14 @@ pub fn recommendation_md(
         t + ".\n"
     };
     s.push_str(&line("Build", &labelled[i]));
-    s.push_str(
-        "\nIt is the lightest front design whose one-sided lower bound on fresh terrains meets \
-         the required rate: the estimate it rests on was not used to find it.\n",
-    );
+    s.push_str(&format!(
+        "\nIt is the lightest front design whose one-sided lower bound on fresh terrains \
+             meets the required {}: the estimate it rests on was not used to find it.\n",
+        match rel {
+            Reliability::Success => "rate",
+            Reliability::MeanFreePath => "mean free path",
+        }
+    ));
     if let Some(j) = pick.runner_up {
         s.push('\n');
         s.push_str(&line("Runner-up", &labelled[j]));

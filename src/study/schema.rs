@@ -104,6 +104,7 @@ pub(super) struct RawSearch {
     pub max_rounds: Option<S<i64>>,
     pub plateau: Option<S<f64>>,
     pub objectives: Option<S<Vec<String>>>,
+    pub required_mean_free_path_m: Option<S<f64>>,
     pub quick: Option<RawQuick>,
 }
 

@@ -70,6 +70,8 @@ struct Search<'a> {
     /// Each round's end: designs evaluated by then, and the round.
     rounds: Vec<(usize, Round)>,
     mass_budget: f64,
+    /// What the archive's score is.
+    reliability: optimize::Reliability,
 }
 
 impl Problem for Search<'_> {
@@ -113,7 +115,7 @@ impl Problem for Search<'_> {
         if let Some(est) = estimate {
             self.archive.add(ArchivePoint {
                 id,
-                score: est.lower_bound,
+                score: self.reliability.bound(&est),
                 mass: x.mass,
                 energy: est.energy_per_metre,
             });
@@ -202,7 +204,8 @@ pub fn run_search(
             runner,
             params: &params,
         },
-        racing: Racing::new(budgets.len(), study.estimator.interval),
+        racing: Racing::new(budgets.len(), study.estimator.interval, spec.reliability),
+        reliability: spec.reliability,
         designs: Vec::new(),
         values: Vec::new(),
         by_design: HashMap::new(),
@@ -261,7 +264,7 @@ pub fn run_search(
     let mut front = Vec::new();
     for id in front_ids {
         let ev = s.designs[id].clone();
-        front.push(finish(study, &mut s.trials, &fresh, effort, ev)?);
+        front.push(finish(study, spec, &mut s.trials, &fresh, effort, ev)?);
     }
     let baseline = baseline(study, spec, &mut s.trials, &bank, &fresh, effort)?;
     Ok(SearchResult {
@@ -277,5 +280,6 @@ pub fn run_search(
         effort,
         replayed: s.trials.journal.replayed,
         lattice: None,
+        reliability: (spec.reliability, spec.required),
     })
 }

@@ -4,7 +4,7 @@
 use super::journal::Trials;
 use super::search_result::{Evaluated, FrontDesign};
 use super::{SearchEffort, SearchSpec, Study, StudyError};
-use crate::estimate::{Estimate, TerrainBank, sigma_margin, sweep_with};
+use crate::estimate::{Estimate, TerrainBank, sigma_margin_by, sweep_with};
 use crate::optimize::{Status, climb_capability, derived, feasible};
 use crate::rover::{Design, RoverParams};
 
@@ -18,6 +18,7 @@ pub(super) fn relief(bank: &TerrainBank, d: &Design) -> f64 {
 /// `ev` on the fresh terrains, at factor 1 and at each rougher factor.
 pub(super) fn finish(
     study: &Study,
+    spec: &SearchSpec,
     trials: &mut Trials,
     fresh: &TerrainBank,
     effort: SearchEffort,
@@ -25,6 +26,7 @@ pub(super) fn finish(
 ) -> Result<FrontDesign, StudyError> {
     let d = ev.design;
     let interval = study.estimator.interval;
+    let (rel, required) = (spec.reliability, spec.required);
     let outs = trials.first(&d, fresh, 1.0, effort.final_trials)?;
     let fresh_est = Estimate::from_outcomes(&outs, interval);
     let points = sweep_with(
@@ -39,7 +41,7 @@ pub(super) fn finish(
     Ok(FrontDesign {
         evaluated: ev,
         fresh: fresh_est,
-        margin: sigma_margin(&points, study.estimator.required),
+        margin: sigma_margin_by(&points, |e| rel.bound(e) >= required),
         robustness: points.iter().map(|p| (p.factor, p.estimate)).collect(),
     })
 }
@@ -95,5 +97,5 @@ pub(super) fn baseline(
         budget: spec.constraints.mass,
         relief: relief(bank, &base),
     };
-    finish(study, trials, fresh, effort, ev).map(Some)
+    finish(study, spec, trials, fresh, effort, ev).map(Some)
 }

@@ -13,10 +13,10 @@ use super::robustness::margin_text;
 use super::search_result::{Evaluated, FrontDesign, SearchResult};
 use super::{Study, StudyError};
 use crate::estimate::Estimate;
-use crate::optimize::{Status, Stop};
+use crate::optimize::{Reliability, Status, Stop};
 use crate::plot::{
-    Band, ObjectiveDot, ParetoDot, SensitivityDot, convergence_svg, pareto_svg, projections_svg,
-    robustness_svg, sensitivity_svg,
+    Band, ObjectiveDot, ParetoDot, ReliabilityAxis, SensitivityDot, convergence_svg, pareto_svg,
+    projections_svg, robustness_svg, sensitivity_svg,
 };
 use crate::rover::Joint;
 
@@ -45,7 +45,8 @@ pub(super) const DESIGN_HEADER: &str = "joint,wheel_diameter_m,wheel_width_m,cle
 /// `designs.csv`: every evaluated design.
 pub fn designs_csv(r: &SearchResult) -> String {
     let mut s = format!(
-        "id,{DESIGN_HEADER},status,budget_kg,successes,trials,p_hat,ci_lo,ci_hi,lower_bound,mean_progress_m,energy_per_m_j\n"
+        "id,{DESIGN_HEADER},status,budget_kg,successes,trials,p_hat,ci_lo,ci_hi,lower_bound,mean_progress_m,energy_per_m_j{}\n",
+        mfp_header(r, "")
     );
     for e in &r.designs {
         let stats = match &e.estimate {
@@ -64,21 +65,50 @@ pub fn designs_csv(r: &SearchResult) -> String {
         };
         let _ = writeln!(
             s,
-            "{},{},{},{:.4},{}",
+            "{},{},{},{:.4},{}{}",
             e.id,
             design_columns(e),
             Status::name(e.status),
             e.budget,
-            stats
+            stats,
+            mfp_columns(r, e.estimate.as_ref())
         );
     }
     s
 }
 
+/// The mean-free-path columns a search on that objective adds (immobilisations, metres, the
+/// one-sided lower bound), headed with `prefix`; none for a search on success, whose files
+/// stay as they were.
+fn mfp_header(r: &SearchResult, prefix: &str) -> String {
+    match r.reliability.0 {
+        Reliability::Success => String::new(),
+        Reliability::MeanFreePath => format!(
+            ",{prefix}immobilisations,{prefix}exposure_m,{prefix}mean_free_path_lower_bound_m"
+        ),
+    }
+}
+
+/// The row's values for [`mfp_header`].
+fn mfp_columns(r: &SearchResult, e: Option<&Estimate>) -> String {
+    match (r.reliability.0, e.and_then(|e| e.hazard)) {
+        (Reliability::Success, _) => String::new(),
+        (Reliability::MeanFreePath, Some(h)) => format!(
+            ",{},{:.4},{:.4}",
+            h.events,
+            h.exposure_m,
+            h.mean_free_path_lower_bound_m()
+        ),
+        (Reliability::MeanFreePath, None) => ",,,".to_owned(),
+    }
+}
+
 /// `pareto.csv`: the front with search and fresh estimates and the σ margin.
 pub fn pareto_csv(r: &SearchResult, factors: &[f64]) -> String {
     let mut s = format!(
-        "label,id,{DESIGN_HEADER},search_successes,search_trials,search_lower_bound,fresh_successes,fresh_trials,fresh_p_hat,fresh_ci_lo,fresh_ci_hi,fresh_lower_bound,energy_per_m_j,sigma_margin\n"
+        "label,id,{DESIGN_HEADER},search_successes,search_trials,search_lower_bound,fresh_successes,fresh_trials,fresh_p_hat,fresh_ci_lo,fresh_ci_hi,fresh_lower_bound,energy_per_m_j,sigma_margin{}{}\n",
+        mfp_header(r, "search_"),
+        mfp_header(r, "fresh_")
     );
     for (label, f) in labelled(r) {
         let e = &f.evaluated;
@@ -86,7 +116,7 @@ pub fn pareto_csv(r: &SearchResult, factors: &[f64]) -> String {
         let x = &f.fresh;
         let _ = writeln!(
             s,
-            "{label},{},{},{},{},{:.4},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{}",
+            "{label},{},{},{},{},{:.4},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{}{}{}",
             if e.id == usize::MAX {
                 "baseline".to_owned()
             } else {
@@ -103,7 +133,9 @@ pub fn pareto_csv(r: &SearchResult, factors: &[f64]) -> String {
             x.ci[1],
             x.lower_bound,
             x.energy_per_metre,
-            margin_text(f.margin, factors)
+            margin_text(f.margin, factors),
+            mfp_columns(r, Some(&se)),
+            mfp_columns(r, Some(x))
         );
     }
     s
@@ -148,10 +180,13 @@ struct EstimateJson {
     ci: [f64; 2],
     lower_bound: f64,
     energy_per_m_j: f64,
+    /// The one-sided lower bound on the mean free path, m, when that is the objective.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    mean_free_path_lower_bound_m: Option<f64>,
 }
 
-impl From<&crate::estimate::Estimate> for EstimateJson {
-    fn from(e: &crate::estimate::Estimate) -> Self {
+impl EstimateJson {
+    fn new(e: &Estimate, rel: Reliability) -> Self {
         Self {
             successes: e.successes,
             trials: e.trials,
@@ -159,6 +194,7 @@ impl From<&crate::estimate::Estimate> for EstimateJson {
             ci: e.ci,
             lower_bound: e.lower_bound,
             energy_per_m_j: e.energy_per_metre,
+            mean_free_path_lower_bound_m: (rel == Reliability::MeanFreePath).then(|| rel.bound(e)),
         }
     }
 }
@@ -172,10 +208,11 @@ struct SummaryJson {
     simulated: usize,
     budgets_kg: Vec<f64>,
     rms_height_m: f64,
-    /// The front's objectives: "success" (lower bound ↑), "mass" (↓), and "energy" (J/m ↓)
-    /// when the study asks for it.
-    objectives: &'static [&'static str],
-    /// The required success rate the recommendation is judged against.
+    /// The front's objectives: "success" (lower bound ↑) or "mean_free_path" (lower bound,
+    /// m ↑), "mass" (↓), and "energy" (J/m ↓) when the study asks for it.
+    objectives: Vec<&'static str>,
+    /// What the recommendation requires of the first objective's fresh lower bound (a rate,
+    /// or metres).
     required: f64,
     /// The lightest front design whose fresh one-sided lower bound meets `required`, and the
     /// next lightest (null: none meets it).
@@ -200,7 +237,12 @@ struct RoundJson {
     stopped: Option<&'static str>,
 }
 
-fn design_json(label: String, f: &FrontDesign, mission: Option<f64>) -> DesignJson {
+fn design_json(
+    label: String,
+    f: &FrontDesign,
+    mission: Option<f64>,
+    rel: Reliability,
+) -> DesignJson {
     let e = &f.evaluated;
     let d = &e.design;
     DesignJson {
@@ -215,10 +257,12 @@ fn design_json(label: String, f: &FrontDesign, mission: Option<f64>) -> DesignJs
         size_m: e.derived.size,
         slope_limit_deg: e.climb.slope.to_degrees(),
         step_limit_m: e.climb.step,
-        search: e.estimate.as_ref().expect("simulated").into(),
-        fresh: (&f.fresh).into(),
+        search: EstimateJson::new(e.estimate.as_ref().expect("simulated"), rel),
+        fresh: EstimateJson::new(&f.fresh, rel),
         sigma_margin: f.margin,
-        robustness: f.robustness.iter().map(|(k, e)| (*k, e.into())).collect(),
+        robustness: (f.robustness.iter())
+            .map(|(k, e)| (*k, EstimateJson::new(e, rel)))
+            .collect(),
         mission: f
             .fresh
             .hazard
@@ -227,17 +271,26 @@ fn design_json(label: String, f: &FrontDesign, mission: Option<f64>) -> DesignJs
     }
 }
 
+/// The objectives' names in result files: the reliability's, then the rest.
+fn objective_names(o: crate::optimize::Objectives, rel: Reliability) -> Vec<&'static str> {
+    let mut names = o.names().to_vec();
+    names[0] = rel.name();
+    names
+}
+
 /// `summary.json`.
 pub fn summary_json(study: &Study, r: &SearchResult) -> String {
     let spec = study.search.as_ref().expect("a search study");
     let mission = study.estimator.mission_distance;
     let mut front = labelled(r);
+    let (rel, required) = r.reliability;
     let baseline = r.baseline.as_ref().map(|_| {
         let (bl, b) = front.pop().expect("baseline is last");
-        design_json(bl, b, mission)
+        design_json(bl, b, mission, rel)
     });
-    let pick = recommend(&r.front, study.estimator.required);
-    let picked = |i: Option<usize>| i.map(|i| design_json(front[i].0.clone(), front[i].1, mission));
+    let pick = recommend(&r.front, rel, required);
+    let picked =
+        |i: Option<usize>| i.map(|i| design_json(front[i].0.clone(), front[i].1, mission, rel));
     let (recommended, runner_up) = (picked(pick.chosen), picked(pick.runner_up));
     let s = SummaryJson {
         study: study.name.clone(),
@@ -247,13 +300,13 @@ pub fn summary_json(study: &Study, r: &SearchResult) -> String {
         simulated: r.designs.iter().filter(|d| d.estimate.is_some()).count(),
         budgets_kg: r.budgets.clone(),
         rms_height_m: r.rms_height,
-        objectives: spec.objectives.names(),
-        required: study.estimator.required,
+        objectives: objective_names(spec.objectives, rel),
+        required,
         recommended,
         runner_up,
         front: front
             .into_iter()
-            .map(|(l, f)| design_json(l, f, mission))
+            .map(|(l, f)| design_json(l, f, mission, rel))
             .collect(),
         baseline,
         hypervolume: r.hypervolume.clone(),
@@ -334,8 +387,7 @@ fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
          full budget, then rounds of Nelder–Mead ({} iterations) at each of {} mass budgets \
          (ε-constraint: best traversability under each budget), each round restarted from the \
          best design so far under its budget, until a round adds less than {:.0}% to the front's \
-         hypervolume or after {} rounds ({}). Objective: −(k + t)/n with t the mean \
-         progress of failed trials. Racing: {} trials first, {} if the interval can reach the \
+         hypervolume or after {} rounds ({}). Objective: {}. Racing: {} trials first, {} if the interval can reach the \
          budget's incumbent. Designs that cannot hold themselves, by the quasi-static SOCP, on a \
          step of the relief their wheels meet (the terrain's RMS height difference over one wheel \
          radius; the terrain's RMS height is {:.1} mm) are screened out unsimulated. {} designs evaluated, {} simulated. Front designs are re-estimated on {} \
@@ -348,6 +400,12 @@ fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
         100.0 * e.plateau,
         e.max_rounds,
         rounds_text(r),
+        match r.reliability.0 {
+            Reliability::Success => "−(k + t)/n with t the mean progress of failed trials",
+            Reliability::MeanFreePath =>
+                "minus the one-sided lower bound on the mean distance between immobilisations \
+                 (exponential model: immobilisations over metres travelled, exact χ² bound)",
+        },
         e.first_trials,
         e.full_trials,
         1000.0 * r.rms_height,
@@ -380,27 +438,43 @@ fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
     let front = labelled(r);
     let level = study.estimator.interval.level;
     let mission = study.estimator.mission_distance;
+    let (rel, required) = r.reliability;
     s.push_str(&recommendation_md(
         &front[..r.front.len()],
-        recommend(&r.front, study.estimator.required),
-        study.estimator.required,
+        recommend(&r.front, rel, required),
+        (rel, required),
         level,
         mission,
     ));
+    let axis = match rel {
+        Reliability::Success => "success lower bound",
+        Reliability::MeanFreePath => "mean free path lower bound",
+    };
     if spec.objectives.energy() {
-        s.push_str(
-            "## Pareto front (success lower bound ↑, mass ↓, energy per metre ↓)\n\n\
+        let _ = write!(
+            s,
+            "## Pareto front ({axis} ↑, mass ↓, energy per metre ↓)\n\n\
              Energy per metre on the search terrains is the third objective: the front holds \
              every simulated design that no other beats on all three (projections.svg shows it \
-             two objectives at a time). The search steers on success under each mass budget, \
+             two objectives at a time). The search steers on {} under each mass budget, \
              so the front's energy-saving designs are those it met on the way, not the result \
              of a search for low energy.\n\n",
+            rel.name().replace('_', " ")
         );
     } else {
-        s.push_str("## Pareto front (success lower bound ↑, mass ↓)\n\n");
+        let _ = write!(s, "## Pareto front ({axis} ↑, mass ↓)\n\n");
     }
-    s.push_str("| design | joint | D [mm] | w [mm] | clearance [mm] | K_v [N/m] | mass [kg] | size L×W×H [mm] | slope limit [°] | step limit [mm] | search k/n | fresh k/n | fresh p̂ [95%] | σ margin | energy [J/m] |\n");
-    s.push_str("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+    // On the mean free path the front's axis gets columns of its own: the one-sided bound on
+    // the search terrains (what the front ranks by) and on the fresh ones.
+    let mfp = rel == Reliability::MeanFreePath;
+    let mfp_bound = |e: &Estimate| format!("{:.2}", rel.bound(e));
+    s.push_str("| design | joint | D [mm] | w [mm] | clearance [mm] | K_v [N/m] | mass [kg] | size L×W×H [mm] | slope limit [°] | step limit [mm] | search k/n |");
+    if mfp {
+        s.push_str(" search MFP ≥ [m] | fresh MFP ≥ [m] |");
+    }
+    s.push_str(" fresh k/n | fresh p̂ [95%] | σ margin | energy [J/m] |\n");
+    s.push_str(&"| --- ".repeat(if mfp { 17 } else { 15 }));
+    s.push_str("|\n");
     for (label, f) in labelled(r) {
         let ev = &f.evaluated;
         let d = &ev.design;
@@ -409,7 +483,7 @@ fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
         let [dm, wm, cm, k] = d.in_report_units();
         let _ = writeln!(
             s,
-            "| {label} | {} | {dm:.1} | {wm:.1} | {cm:.1} | {k:.0} | {:.3} | {:.0}×{:.0}×{:.0} | {:.1} | {:.1} | {}/{} | {}/{} | {:.2} [{:.2}, {:.2}] | {} | {:.2} |",
+            "| {label} | {} | {dm:.1} | {wm:.1} | {cm:.1} | {k:.0} | {:.3} | {:.0}×{:.0}×{:.0} | {:.1} | {:.1} | {}/{} |{} {}/{} | {:.2} [{:.2}, {:.2}] | {} | {:.2} |",
             d.joint.name(),
             ev.derived.mass,
             1000.0 * ev.derived.size[0],
@@ -419,6 +493,11 @@ fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
             1000.0 * ev.climb.step,
             se.successes,
             se.trials,
+            if mfp {
+                format!(" {} | {} |", mfp_bound(&se), mfp_bound(x))
+            } else {
+                String::new()
+            },
             x.successes,
             x.trials,
             x.p_hat,
@@ -435,13 +514,16 @@ fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
         .map(|(label, f)| (label.clone(), &f.fresh))
         .collect();
     s.push_str(&mission_md(&fresh, level, mission, "fresh trial"));
-    let required = study.estimator.required;
+    let (needed, on, unit) = match rel {
+        Reliability::Success => ("success rate", "", ""),
+        Reliability::MeanFreePath => ("mean free path", " on the mean free path", " m"),
+    };
     let _ = writeln!(
         s,
-        "\nRequired success rate {required}. **σ margin**: the largest factor on σ at which the \
-         one-sided {pct}% lower bound still meets {required}, every smaller factor meeting it too \
-         (\"< {lo}\": not even at {lo}). Factor 1 is the fresh estimate of the table ({} \
-         trials); each rougher factor is {} fresh trials of its own.\n",
+        "\nRequired {needed} {required}{unit}. **σ margin**: the largest factor on σ at which the \
+         one-sided {pct}% lower bound{on} still meets {required}{unit}, every smaller factor \
+         meeting it too (\"< {lo}\": not even at {lo}). Factor 1 is the fresh estimate of the \
+         table ({} trials); each rougher factor is {} fresh trials of its own.\n",
         e.final_trials,
         e.robustness_trials,
         pct = 100.0 * study.estimator.interval.level,
@@ -483,11 +565,22 @@ fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
     for (label, f) in labelled(r) {
         let _ = write!(s, "| {label} |");
         for (_, e) in &f.robustness {
-            let _ = write!(
-                s,
-                " {}/{} (≥ {:.2}) |",
-                e.successes, e.trials, e.lower_bound
-            );
+            let _ = match rel {
+                Reliability::Success => write!(
+                    s,
+                    " {}/{} (≥ {:.2}) |",
+                    e.successes, e.trials, e.lower_bound
+                ),
+                Reliability::MeanFreePath => {
+                    write!(
+                        s,
+                        " {}/{} (MFP ≥ {} m) |",
+                        e.successes,
+                        e.trials,
+                        mfp_bound(e)
+                    )
+                }
+            };
         }
         let _ = writeln!(s, " {} |", margin_text(f.margin, &study.robustness.factors));
     }
@@ -550,28 +643,84 @@ pub fn write_search(
             .position(|&f| f == id)
             .map(|i| format!("F{}", i + 1))
     };
+    let rel = r.reliability.0;
+    // The estimate, its interval and its one-sided bound on the front's axis (a mean free
+    // path with no immobilisation is unbounded: drawn at the axis's top).
+    let on_axis = |x: &Estimate| -> (f64, [f64; 2], f64) {
+        match (rel, &x.hazard) {
+            (Reliability::MeanFreePath, Some(h)) => {
+                let (m, ci) = h.mean_free_path_m();
+                (m, ci, h.mean_free_path_lower_bound_m())
+            }
+            (Reliability::MeanFreePath, None) => (0.0, [0.0, f64::INFINITY], 0.0),
+            (Reliability::Success, _) => (x.p_hat, x.ci, x.lower_bound),
+        }
+    };
+    let estimates = (r.designs.iter().filter_map(|e| e.estimate.as_ref()))
+        .chain(labelled(r).into_iter().map(|(_, f)| &f.fresh));
+    // The success rate on its own [0, 1.05]; the mean free path on a log axis from below the
+    // shortest figure to above the longest finite one (unbounded ones are drawn at the top,
+    // bounds of 0 at the foot), so bounds of centimetres and tens of metres both read.
+    let range = match rel {
+        Reliability::Success => ReliabilityAxis::SUCCESS.range,
+        Reliability::MeanFreePath => {
+            let finite: Vec<f64> = estimates
+                .map(&on_axis)
+                .flat_map(|(m, ci, b)| [m, ci[0], ci[1], b])
+                .filter(|v| v.is_finite() && *v > 0.0)
+                .collect();
+            let lo = finite.iter().copied().fold(1.0_f64, f64::min);
+            let hi = finite.iter().copied().fold(1.0_f64, f64::max);
+            ((0.7 * lo).log10(), (2.0 * hi).log10())
+        }
+    };
+    let place = |v: f64| match rel {
+        Reliability::Success => v,
+        Reliability::MeanFreePath if v > 0.0 => v.log10().clamp(range.0, range.1),
+        Reliability::MeanFreePath => range.0,
+    };
+    let pareto_dot = |x: &Estimate, mass: f64, free: bool, label: Option<String>| {
+        let (p, ci, lower) = on_axis(x);
+        ParetoDot {
+            mass,
+            p: place(p),
+            ci: [place(ci[0]), place(ci[1])],
+            lower: place(lower),
+            free,
+            label,
+        }
+    };
     let all: Vec<ParetoDot> = r
         .designs
         .iter()
         .filter_map(|e| {
             let x = e.estimate?;
-            Some(ParetoDot {
-                mass: e.derived.mass,
-                p: x.p_hat,
-                ci: x.ci,
-                lower: x.lower_bound,
-                free: e.design.joint == Joint::Free,
-                label: label_of(e.id),
-            })
+            Some(pareto_dot(
+                &x,
+                e.derived.mass,
+                e.design.joint == Joint::Free,
+                label_of(e.id),
+            ))
         })
         .collect();
-    let dot = |label: String, f: &FrontDesign| ParetoDot {
-        mass: f.evaluated.derived.mass,
-        p: f.fresh.p_hat,
-        ci: f.fresh.ci,
-        lower: f.fresh.lower_bound,
-        free: f.evaluated.design.joint == Joint::Free,
-        label: Some(label),
+    let dot = |label: String, f: &FrontDesign| {
+        pareto_dot(
+            &f.fresh,
+            f.evaluated.derived.mass,
+            f.evaluated.design.joint == Joint::Free,
+            Some(label),
+        )
+    };
+    let axis = match rel {
+        Reliability::Success => ReliabilityAxis::SUCCESS,
+        Reliability::MeanFreePath => ReliabilityAxis {
+            desc: "mean distance between immobilisations [m, log scale] (95% interval)",
+            bound_desc: "mean free path lower bound [m] (one-sided 95%)",
+            range,
+            log: true,
+            estimate: "MFP",
+            area: "m × kg",
+        },
     };
     let fresh: Vec<ParetoDot> = r
         .front
@@ -586,6 +735,7 @@ pub fn write_search(
         &all,
         &fresh,
         base.as_ref(),
+        &axis,
         &format!("{}: traversability against mass", study.name),
     )?;
     written.push(svg);
@@ -596,7 +746,7 @@ pub fn write_search(
                 let x = e.estimate?;
                 Some(ObjectiveDot {
                     mass: e.derived.mass,
-                    lower: x.lower_bound,
+                    lower: place(rel.bound(&x)),
                     energy: x.energy_per_metre,
                     free: e.design.joint == Joint::Free,
                     label: label_of(e.id),
@@ -607,9 +757,11 @@ pub fn write_search(
         projections_svg(
             &svg,
             &dots,
+            &axis,
             &format!(
-                "{}: the front on success, mass and energy, two at a time (search terrains)",
-                study.name
+                "{}: the front on {}, mass and energy, two at a time (search terrains)",
+                study.name,
+                rel.name().replace('_', " ")
             ),
         )?;
         written.push(svg);
@@ -617,7 +769,15 @@ pub fn write_search(
     let bands: Vec<Band> = labelled(r)
         .into_iter()
         .map(|(label, f)| Band {
-            label: format!("{label} (margin {})", margin_text(f.margin, factors)),
+            label: format!(
+                "{label} ({}margin {})",
+                if rel == Reliability::MeanFreePath {
+                    "mean-free-path "
+                } else {
+                    ""
+                },
+                margin_text(f.margin, factors)
+            ),
             points: f
                 .robustness
                 .iter()
@@ -666,6 +826,7 @@ pub fn write_search(
         &svg,
         &r.hypervolume,
         &marks,
+        axis.area,
         &format!(
             "{}: hypervolume of the front (rounds end below +{:.0}%)",
             study.name,

@@ -71,4 +71,7 @@ pub struct SearchResult {
     pub replayed: u64,
     /// The lattice check, when one was run (`study --lattice N`; [`super::lattice_check`]).
     pub lattice: Option<super::LatticeCheck>,
+    /// What the front's reliability axis is, and what the recommendation requires of its
+    /// one-sided lower bound (a rate, or metres).
+    pub reliability: (crate::optimize::Reliability, f64),
 }

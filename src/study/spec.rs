@@ -170,8 +170,13 @@ pub struct SearchSpec {
     pub effort: SearchEffort,
     /// `--quick` effort.
     pub quick: Option<SearchEffort>,
-    /// The front's objectives: success and mass, and energy per metre on request.
+    /// The front's objectives: reliability and mass, and energy per metre on request.
     pub objectives: crate::optimize::Objectives,
+    /// What reliability is: the success rate on the course (default) or the mean free path.
+    pub reliability: crate::optimize::Reliability,
+    /// What the recommendation and the σ margin require of `reliability`'s one-sided lower
+    /// bound: `estimator.required` (a rate), or `required_mean_free_path_m` (m).
+    pub required: f64,
 }
 
 /// A validated study.
