@@ -683,6 +683,27 @@ fn the_recommendation_is_the_lightest_design_that_meets_the_bound() {
         .sum();
     assert!((parts - mass(chosen)).abs() < 1e-9, "{b}");
     assert!(b["drives_kg"].as_f64().unwrap() > 0.0);
+    // Each front design names the constraints it sits at: the budget exactly when its mass
+    // is within 0.5% below it, the envelope's length exactly when it is within 1 mm of it.
+    let budget = s.search.as_ref().unwrap().constraints.mass;
+    let length = s.search.as_ref().unwrap().constraints.envelope[0];
+    for f in summary["front"].as_array().unwrap() {
+        let named: Vec<&str> = (f["limited_by"].as_array().unwrap().iter())
+            .map(|v| v.as_str().unwrap())
+            .collect();
+        let m = f["mass_kg"].as_f64().unwrap();
+        assert_eq!(
+            named.contains(&format!("mass budget {budget:.2} kg").as_str()),
+            m >= budget * 0.995,
+            "{m} kg: {named:?}"
+        );
+        let l = f["size_m"][0].as_f64().unwrap();
+        assert_eq!(
+            named.contains(&"envelope length"),
+            l >= length - 1e-3,
+            "{l} m: {named:?}"
+        );
+    }
 }
 
 /// report.html is one page that a browser shows with no network and no other file: every

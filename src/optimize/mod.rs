@@ -8,12 +8,14 @@
 mod archive;
 mod climb;
 mod conic;
+mod limits;
 mod racing;
 mod search;
 mod sweep;
 
 pub use archive::{Archive, ArchivePoint, Objectives, dominates, dominates_on, hypervolume};
 pub use climb::{ClimbCapability, ClimbError, climb_capability, slope_limit, step_limit};
+pub use limits::{Limit, limits};
 pub use racing::{Raced, Racing, Reliability, Status, score};
 pub use search::{SearchFailure, nelder_mead, particle_swarm, try_nelder_mead, try_particle_swarm};
 pub use sweep::{

@@ -25,7 +25,7 @@ pub struct Sizing {
 }
 
 /// A design's mass, part by part, kg (and the stall torque it was sized for).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
 pub struct MassBreakdown {
     /// The halves' fixed part (as built: both halves whole).
     pub body_kg: f64,

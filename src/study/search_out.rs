@@ -13,7 +13,7 @@ use super::robustness::margin_text;
 use super::search_result::{Evaluated, FrontDesign, SearchResult};
 use super::{Study, StudyError};
 use crate::estimate::Estimate;
-use crate::optimize::{Reliability, Status, Stop};
+use crate::optimize::{Limit, Reliability, Status, Stop, limits};
 use crate::plot::{
     Band, ObjectiveDot, ParetoDot, ReliabilityAxis, SensitivityDot, convergence_svg, pareto_svg,
     projections_svg, robustness_svg, sensitivity_svg,
@@ -141,6 +141,30 @@ pub fn pareto_csv(r: &SearchResult, factors: &[f64]) -> String {
     s
 }
 
+/// The limits design `e` sits at ([`limits`]), named.
+fn limit_names(spec: &super::SearchSpec, r: &SearchResult, e: &Evaluated) -> Vec<String> {
+    (limits(
+        &e.design,
+        &e.derived,
+        &spec.space,
+        &spec.constraints,
+        &r.budgets,
+    )
+    .iter())
+    .map(Limit::name)
+    .collect()
+}
+
+/// The same as the report's column ("—": none).
+fn limits_text(spec: &super::SearchSpec, r: &SearchResult, e: &Evaluated) -> String {
+    let names = limit_names(spec, r, e);
+    if names.is_empty() {
+        "—".to_owned()
+    } else {
+        names.join(", ")
+    }
+}
+
 /// Front designs labelled F1… by mass, then the baseline.
 fn labelled(r: &SearchResult) -> Vec<(String, &FrontDesign)> {
     r.front
@@ -170,6 +194,8 @@ struct DesignJson {
     robustness: Vec<(f64, EstimateJson)>,
     /// The fresh trials in mission distances.
     mission: Option<MissionJson>,
+    /// The constraints and bounds it sits at, as the report names them.
+    limited_by: Vec<String>,
 }
 
 #[derive(Serialize)]
@@ -241,11 +267,12 @@ fn design_json(
     label: String,
     f: &FrontDesign,
     mission: Option<f64>,
-    rel: Reliability,
+    (rel, limited_by): (Reliability, Vec<String>),
 ) -> DesignJson {
     let e = &f.evaluated;
     let d = &e.design;
     DesignJson {
+        limited_by,
         label,
         joint: d.joint.name(),
         wheel_diameter_m: d.wheel_diameter,
@@ -284,13 +311,22 @@ pub fn summary_json(study: &Study, r: &SearchResult) -> String {
     let mission = study.estimator.mission_distance;
     let mut front = labelled(r);
     let (rel, required) = r.reliability;
+    let at = |f: &FrontDesign| limit_names(spec, r, &f.evaluated);
     let baseline = r.baseline.as_ref().map(|_| {
         let (bl, b) = front.pop().expect("baseline is last");
-        design_json(bl, b, mission, rel)
+        design_json(bl, b, mission, (rel, at(b)))
     });
     let pick = recommend(&r.front, rel, required);
-    let picked =
-        |i: Option<usize>| i.map(|i| design_json(front[i].0.clone(), front[i].1, mission, rel));
+    let picked = |i: Option<usize>| {
+        i.map(|i| {
+            design_json(
+                front[i].0.clone(),
+                front[i].1,
+                mission,
+                (rel, at(front[i].1)),
+            )
+        })
+    };
     let (recommended, runner_up) = (picked(pick.chosen), picked(pick.runner_up));
     let s = SummaryJson {
         study: study.name.clone(),
@@ -306,7 +342,7 @@ pub fn summary_json(study: &Study, r: &SearchResult) -> String {
         runner_up,
         front: front
             .into_iter()
-            .map(|(l, f)| design_json(l, f, mission, rel))
+            .map(|(l, f)| design_json(l, f, mission, (rel, at(f))))
             .collect(),
         baseline,
         hypervolume: r.hypervolume.clone(),
@@ -472,8 +508,8 @@ fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
     if mfp {
         s.push_str(" search MFP ≥ [m] | fresh MFP ≥ [m] |");
     }
-    s.push_str(" fresh k/n | fresh p̂ [95%] | σ margin | energy [J/m] |\n");
-    s.push_str(&"| --- ".repeat(if mfp { 17 } else { 15 }));
+    s.push_str(" fresh k/n | fresh p̂ [95%] | σ margin | energy [J/m] | limited by |\n");
+    s.push_str(&"| --- ".repeat(if mfp { 18 } else { 16 }));
     s.push_str("|\n");
     for (label, f) in labelled(r) {
         let ev = &f.evaluated;
@@ -483,7 +519,7 @@ fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
         let [dm, wm, cm, k] = d.in_report_units();
         let _ = writeln!(
             s,
-            "| {label} | {} | {dm:.1} | {wm:.1} | {cm:.1} | {k:.0} | {:.3} | {:.0}×{:.0}×{:.0} | {:.1} | {:.1} | {}/{} |{} {}/{} | {:.2} [{:.2}, {:.2}] | {} | {:.2} |",
+            "| {label} | {} | {dm:.1} | {wm:.1} | {cm:.1} | {k:.0} | {:.3} | {:.0}×{:.0}×{:.0} | {:.1} | {:.1} | {}/{} |{} {}/{} | {:.2} [{:.2}, {:.2}] | {} | {:.2} | {} |",
             d.joint.name(),
             ev.derived.mass,
             1000.0 * ev.derived.size[0],
@@ -504,9 +540,16 @@ fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
             x.ci[0],
             x.ci[1],
             margin_text(f.margin, &study.robustness.factors),
-            x.energy_per_metre
+            x.energy_per_metre,
+            limits_text(spec, r, ev)
         );
     }
+    s.push_str(
+        "\n*Limited by*: the constraints and bounds a design sits at (mass within 0.5% below a \
+         budget, the study's or an ε budget of the search; size within 1 mm of the envelope; a \
+         variable within 0.5% of its range from a bound of the design space; the body as low as \
+         the hubs allow), the directions the search could not go further in.\n",
+    );
     s.push('\n');
     s.push_str(&mass_md(&front));
     s.push('\n');
