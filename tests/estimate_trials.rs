@@ -6,7 +6,7 @@ use rover_opt::estimate::{
     mcnemar_exact, paired, sigma_margin, sweep,
 };
 use rover_opt::rover::{self, Joint, Preset};
-use rover_opt::sim::{Cause, Outcome, Protocol, RoverModel, TrialOutcome, Window};
+use rover_opt::sim::{Cause, Outcome, Protocol, RoverModel, TrialOutcome};
 use rover_opt::terrain::{Band, FbmParams, GridSpec};
 
 fn bank(hurst: f64, sigma: f64, seed: u64) -> TerrainBank {
@@ -28,24 +28,13 @@ fn model(preset: Preset, joint: Joint, set: &[(&str, f64)]) -> RoverModel {
 
 fn outcome(o: Outcome, distance: f64, energy: f64) -> TrialOutcome {
     TrialOutcome {
-        outcome: o,
         // Stops name a cause; a stuck trial here was high-centred, a timed-out one blocked.
         cause: match o {
             Outcome::Stuck => Some(Cause::HighCentred),
             Outcome::Timeout => Some(Cause::Blocked),
             _ => None,
         },
-        last_window: Window::default(),
-        distance,
-        time: 1.0,
-        energy,
-        peak_pitch: 0.0,
-        peak_roll: 0.0,
-        wheel_lift: 0.0,
-        body_contact_time: 0.0,
-        mean_sinkage: 0.0,
-        max_sinkage: 0.0,
-        mean_slip: 0.0,
+        ..TrialOutcome::ended(o, distance, 1.0, energy)
     }
 }
 

@@ -10,7 +10,7 @@ use rover_opt::cluster::BackendError;
 use rover_opt::estimate::{EstimateError, TerrainBank, terrain_seed};
 use rover_opt::optimize::{Reliability, feasible};
 use rover_opt::rover::{Design, RoverParams};
-use rover_opt::sim::{Cause, Outcome, TrialOutcome, Window};
+use rover_opt::sim::{Cause, Outcome, TrialOutcome};
 use rover_opt::study::{self, Simulator, Study, TrialRunner};
 
 use crate::util::{Dir, stderr};
@@ -169,21 +169,7 @@ impl TrialRunner for Surrogate {
 
 /// A crossing with nothing else set, spending `energy`.
 fn outcome(energy: f64) -> TrialOutcome {
-    TrialOutcome {
-        outcome: Outcome::Success,
-        cause: None,
-        last_window: Window::default(),
-        distance: 0.6,
-        time: 1.0,
-        energy,
-        peak_pitch: 0.0,
-        peak_roll: 0.0,
-        wheel_lift: 0.0,
-        body_contact_time: 0.0,
-        mean_sinkage: 0.0,
-        max_sinkage: 0.0,
-        mean_slip: 0.0,
-    }
+    TrialOutcome::ended(Outcome::Success, 0.6, 1.0, energy)
 }
 
 proptest! {

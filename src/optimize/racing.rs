@@ -173,29 +173,15 @@ pub fn score(outcomes: &[TrialOutcome], course: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::Window;
 
     /// A trial that went `distance` m, immobilised there or crossing.
     fn trial(distance: f64, stuck: bool) -> TrialOutcome {
-        TrialOutcome {
-            outcome: if stuck {
-                Outcome::Stuck
-            } else {
-                Outcome::Success
-            },
-            cause: None,
-            last_window: Window::default(),
-            distance,
-            time: 1.0,
-            energy: 1.0,
-            peak_pitch: 0.0,
-            peak_roll: 0.0,
-            wheel_lift: 0.0,
-            body_contact_time: 0.0,
-            mean_sinkage: 0.0,
-            max_sinkage: 0.0,
-            mean_slip: 0.0,
-        }
+        let outcome = if stuck {
+            Outcome::Stuck
+        } else {
+            Outcome::Success
+        };
+        TrialOutcome::ended(outcome, distance, 1.0, 1.0)
     }
 
     /// On the mean free path, racing compares the candidate's two-sided upper end with the

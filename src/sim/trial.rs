@@ -296,6 +296,28 @@ pub struct TrialOutcome {
     pub mean_slip: f64,
 }
 
+impl TrialOutcome {
+    /// A trial that ended as `outcome` after `distance` m and `time` s, having drawn `energy`
+    /// J, with no cause and nothing else measured (every other figure 0).
+    pub fn ended(outcome: Outcome, distance: f64, time: f64, energy: f64) -> Self {
+        Self {
+            outcome,
+            cause: None,
+            last_window: Window::default(),
+            distance,
+            time,
+            energy,
+            peak_pitch: 0.0,
+            peak_roll: 0.0,
+            wheel_lift: 0.0,
+            body_contact_time: 0.0,
+            mean_sinkage: 0.0,
+            max_sinkage: 0.0,
+            mean_slip: 0.0,
+        }
+    }
+}
+
 /// One sample of a trace.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TracePoint {
@@ -382,21 +404,7 @@ fn drive(
     let mut sums = Sums::default();
     let weight = model.mass() * GRAVITY;
     let loaded_above = LOADED_SHARE * weight / 4.0;
-    let mut out = TrialOutcome {
-        outcome: Outcome::Timeout,
-        cause: None,
-        last_window: Window::default(),
-        distance: 0.0,
-        time: 0.0,
-        energy: 0.0,
-        peak_pitch: 0.0,
-        peak_roll: 0.0,
-        wheel_lift: 0.0,
-        body_contact_time: 0.0,
-        mean_sinkage: 0.0,
-        max_sinkage: 0.0,
-        mean_slip: 0.0,
-    };
+    let mut out = TrialOutcome::ended(Outcome::Timeout, 0.0, 0.0, 0.0);
     let (mut sinkage_sum, mut drive) = (0.0, Sums::default());
     let (mut lifted, mut samples) = (0usize, 0usize);
     let mut next_trace = 0.0;
