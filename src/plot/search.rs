@@ -195,13 +195,7 @@ pub fn pareto_svg(
         let labels: Vec<String> = (front_fresh.iter().chain(baseline))
             .map(|d| d.label.clone().unwrap_or_else(|| "baseline".into()))
             .collect();
-        let (px, py) = chart.plotting_area().get_pixel_range();
-        let offsets = place_labels(
-            &at,
-            &labels,
-            LABEL_FONT,
-            [px.start, py.start, px.end, py.end],
-        );
+        let offsets = place_labels(&at, &labels, LABEL_FONT, pixel_box(chart.plotting_area()));
         chart
             .draw_series(
                 (front_fresh.iter().chain(baseline))
@@ -247,6 +241,14 @@ pub fn pareto_svg(
             .draw()
             .map_err(msg)
     })
+}
+
+/// A drawing area's pixels as [left, top, right, bottom], what [`place_labels`] keeps labels in.
+fn pixel_box<DB: DrawingBackend, CT: plotters::coord::CoordTranslate>(
+    area: &DrawingArea<DB, CT>,
+) -> [i32; 4] {
+    let (x, y) = area.get_pixel_range();
+    [x.start, y.start, x.end, y.end]
 }
 
 /// Font size of the front's labels, px.
@@ -678,12 +680,11 @@ pub fn projections_svg(
                 .iter()
                 .map(|d| d.label.clone().unwrap_or_default())
                 .collect();
-            let (px, py) = chart.plotting_area().get_pixel_range();
             let offsets = place_labels(
                 &pixels,
                 &labels,
                 LABEL_FONT,
-                [px.start, py.start, px.end, py.end],
+                pixel_box(chart.plotting_area()),
             );
             chart
                 .draw_series(front.iter().zip(labels.iter().zip(&offsets)).map(
