@@ -166,7 +166,7 @@ impl Validator<'_> {
                             list.span(),
                             "search.objectives",
                             format!("{names:?}"),
-                            r#"one of "success" or "mean_free_path", then "mass", optionally "energy""#,
+                            r#""mass", one of "success" or "mean_free_path", and optionally "energy", in any order"#,
                         ));
                     }
                 }
