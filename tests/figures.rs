@@ -123,6 +123,12 @@ fn the_mean_free_path_front_is_drawn_on_a_log_axis_of_metres() {
     .replace(
         "size_m = [5.0, 1.0]\nsamples = 1280",
         "size_m = [1.5, 1.0]\nsamples = 384",
+    )
+    // A requirement the shorter course's 8 robustness trials can meet (8 × 0.9 m clean
+    // bound 2.4 m).
+    .replace(
+        "required_mean_free_path_m = 3.0",
+        "required_mean_free_path_m = 1.0",
     );
     assert!(!text.contains("soil = ") && text.contains("size_m = [1.5, 1.0]"));
     d.write("mission.toml", &text);

@@ -81,6 +81,8 @@ struct Surrogate {
     on_soil: Mutex<Vec<bool>>,
     /// Immobilised after an exponential distance instead (see [`Surrogate::rate`]).
     traverses: bool,
+    /// Energy per trial 0.01 J·m / D (bigger wheels spend less), not 1 + w.
+    energy_falls_with_d: bool,
 }
 
 impl Surrogate {
@@ -97,6 +99,7 @@ impl Surrogate {
             physics: 1,
             on_soil: Mutex::new(Vec::new()),
             traverses: false,
+            energy_falls_with_d: false,
         }
     }
 
@@ -138,6 +141,11 @@ impl TrialRunner for Surrogate {
         self.on_soil.lock().unwrap().push(bank.soil().is_some());
         let p = ((design.wheel_diameter - 0.03) / 0.07 / scale).clamp(0.0, 1.0);
         let rate = Self::rate(design, scale);
+        let energy = if self.energy_falls_with_d {
+            0.01 / design.wheel_diameter
+        } else {
+            1.0 + design.wheel_width
+        };
         Ok(ks
             .map(|k| {
                 let u = (terrain_seed(bank.seed(), k) >> 11) as f64 / (1u64 << 53) as f64;
@@ -148,7 +156,7 @@ impl TrialRunner for Surrogate {
                         outcome: if ok { Outcome::Success } else { Outcome::Stuck },
                         cause: (!ok).then_some(Cause::Blocked),
                         distance: x.min(0.6),
-                        ..outcome(1.0 + design.wheel_width)
+                        ..outcome(energy)
                     };
                 }
                 let ok = u < p;
@@ -156,7 +164,7 @@ impl TrialRunner for Surrogate {
                     outcome: if ok { Outcome::Success } else { Outcome::Stuck },
                     cause: (!ok).then_some(Cause::Blocked),
                     distance: if ok { 0.6 } else { 0.6 * p * u },
-                    ..outcome(1.0 + design.wheel_width)
+                    ..outcome(energy)
                 }
             })
             .collect())
@@ -237,6 +245,17 @@ fn the_sigma_margin_agrees_with_the_fresh_lower_bound_beside_it() {
             f.fresh.lower_bound,
             f.margin
         );
+        // Run factor by factor, ascending, up to the first that fails the requirement.
+        let (last, before) = f.robustness.split_last().unwrap();
+        assert!(before.iter().all(|(_, e)| e.lower_bound >= required));
+        assert!(
+            last.1.lower_bound < required || f.robustness.len() == s.robustness.factors.len(),
+            "{:?}",
+            f.robustness
+        );
+        for (i, (factor, _)) in f.robustness.iter().enumerate() {
+            assert_eq!(factor.to_bits(), s.robustness.factors[i].to_bits());
+        }
     }
 }
 
@@ -545,6 +564,18 @@ fn bad_search_tables_are_one_line_errors() {
             "budgets = 3\nobjectives = [\"mean_free_path\", \"mass\"]\nrequired_mean_free_path_m = nan\n",
             "search.required_mean_free_path_m",
         ),
+        // Trials too few to meet the requirement even if all cross: no design could be
+        // recommended (final trials) or shown a σ margin (robustness trials).
+        (
+            "full_trials = 5\nfinal_trials = 4",
+            "full_trials = 5\nfinal_trials = 2",
+            "search.final_trials",
+        ),
+        (
+            "factors = [1.0, 2.0]\ntrials = 3",
+            "factors = [1.0, 2.0]\ntrials = 2",
+            "robustness.trials",
+        ),
     ] {
         let text = feasible_text().replace(from, to);
         assert_ne!(text, feasible_text(), "{from}");
@@ -554,6 +585,18 @@ fn bad_search_tables_are_one_line_errors() {
         assert!(stderr(&o).contains(key), "{}", stderr(&o));
         assert!(!d.path("out").exists());
     }
+    // The fewest that could: 3 of 3 crossing give a one-sided Wilson bound of
+    // 3 / (3 + 1.645²) = 0.526 ≥ 0.5, 2 of 2 only 0.425.
+    let text = feasible_text().replace(
+        "factors = [1.0, 2.0]\ntrials = 3",
+        "factors = [1.0, 2.0]\ntrials = 2",
+    );
+    d.write("bad4.toml", &text);
+    let err = stderr(&d.run(&["study", "bad4.toml", "--out", "out"]));
+    assert!(
+        err.contains("`robustness.trials` = 2: at least 3 (2 of 2 crossing give a one-sided bound of 0.425, below the required 0.5)"),
+        "{err}"
+    );
     let text = feasible_text().replace("budgets = 3\n", "budgets = 3\nbudget = 4\n");
     d.write("bad2.toml", &text);
     let o = d.run(&["study", "bad2.toml", "--out", "out"]);
@@ -980,11 +1023,12 @@ fn rounds_stop_on_the_hypervolume_plateau_or_at_the_limit() {
 
 /// Energy per metre as a third objective, on the stand-in (energy 1 + w per trial, so wider
 /// wheels spend more and failures, covering less, spend more per metre): the front is the set
-/// no simulated design beats on all three, it keeps every (score, mass) of the two-objective
-/// front, the hypervolume (on success and mass) is the same, and the results say so.
+/// no simulated design beats on all three, it keeps every (score, mass) of the search's own
+/// two-objective front, the hypervolume (on success and mass) is that front's, and the
+/// results say so.
 #[test]
 fn energy_as_a_third_objective_keeps_the_two_objective_front_and_what_saves_energy() {
-    use rover_opt::optimize::{ArchivePoint, Objectives, dominates_on};
+    use rover_opt::optimize::{Archive, ArchivePoint, Objectives, dominates_on, hypervolume};
     let two = parse(&feasible_text());
     let text = feasible_text().replace(
         "budgets = 3\n",
@@ -997,9 +1041,6 @@ fn energy_as_a_third_objective_keeps_the_two_objective_front_and_what_saves_ener
     );
     let r2 = study::run_search(&two, false, &Surrogate::new(None), None, false).unwrap();
     let r3 = study::run_search(&three, false, &Surrogate::new(None), None, false).unwrap();
-    // The search itself is the same: the same designs, in the same order, and hypervolume.
-    assert_eq!(r2.designs.len(), r3.designs.len());
-    assert_eq!(r2.hypervolume, r3.hypervolume);
     let point = |e: &study::Evaluated| {
         e.estimate.map(|x| ArchivePoint {
             id: e.id,
@@ -1032,24 +1073,28 @@ fn energy_as_a_third_objective_keeps_the_two_objective_front_and_what_saves_ener
         });
         assert!(on_front || beaten_or_tied, "{q:?} left off the front");
     }
-    for f in &r2.front {
-        let (lb, m) = (
-            f.evaluated.estimate.unwrap().lower_bound,
-            f.evaluated.derived.mass,
-        );
+    let mut archive = Archive::new();
+    simulated.iter().for_each(|p| archive.add(*p));
+    for p in archive.front() {
         assert!(
-            front.iter().any(|p| p.score == lb && p.mass == m),
-            "two-objective front design ({lb}, {m}) missing from the three-objective front"
+            front.iter().any(|q| q.score == p.score && q.mass == p.mass),
+            "two-objective front design {p:?} missing from the three-objective front"
         );
     }
-    // On the stand-in the narrowest wheels spend least, and the search meets some that the
+    let budget = three.search.as_ref().unwrap().constraints.mass;
+    assert_eq!(
+        r3.hypervolume.last().unwrap().to_bits(),
+        hypervolume(&archive.front(), budget).to_bits()
+    );
+    // On the stand-in the narrowest wheels spend least, and the front holds designs that the
     // two objectives leave off.
     assert!(
-        front.len() > r2.front.len(),
+        front.len() > archive.front().len(),
         "{} {}",
         front.len(),
-        r2.front.len()
+        archive.front().len()
     );
+    assert!(r2.front.len() < front.len());
     // Written out: the objectives in the summary, the projections drawn and inlined.
     let d = Dir::new();
     std::fs::create_dir_all(d.path("out")).unwrap();
@@ -1080,6 +1125,64 @@ fn energy_as_a_third_objective_keeps_the_two_objective_front_and_what_saves_ener
         summary["objectives"],
         serde_json::json!(["success", "mass"])
     );
+}
+
+/// The energy leg (each round's Nelder–Mead on energy per metre among the designs as
+/// reliable as the best, under the full budget) looks for the front's low-energy end. On the
+/// stand-in whose bigger wheels spend less (0.01 J·m / D a trial) and cross surely from
+/// D = 100 mm, the three-objective search finds a design at the best bound that spends less
+/// per metre than any the two-objective search met at that bound, at the top of the space's
+/// D (110 mm: the budget and the envelope allow it): the direction it was sent in.
+#[test]
+fn the_energy_leg_finds_the_low_energy_end_of_the_front() {
+    use rover_opt::optimize::{Limit, limits};
+    let two = parse(&feasible_text());
+    let three = parse(&feasible_text().replace(
+        "budgets = 3\n",
+        "budgets = 3\nobjectives = [\"success\", \"mass\", \"energy\"]\n",
+    ));
+    let runner = || Surrogate {
+        energy_falls_with_d: true,
+        ..Surrogate::new(None)
+    };
+    let r2 = study::run_search(&two, false, &runner(), None, false).unwrap();
+    let r3 = study::run_search(&three, false, &runner(), None, false).unwrap();
+    let best = |r: &study::SearchResult| {
+        (r.designs.iter())
+            .filter_map(|e| e.estimate.map(|x| x.lower_bound))
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    assert_eq!(
+        best(&r2).to_bits(),
+        best(&r3).to_bits(),
+        "the same best bound"
+    );
+    let least = |r: &study::SearchResult| {
+        (r.designs.iter())
+            .filter(|e| e.estimate.is_some_and(|x| x.lower_bound >= best(r)))
+            .min_by(|a, b| {
+                // Energy here depends on D alone: of equal energies, the lightest.
+                let j = |e: &study::Evaluated| e.estimate.unwrap().energy_per_metre;
+                (j(a).total_cmp(&j(b))).then(a.derived.mass.total_cmp(&b.derived.mass))
+            })
+            .unwrap()
+            .clone()
+    };
+    let (e2, e3) = (least(&r2), least(&r3));
+    let j = |e: &study::Evaluated| e.estimate.unwrap().energy_per_metre;
+    assert!(j(&e3) < j(&e2), "{} J/m against {} J/m", j(&e3), j(&e2));
+    assert!(e3.design.wheel_diameter > e2.design.wheel_diameter);
+    // It is on the front, at D's upper bound.
+    assert!(r3.front.iter().any(|f| f.evaluated.id == e3.id));
+    let s = three.search.as_ref().unwrap();
+    let at = limits(
+        &e3.design,
+        &e3.derived,
+        &s.space,
+        &s.constraints,
+        &r3.budgets,
+    );
+    assert!(at.contains(&Limit::Bound(0, true)), "{at:?}");
 }
 
 /// A study may rank designs by the mean distance between immobilisations instead of the

@@ -69,6 +69,14 @@ impl Reliability {
         }
     }
 
+    /// The best bound `n` trials can show, each crossing a course of `course` m: below the
+    /// requirement, no design can meet it on `n` trials.
+    pub fn best_bound(self, n: u64, course: f64, interval: IntervalSpec) -> f64 {
+        let crossed = TrialOutcome::ended(Outcome::Success, course, 0.0, 0.0);
+        let outs = vec![crossed; n as usize];
+        self.bound(&Estimate::from_outcomes(&outs, interval))
+    }
+
     /// The two-sided interval's upper end (infinite for a mean free path with no
     /// immobilisation): racing goes on while it reaches the incumbent's bound.
     pub fn upper(self, e: &Estimate) -> f64 {

@@ -1,6 +1,10 @@
 //! The ε-constraint sweep: reliability maximised under a ladder of mass budgets. Each joint
 //! mode gets a seeded particle swarm at the full budget, then Nelder–Mead from the best design
-//! so far under each budget; the Pareto archive collects what the problem evaluates.
+//! so far under each budget; the Pareto archive collects what the problem evaluates. When
+//! energy per metre is an objective, each round ends with an energy leg: Nelder–Mead
+//! minimising energy under the full budget among the designs as reliable as the best found
+//! (ε-constraints on mass and on reliability), so the front's low-energy end is searched for,
+//! not only met on the way.
 
 use super::search::{Objective, SearchFailure, swarm, try_nelder_mead};
 use super::{Constraints, DIM, DesignSpace, derived, feasible, project};
@@ -28,6 +32,23 @@ pub trait Problem {
 
     /// The best design so far with `joint` under `budget`, normalised.
     fn best_under(&self, budget: f64, joint: Joint) -> Option<[f64; DIM]>;
+
+    /// The energy leg's objective of `design` (feasible) under `budget` (index `b`): below
+    /// zero and rising with its energy per metre if its reliability bound reaches `floor`,
+    /// above zero (and below any budget penalty) if it does not.
+    fn energy_cost(
+        &mut self,
+        design: Design,
+        budget: f64,
+        b: usize,
+        floor: f64,
+    ) -> Result<f64, Self::Error>;
+
+    /// Where the energy leg of `joint` under `budget` starts: the reliability floor (the best
+    /// bound of the simulated designs with `joint` under `budget`), the one of them at that
+    /// bound that spends least per metre, normalised, and its energy per metre. None if no
+    /// such design has a positive bound.
+    fn least_energy_under(&self, budget: f64, joint: Joint) -> Option<([f64; DIM], f64, f64)>;
 }
 
 /// How hard the sweep searches.
@@ -46,6 +67,8 @@ pub struct Sweep {
     pub plateau: f64,
     /// The swarm's seed (joint j uses seed + j).
     pub seed: u64,
+    /// Whether each round ends with the energy leg (energy per metre is an objective).
+    pub energy: bool,
 }
 
 /// One round of the sweep for one joint mode: how much it added, and whether it was the last.
@@ -59,6 +82,9 @@ pub struct Round {
     pub hypervolume: f64,
     /// What it added, as a fraction of the hypervolume after it.
     pub gain: f64,
+    /// With the energy leg: what it saved of the least energy per metre at the reliability
+    /// floor under the full budget, as a fraction of the least before it.
+    pub energy_saving: Option<f64>,
     /// Why the rounds stopped after it, if they did.
     pub stopped: Option<Stop>,
 }
@@ -66,7 +92,8 @@ pub struct Round {
 /// Why the rounds of a joint mode stopped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Stop {
-    /// A round added less than the plateau fraction.
+    /// A round added less than the plateau fraction (and, with the energy leg, saved less
+    /// than it of the least energy per metre).
     Plateau,
     /// `max_rounds` were run.
     MaxRounds,
@@ -125,6 +152,24 @@ fn cost_at<P: Problem>(
 ) -> Result<f64, P::Error> {
     match candidate(at.space, at.params, at.constraints, u, joint, budget) {
         Ok(d) => problem.cost(d, budget, b),
+        Err(penalty) => Ok(penalty),
+    }
+}
+
+/// The energy leg's objective at normalised `u`: the problem's energy cost of its design, or
+/// the penalty.
+#[allow(clippy::too_many_arguments)]
+fn energy_cost_at<P: Problem>(
+    problem: &mut P,
+    at: &Setting,
+    u: &[f64],
+    joint: Joint,
+    budget: f64,
+    b: usize,
+    floor: f64,
+) -> Result<f64, P::Error> {
+    match candidate(at.space, at.params, at.constraints, u, joint, budget) {
+        Ok(d) => problem.energy_cost(d, budget, b, floor),
         Err(penalty) => Ok(penalty),
     }
 }
@@ -201,6 +246,8 @@ pub fn epsilon_constraint<P: Problem>(
         )?;
         for round in 1..=sweep.max_rounds.max(1) {
             let before = problem.hypervolume();
+            let least = |p: &P| p.least_energy_under(full, joint).map(|(_, _, j)| j);
+            let least_before = least(problem);
             for (b, &budget) in budgets.iter().enumerate() {
                 let start = problem.best_under(budget, joint).unwrap_or(LIGHT_START);
                 if sweep.nelder_mead_iterations > 0 {
@@ -213,13 +260,33 @@ pub fn epsilon_constraint<P: Problem>(
                     )?;
                 }
             }
+            // The energy leg, under the full budget (the last of the ladder).
+            let (b, budget) = (k - 1, full);
+            let leg = sweep.energy && sweep.nelder_mead_iterations > 0;
+            if let Some((start, floor, _)) = leg
+                .then(|| problem.least_energy_under(budget, joint))
+                .flatten()
+            {
+                try_nelder_mead(
+                    |u| energy_cost_at(problem, &at, u, joint, budget, b, floor),
+                    &start,
+                    0.15,
+                    sweep.nelder_mead_iterations,
+                    1e-6,
+                )?;
+            }
             let after = problem.hypervolume();
             let gain = if after > 0.0 {
                 (after - before) / after
             } else {
                 0.0
             };
-            let stopped = if gain < sweep.plateau {
+            // The energy leg converges when it stops saving: a saving at the same floor.
+            let energy_saving = sweep.energy.then(|| match (least_before, least(problem)) {
+                (Some(b), Some(a)) if a < b && b > 0.0 => (b - a) / b,
+                _ => 0.0,
+            });
+            let stopped = if gain < sweep.plateau && energy_saving.unwrap_or(0.0) < sweep.plateau {
                 Some(Stop::Plateau)
             } else if round >= sweep.max_rounds {
                 Some(Stop::MaxRounds)
@@ -231,6 +298,7 @@ pub fn epsilon_constraint<P: Problem>(
                 round,
                 hypervolume: after,
                 gain,
+                energy_saving,
                 stopped,
             });
             if stopped.is_some() {

@@ -273,6 +273,8 @@ pub(crate) fn place_labels(
         .iter()
         .map(|&(x, y)| [x - 7, y - 7, x + 7, y + 7])
         .collect();
+    // Half an em of clear space between labels (a quarter each side), or two read as one.
+    let pad = f / 4;
     let mut placed: Vec<[i32; 4]> = Vec::new();
     let mut out = Vec::new();
     for (i, (&(x, y), t)) in at.iter().zip(text).enumerate() {
@@ -285,21 +287,31 @@ pub(crate) fn place_labels(
                 (-w - 8, 4),
                 (10, -h / 2),
                 (-w - 10, -h / 2),
+                (-w / 2, 10),
+                (-w / 2, -h - 10),
             ]
             .map(|(dx, dy)| (dx + dx.signum() * r, dy + dy.signum() * r))
         };
-        let pick = (0..6)
+        // Rings further out until one fits: a crowded corner (a saturated front's top) may
+        // need several label heights.
+        let pick = (0..12)
             .flat_map(|k| ring(k * (h + 2)))
             .find(|&(dx, dy)| {
                 let b = [x + dx, y + dy, x + dx + w, y + dy + h];
                 let inside =
                     b[0] >= area[0] && b[1] >= area[1] && b[2] <= area[2] && b[3] <= area[3];
+                let padded = [b[0] - pad, b[1], b[2] + pad, b[3]];
                 inside
-                    && placed.iter().all(|p| !overlaps(*p, b))
+                    && placed.iter().all(|p| !overlaps(*p, padded))
                     && (markers.iter().enumerate()).all(|(j, m)| j == i || !overlaps(*m, b))
             })
             .unwrap_or((8, -h - 4));
-        placed.push([x + pick.0, y + pick.1, x + pick.0 + w, y + pick.1 + h]);
+        placed.push([
+            x + pick.0 - pad,
+            y + pick.1,
+            x + pick.0 + w + pad,
+            y + pick.1 + h,
+        ]);
         out.push(pick);
     }
     out

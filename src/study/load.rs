@@ -399,6 +399,24 @@ impl Validator<'_> {
             Some(r) => Some(self.search(r, &robustness, &rover, estimator.required)?),
             None => None,
         };
+        if let (Some(s), Some(r)) = (&search, &raw.search) {
+            // Where robustness.trials came from: its own key, else estimator.trials.
+            let rob_at = (raw.robustness.as_ref().and_then(|r| r.trials.as_ref()))
+                .map_or(("estimator.trials", raw.estimator.trials.span()), |t| {
+                    ("robustness.trials", t.span())
+                });
+            let t = &terrains[robustness.terrain];
+            let course = (protocol.goal_x - protocol.start_x) * t.grid.lx;
+            let (interval, fin) = (estimator.interval, s.effort.final_trials);
+            self.trials_can_meet(
+                s,
+                fin,
+                ("search.final_trials", r.final_trials.span()),
+                course,
+                interval,
+            )?;
+            self.trials_can_meet(s, robustness.trials, rob_at, course, interval)?;
+        }
         let observed = self.observed(&raw.observed, raw.observed_csv.as_ref(), &terrains)?;
         let calibrate = match &raw.calibrate {
             Some(c) => {

@@ -1,5 +1,7 @@
 //! Validation of the study file's tables: terrain, rover, protocol, estimator and search.
 
+use std::ops::Range;
+
 use super::load::ProtocolField;
 use super::schema::{self, RawTerrain, S};
 use super::*;
@@ -15,6 +17,45 @@ const DEFAULT_MAX_ROUNDS: u64 = 4;
 const DEFAULT_PLATEAU: f64 = 0.01;
 
 impl Validator<'_> {
+    /// Refuses `n` trials (the count at `at`) of a design search if even `n` crossings of the
+    /// `course` m could not meet the requirement: no front design could be recommended on
+    /// them (final trials), or no σ margin above 1 shown (robustness trials).
+    pub(super) fn trials_can_meet(
+        &self,
+        s: &SearchSpec,
+        n: u64,
+        at: (&str, Range<usize>),
+        course: f64,
+        interval: IntervalSpec,
+    ) -> Result<(), StudyError> {
+        const MOST: u64 = 100_000;
+        let meets = |n: u64| s.reliability.best_bound(n, course, interval) >= s.required;
+        if meets(n) {
+            return Ok(());
+        }
+        let unit = match s.reliability {
+            crate::optimize::Reliability::Success => "",
+            crate::optimize::Reliability::MeanFreePath => " m",
+        };
+        let why = format!(
+            "{n} of {n} crossing give a one-sided bound of {:.3}{unit}, below the required {}{unit}",
+            s.reliability.best_bound(n, course, interval),
+            s.required
+        );
+        // The bound grows with n: the fewest that can meet it, by bisection.
+        let allowed = if meets(MOST) {
+            let (mut lo, mut hi) = (n, MOST);
+            while hi - lo > 1 {
+                let mid = lo + (hi - lo) / 2;
+                if meets(mid) { hi = mid } else { lo = mid }
+            }
+            format!("at least {hi} ({why})")
+        } else {
+            format!("a requirement trials can meet ({why})")
+        };
+        Err(self.bad(at.1, at.0, n, allowed))
+    }
+
     pub(super) fn search(
         &self,
         r: &schema::RawSearch,

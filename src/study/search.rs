@@ -14,7 +14,7 @@ use std::path::Path;
 
 use super::LoadError;
 use super::journal::{Journal, Trials, key};
-use super::search_front::{baseline, baseline_design, finish, finish_asks, relief};
+use super::search_front::{ask_at, baseline, baseline_design, estimate_at, finish, relief};
 use super::search_result::{Evaluated, SearchResult};
 use super::{SearchEffort, Study, StudyError, search_params};
 use crate::estimate::{TerrainBank, TrialRunner, terrain_seed};
@@ -74,13 +74,13 @@ struct Search<'a> {
     reliability: optimize::Reliability,
 }
 
-impl Problem for Search<'_> {
-    type Error = StudyError;
-
-    fn cost(&mut self, d: Design, budget: f64, b: usize) -> Result<f64, StudyError> {
+impl Search<'_> {
+    /// Evaluates `d` (screened or raced under budget index `b`) unless it was already, and
+    /// returns its index.
+    fn evaluate(&mut self, d: Design, budget: f64, b: usize) -> Result<usize, StudyError> {
         let k = key(&d, self.bank, 1.0);
         if let Some(&id) = self.by_design.get(&k) {
-            return Ok(self.values[id]);
+            return Ok(id);
         }
         let params = self.trials.params;
         let climb = climb_capability(&d, params)?;
@@ -122,7 +122,63 @@ impl Problem for Search<'_> {
         }
         self.hypervolume
             .push(hypervolume(&self.archive.front(), self.mass_budget));
-        Ok(value)
+        Ok(id)
+    }
+}
+
+impl Problem for Search<'_> {
+    type Error = StudyError;
+
+    fn cost(&mut self, d: Design, budget: f64, b: usize) -> Result<f64, StudyError> {
+        let id = self.evaluate(d, budget, b)?;
+        Ok(self.values[id])
+    }
+
+    fn energy_cost(
+        &mut self,
+        d: Design,
+        budget: f64,
+        b: usize,
+        floor: f64,
+    ) -> Result<f64, StudyError> {
+        let id = self.evaluate(d, budget, b)?;
+        let e = &self.designs[id];
+        Ok(match e.estimate {
+            // As reliable as the floor: −1/(1 + J/m), so less energy is lower, all below zero.
+            Some(est) if self.reliability.bound(&est) >= floor => {
+                let energy = est.energy_per_metre;
+                if energy.is_nan() {
+                    0.0
+                } else {
+                    -1.0 / (1.0 + energy.max(0.0))
+                }
+            }
+            // Short of it: its shortfall, in (0, 0.5].
+            Some(est) => 0.5 * (1.0 - self.reliability.bound(&est) / floor).min(1.0),
+            // Screened: worse than any simulated design, in [0.5, 1), graded as in `cost`.
+            None => 0.5 + self.values[id].clamp(0.0, 0.499),
+        })
+    }
+
+    fn least_energy_under(&self, budget: f64, joint: Joint) -> Option<([f64; DIM], f64, f64)> {
+        let bound = |e: &Evaluated| e.estimate.map(|est| self.reliability.bound(&est));
+        let under = || {
+            (self.designs.iter())
+                .filter(move |e| e.design.joint == joint && e.derived.mass <= budget)
+                .filter_map(move |e| bound(e).map(|r| (e, r)))
+        };
+        let floor = under().map(|(_, r)| r).fold(f64::NEG_INFINITY, f64::max);
+        if floor <= 0.0 {
+            return None;
+        }
+        let energy = |e: &Evaluated| {
+            let j = e.estimate.map_or(f64::NAN, |est| est.energy_per_metre);
+            if j.is_nan() { f64::INFINITY } else { j }
+        };
+        under()
+            .filter(|&(_, r)| r >= floor)
+            .min_by(|(a, _), (b, _)| energy(a).total_cmp(&energy(b)))
+            .map(|(e, _)| (self.space.normalise(&e.design), floor, energy(e)))
     }
 
     fn prepare(&mut self, designs: &[Design], _budget: f64, _b: usize) -> Result<(), StudyError> {
@@ -221,6 +277,7 @@ pub fn run_search(
         max_rounds: effort.max_rounds,
         plateau: effort.plateau,
         seed: study.estimator.seed,
+        energy: spec.objectives.energy(),
     };
     let at = Setting {
         space: &spec.space,
@@ -241,26 +298,45 @@ pub fn run_search(
     let front_ids: Vec<usize> = (s.archive.front_on(spec.objectives).iter())
         .map(|p| p.id)
         .collect();
-    let rougher = study
-        .robustness
-        .factors
-        .iter()
-        .filter(|f| f.to_bits() != 1f64.to_bits());
-    let per_design = effort.final_trials + rougher.count() as u64 * effort.robustness_trials;
-    runner.phase(
-        "front and baseline on fresh terrains",
-        Some((front_ids.len() as u64 + 1) * per_design + effort.full_trials),
-    );
-    // All of it as one wave (a cluster runs it at once), journalled as the calls below ask.
-    let mut asks = Vec::new();
-    for &id in &front_ids {
-        asks.extend(finish_asks(study, &fresh, effort, s.designs[id].design));
-    }
-    if let Some(base) = baseline_design(study, spec, &params) {
+    // In waves (a cluster runs each at once), journalled as the calls below ask: the fresh
+    // trials at factor 1, then each rougher factor, ascending, for the designs that have met
+    // the requirement at every factor so far.
+    let base = baseline_design(study, spec, &params);
+    let ids: Vec<Design> = (front_ids.iter().map(|&id| s.designs[id].design))
+        .chain(base)
+        .collect();
+    let mut asks: Vec<_> = (ids.iter())
+        .map(|&d| ask_at(&fresh, effort, d, 1.0))
+        .collect();
+    if let Some(base) = base {
         asks.push((base, &bank, 1.0, effort.full_trials));
-        asks.extend(finish_asks(study, &fresh, effort, base));
     }
+    let count = |asks: &[(Design, &TerrainBank, f64, u64)]| asks.iter().map(|a| a.3).sum();
+    runner.phase("front and baseline on fresh terrains", Some(count(&asks)));
     s.trials.prefetch(&asks)?;
+    let mut meeting = ids;
+    for &factor in &study.robustness.factors {
+        let asks: Vec<_> = (meeting.iter())
+            .map(|&d| ask_at(&fresh, effort, d, factor))
+            .collect();
+        if factor.to_bits() != 1f64.to_bits() {
+            runner.phase(
+                &format!(
+                    "σ × {factor}, the designs that meet the requirement at every factor below it"
+                ),
+                Some(count(&asks)),
+            );
+            s.trials.prefetch(&asks)?;
+        }
+        let mut next = Vec::new();
+        for d in meeting {
+            let e = estimate_at(study, &mut s.trials, &fresh, effort, d, factor)?;
+            if spec.reliability.bound(&e) >= spec.required {
+                next.push(d);
+            }
+        }
+        meeting = next;
+    }
     let mut front = Vec::new();
     for id in front_ids {
         let ev = s.designs[id].clone();

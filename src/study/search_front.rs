@@ -4,7 +4,7 @@
 use super::journal::Trials;
 use super::search_result::{Evaluated, FrontDesign};
 use super::{SearchEffort, SearchSpec, Study, StudyError};
-use crate::estimate::{Estimate, TerrainBank, sigma_margin_by, sweep_with};
+use crate::estimate::{Estimate, RobustnessPoint, TerrainBank, sigma_margin_by};
 use crate::optimize::{Status, climb_capability, derived, feasible};
 use crate::rover::{Design, RoverParams};
 
@@ -15,7 +15,9 @@ pub(super) fn relief(bank: &TerrainBank, d: &Design) -> f64 {
         .increment_rms(bank.grid(), d.wheel_diameter / 2.0)
 }
 
-/// `ev` on the fresh terrains, at factor 1 and at each rougher factor.
+/// `ev` on the fresh terrains at factor 1 and on rougher ground, factor by factor (ascending)
+/// up to the first at which it fails the requirement: its σ margin is then known (the largest
+/// factor with every smaller one meeting it), and rougher trials would decide nothing.
 pub(super) fn finish(
     study: &Study,
     spec: &SearchSpec,
@@ -25,40 +27,58 @@ pub(super) fn finish(
     ev: Evaluated,
 ) -> Result<FrontDesign, StudyError> {
     let d = ev.design;
-    let interval = study.estimator.interval;
     let (rel, required) = (spec.reliability, spec.required);
-    let outs = trials.first(&d, fresh, 1.0, effort.final_trials)?;
-    let fresh_est = Estimate::from_outcomes(&outs, interval);
-    let points = sweep_with(
-        &study.robustness.factors,
-        fresh.params().hurst,
-        Some(fresh_est),
-        |f| {
-            let o = trials.first(&d, fresh, f, effort.robustness_trials)?;
-            Ok::<_, StudyError>(Estimate::from_outcomes(&o, interval))
-        },
-    )?;
+    let fresh_est = estimate_at(study, trials, fresh, effort, d, 1.0)?;
+    let mut points = Vec::new();
+    for &factor in &study.robustness.factors {
+        let e = estimate_at(study, trials, fresh, effort, d, factor)?;
+        points.push((factor, e));
+        if rel.bound(&e) < required {
+            break;
+        }
+    }
+    let sweep: Vec<RobustnessPoint> = (points.iter())
+        .map(|&(factor, estimate)| RobustnessPoint {
+            factor,
+            hurst: fresh.params().hurst,
+            estimate,
+        })
+        .collect();
     Ok(FrontDesign {
         evaluated: ev,
         fresh: fresh_est,
-        margin: sigma_margin_by(&points, |e| rel.bound(e) >= required),
-        robustness: points.iter().map(|p| (p.factor, p.estimate)).collect(),
+        margin: sigma_margin_by(&sweep, |e| rel.bound(e) >= required),
+        robustness: points,
     })
 }
 
-/// The trials [`finish`] asks for `d`, in its order.
-pub(super) fn finish_asks<'a>(
+/// `d` on the fresh terrains at σ × `factor`: `final_trials` at factor 1 (the front's fresh
+/// estimate), `robustness_trials` at any other.
+pub(super) fn estimate_at(
     study: &Study,
-    fresh: &'a TerrainBank,
+    trials: &mut Trials,
+    fresh: &TerrainBank,
     effort: SearchEffort,
     d: Design,
-) -> Vec<(Design, &'a TerrainBank, f64, u64)> {
-    let rougher = (study.robustness.factors.iter())
-        .filter(|f| f.to_bits() != 1f64.to_bits())
-        .map(|&f| (d, fresh, f, effort.robustness_trials));
-    std::iter::once((d, fresh, 1.0, effort.final_trials))
-        .chain(rougher)
-        .collect()
+    factor: f64,
+) -> Result<Estimate, StudyError> {
+    let (_, _, f, n) = ask_at(fresh, effort, d, factor);
+    let outs = trials.first(&d, fresh, f, n)?;
+    Ok(Estimate::from_outcomes(&outs, study.estimator.interval))
+}
+
+/// The trials [`estimate_at`] asks for.
+pub(super) fn ask_at(
+    fresh: &TerrainBank,
+    effort: SearchEffort,
+    d: Design,
+    factor: f64,
+) -> (Design, &TerrainBank, f64, u64) {
+    if factor.to_bits() == 1f64.to_bits() {
+        (d, fresh, 1.0, effort.final_trials)
+    } else {
+        (d, fresh, factor, effort.robustness_trials)
+    }
 }
 
 /// The study's rover as the search models it, if it meets the constraints.

@@ -260,6 +260,8 @@ struct RoundJson {
     evaluated: usize,
     hypervolume: f64,
     gain: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    energy_saving: Option<f64>,
     stopped: Option<&'static str>,
 }
 
@@ -353,6 +355,7 @@ pub fn summary_json(study: &Study, r: &SearchResult) -> String {
                 evaluated: *at,
                 hypervolume: rd.hypervolume,
                 gain: rd.gain,
+                energy_saving: rd.energy_saving,
                 stopped: rd.stopped.map(|s| match s {
                     Stop::Plateau => "plateau",
                     Stop::MaxRounds => "max_rounds",
@@ -368,13 +371,19 @@ fn rounds_text(r: &SearchResult) -> String {
     let mut parts = Vec::new();
     for (_, rd) in &r.rounds {
         if let Some(stop) = rd.stopped {
+            let saving = rd.energy_saving.map_or(String::new(), |e| {
+                format!(
+                    " and saving {:.1}% of the least energy per metre",
+                    100.0 * e
+                )
+            });
             let why = match stop {
                 Stop::Plateau => format!(
-                    "stopped on the plateau, the last adding {:.1}%",
+                    "stopped on the plateau, the last adding {:.1}%{saving}",
                     100.0 * rd.gain
                 ),
                 Stop::MaxRounds => format!(
-                    "stopped at the round limit, the last adding {:.1}%",
+                    "stopped at the round limit, the last adding {:.1}%{saving}",
                     100.0 * rd.gain
                 ),
             };
@@ -393,6 +402,7 @@ fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
     let mut s = String::new();
     let spec = study.search.as_ref().expect("a search study");
     let e = &r.effort;
+    let energy = spec.objectives.energy();
     let _ = writeln!(s, "# {}\n", study.name);
     if !study.description.is_empty() {
         let _ = writeln!(s, "{}\n", study.description.trim());
@@ -422,8 +432,8 @@ fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
         "Search: for each joint mode a seeded particle swarm ({} particles, {} iterations) at the \
          full budget, then rounds of Nelder–Mead ({} iterations) at each of {} mass budgets \
          (ε-constraint: best traversability under each budget), each round restarted from the \
-         best design so far under its budget, until a round adds less than {:.0}% to the front's \
-         hypervolume or after {} rounds ({}). Objective: {}. Racing: {} trials first, {} if the interval can reach the \
+         best design so far under its budget{}, until a round adds less than {:.0}% to the front's \
+         hypervolume{} or after {} rounds ({}). Objective: {}. Racing: {} trials first, {} if the interval can reach the \
          budget's incumbent. Designs that cannot hold themselves, by the quasi-static SOCP, on a \
          step of the relief their wheels meet (the terrain's RMS height difference over one wheel \
          radius; the terrain's RMS height is {:.1} mm) are screened out unsimulated. {} designs evaluated, {} simulated. Front designs are re-estimated on {} \
@@ -433,7 +443,18 @@ fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
         e.swarm_iterations,
         e.nelder_mead_iterations,
         e.budgets,
+        if energy {
+            " and ended by an energy leg (Nelder–Mead minimising energy per metre under the full \
+             budget among the designs as reliable as the best found)"
+        } else {
+            ""
+        },
         100.0 * e.plateau,
+        if energy {
+            " and saves less than it of the least energy per metre"
+        } else {
+            ""
+        },
         e.max_rounds,
         rounds_text(r),
         match r.reliability.0 {
@@ -492,9 +513,9 @@ fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
             "## Pareto front ({axis} ↑, mass ↓, energy per metre ↓)\n\n\
              Energy per metre on the search terrains is the third objective: the front holds \
              every simulated design that no other beats on all three (projections.svg shows it \
-             two objectives at a time). The search steers on {} under each mass budget, \
-             so the front's energy-saving designs are those it met on the way, not the result \
-             of a search for low energy.\n\n",
+             two objectives at a time). The search steers on {} under each mass budget, and \
+             each round's energy leg looks for the designs that spend least per metre among \
+             those as reliable as the best found, under the full budget.\n\n",
             rel.name().replace('_', " ")
         );
     } else {
@@ -597,7 +618,7 @@ fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
         );
     }
     s.push_str(
-        "## Robustness: successes on rougher ground (σ × factor, fresh terrains)\n\n| design |",
+        "## Robustness: successes on rougher ground (σ × factor, fresh terrains)\n\nEach design is run on rougher ground factor by factor, ascending, until it fails the requirement: its σ margin (the largest factor with every smaller one meeting it) is then known, and the factors after it are not run (—).\n\n| design |",
     );
     for f in &study.robustness.factors {
         let _ = write!(s, " × {f} |");
@@ -607,7 +628,13 @@ fn report(study: &Study, r: &SearchResult, quick: bool) -> String {
     s.push('\n');
     for (label, f) in labelled(r) {
         let _ = write!(s, "| {label} |");
-        for (_, e) in &f.robustness {
+        for factor in &study.robustness.factors {
+            let Some((_, e)) = (f.robustness.iter()).find(|(k, _)| k.to_bits() == factor.to_bits())
+            else {
+                // Failed at × 1: not run rougher.
+                s.push_str(" — |");
+                continue;
+            };
             let _ = match rel {
                 Reliability::Success => write!(
                     s,
@@ -809,8 +836,11 @@ pub fn write_search(
         )?;
         written.push(svg);
     }
+    // The designs run on rougher ground: those that meet the requirement at × 1, each up to
+    // the first factor it fails.
     let bands: Vec<Band> = labelled(r)
         .into_iter()
+        .filter(|(_, f)| f.robustness.len() > 1)
         .map(|(label, f)| Band {
             label: format!(
                 "{label} ({}margin {})",
@@ -835,7 +865,7 @@ pub fn write_search(
         &bands,
         study.estimator.required,
         &format!(
-            "{}: front designs on rougher ground (fresh terrains)",
+            "{}: the front designs that meet the requirement, on rougher ground up to their first failing factor (fresh terrains)",
             study.name
         ),
         &format!(
@@ -857,10 +887,12 @@ pub fn write_search(
             (
                 *at,
                 format!(
-                    "{} round {} +{:.1}%{end}",
+                    "{} round {} +{:.1}%{}{end}",
                     rd.joint.name(),
                     rd.round,
-                    100.0 * rd.gain
+                    100.0 * rd.gain,
+                    rd.energy_saving
+                        .map_or(String::new(), |e| format!(", −{:.1}% J/m", 100.0 * e))
                 ),
             )
         })
