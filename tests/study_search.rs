@@ -990,28 +990,58 @@ fn an_interrupted_lattice_check_resumes_to_the_same_check() {
 fn rounds_stop_on_the_hypervolume_plateau_or_at_the_limit() {
     use rover_opt::optimize::Stop;
     use rover_opt::rover::Joint;
-    for (rounds, plateau) in [(4, 0.01), (6, 0.0), (2, 0.5)] {
-        let text = feasible_text().replace(
+    // With energy as an objective (on the stand-in whose bigger wheels spend less), a round
+    // also goes on while its energy leg saves: both must fall below the plateau.
+    let cases = [(4, 0.01, false), (6, 0.0, false), (2, 0.5, false)];
+    let energy_cases = [(4, 0.01, true), (6, 0.001, true)];
+    for (rounds, plateau, energy) in cases.into_iter().chain(energy_cases) {
+        let mut text = feasible_text().replace(
             "final_trials = 4\n[search.quick]",
             &format!(
                 "final_trials = 4\nmax_rounds = {rounds}\nplateau = {plateau}\n[search.quick]"
             ),
         );
+        if energy {
+            text = text.replace(
+                "budgets = 3\n",
+                "budgets = 3\nobjectives = [\"success\", \"mass\", \"energy\"]\n",
+            );
+        }
         let s = parse(&text);
-        let r = study::run_search(&s, false, &Surrogate::new(None), None, false).unwrap();
+        let runner = Surrogate {
+            energy_falls_with_d: energy,
+            ..Surrogate::new(None)
+        };
+        let r = study::run_search(&s, false, &runner, None, false).unwrap();
+        let saving = |x: &rover_opt::optimize::Round| {
+            assert_eq!(x.energy_saving.is_some(), energy, "{x:?}");
+            x.energy_saving.unwrap_or(0.0)
+        };
         for joint in Joint::ALL {
             let rs: Vec<_> = r.rounds.iter().filter(|(_, x)| x.joint == joint).collect();
             assert!(!rs.is_empty() && rs.len() as u64 <= rounds, "{rs:?}");
             let (last, earlier) = rs.split_last().unwrap();
             for (i, (_, x)) in earlier.iter().enumerate() {
                 assert_eq!(x.round, i as u64 + 1);
-                assert!(x.gain >= plateau && x.stopped.is_none(), "{x:?}");
+                assert!(
+                    (x.gain >= plateau || saving(x) >= plateau) && x.stopped.is_none(),
+                    "{x:?}"
+                );
             }
             match last.1.stopped {
-                Some(Stop::Plateau) => assert!(last.1.gain < plateau, "{last:?}"),
+                Some(Stop::Plateau) => {
+                    assert!(last.1.gain < plateau && saving(last.1) < plateau, "{last:?}")
+                }
                 Some(Stop::MaxRounds) => assert_eq!(last.1.round, rounds),
                 None => panic!("the last round must say why it was the last: {last:?}"),
             }
+        }
+        if energy {
+            assert!(
+                r.rounds.iter().any(|(_, x)| saving(x) > 0.0),
+                "the energy leg saved nothing: {:?}",
+                r.rounds
+            );
         }
         // The hypervolume recorded at each round's end is the running curve's value there.
         for (at, x) in &r.rounds {
