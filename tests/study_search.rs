@@ -1030,7 +1030,10 @@ fn rounds_stop_on_the_hypervolume_plateau_or_at_the_limit() {
             }
             match last.1.stopped {
                 Some(Stop::Plateau) => {
-                    assert!(last.1.gain < plateau && saving(last.1) < plateau, "{last:?}")
+                    assert!(
+                        last.1.gain < plateau && saving(&last.1) < plateau,
+                        "{last:?}"
+                    )
                 }
                 Some(Stop::MaxRounds) => assert_eq!(last.1.round, rounds),
                 None => panic!("the last round must say why it was the last: {last:?}"),

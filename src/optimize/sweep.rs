@@ -44,11 +44,19 @@ pub trait Problem {
         floor: f64,
     ) -> Result<f64, Self::Error>;
 
-    /// Where the energy leg of `joint` under `budget` starts: the reliability floor (the best
-    /// bound of the simulated designs with `joint` under `budget`), the one of them at that
-    /// bound that spends least per metre, normalised, and its energy per metre. None if no
-    /// such design has a positive bound.
-    fn least_energy_under(&self, budget: f64, joint: Joint) -> Option<([f64; DIM], f64, f64)>;
+    /// The energy leg's reliability floor for `joint` under `budget`: the best bound of the
+    /// simulated designs with `joint` under `budget`, if positive.
+    fn reliability_floor(&self, budget: f64, joint: Joint) -> Option<f64>;
+
+    /// Of the simulated designs under `budget` whose bound reaches `floor` (with `joint`, or
+    /// with any joint mode when `None`), the one that spends least per metre, normalised, and
+    /// its energy per metre.
+    fn least_energy(
+        &self,
+        budget: f64,
+        joint: Option<Joint>,
+        floor: f64,
+    ) -> Option<([f64; DIM], f64)>;
 }
 
 /// How hard the sweep searches.
@@ -82,8 +90,9 @@ pub struct Round {
     pub hypervolume: f64,
     /// What it added, as a fraction of the hypervolume after it.
     pub gain: f64,
-    /// With the energy leg: what it saved of the least energy per metre at the reliability
-    /// floor under the full budget, as a fraction of the least before it.
+    /// With the energy leg: what the round saved of the front's least energy per metre (any
+    /// joint mode, under the full budget, at this joint's reliability floor as it started), as
+    /// a fraction of the least before it.
     pub energy_saving: Option<f64>,
     /// Why the rounds stopped after it, if they did.
     pub stopped: Option<Stop>,
@@ -246,7 +255,15 @@ pub fn epsilon_constraint<P: Problem>(
         )?;
         for round in 1..=sweep.max_rounds.max(1) {
             let before = problem.hypervolume();
-            let least = |p: &P| p.least_energy_under(full, joint).map(|(_, _, j)| j);
+            // The energy leg's measure: the front's least energy per metre (any joint mode) at
+            // this joint's floor as the round starts, so a leg that saves only on designs the
+            // other mode already beats has converged.
+            let floor = problem.reliability_floor(full, joint);
+            let least = |p: &P| {
+                floor
+                    .and_then(|f| p.least_energy(full, None, f))
+                    .map(|x| x.1)
+            };
             let least_before = least(problem);
             for (b, &budget) in budgets.iter().enumerate() {
                 let start = problem.best_under(budget, joint).unwrap_or(LIGHT_START);
@@ -263,9 +280,11 @@ pub fn epsilon_constraint<P: Problem>(
             // The energy leg, under the full budget (the last of the ladder).
             let (b, budget) = (k - 1, full);
             let leg = sweep.energy && sweep.nelder_mead_iterations > 0;
-            if let Some((start, floor, _)) = leg
-                .then(|| problem.least_energy_under(budget, joint))
-                .flatten()
+            let floor = leg
+                .then(|| problem.reliability_floor(budget, joint))
+                .flatten();
+            if let Some((floor, (start, _))) =
+                floor.and_then(|f| Some((f, problem.least_energy(budget, Some(joint), f)?)))
             {
                 try_nelder_mead(
                     |u| energy_cost_at(problem, &at, u, joint, budget, b, floor),
@@ -281,7 +300,7 @@ pub fn epsilon_constraint<P: Problem>(
             } else {
                 0.0
             };
-            // The energy leg converges when it stops saving: a saving at the same floor.
+            // The energy leg converges when it stops saving on the front.
             let energy_saving = sweep.energy.then(|| match (least_before, least(problem)) {
                 (Some(b), Some(a)) if a < b && b > 0.0 => (b - a) / b,
                 _ => 0.0,

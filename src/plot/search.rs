@@ -195,7 +195,21 @@ pub fn pareto_svg(
         let labels: Vec<String> = (front_fresh.iter().chain(baseline))
             .map(|d| d.label.clone().unwrap_or_else(|| "baseline".into()))
             .collect();
-        let offsets = place_labels(&at, &labels, LABEL_FONT, pixel_box(chart.plotting_area()));
+        // Keep the labels off the legend: its box, estimated generously from its entries
+        // (plotters draws it after the labels, over them, in the corner chosen below).
+        let area = pixel_box(chart.plotting_area());
+        let entries = [
+            format!("evaluated, FREE joint ({} on search terrains)", axis.estimate),
+            format!("front designs on fresh terrains ({}, interval)", axis.estimate),
+        ];
+        let chars = entries.iter().map(|e| e.chars().count()).max().unwrap_or(0) as i32;
+        let (w, h) = (60 + chars * 13 * 6 / 10, 14 + 7 * 22);
+        let legend = if axis.log {
+            [area[0], area[1], area[0] + w, area[1] + h]
+        } else {
+            [area[2] - w, area[3] - h, area[2], area[3]]
+        };
+        let offsets = place_labels(&at, &labels, LABEL_FONT, area, &[legend]);
         chart
             .draw_series(
                 (front_fresh.iter().chain(baseline))
@@ -257,13 +271,14 @@ const LABEL_FONT: u32 = 14;
 /// Offsets (px, from each point to its label's top-left corner) for labels `text` at pixel
 /// points `at`, each the first of a ring of candidates around its point whose box (0.6 em a
 /// character by 1 em, kept half an em clear) lies inside the plotting area `area` ([left,
-/// top, right, bottom], px), and overlaps no label placed before it and no other point's
-/// marker.
+/// top, right, bottom], px), and overlaps no label placed before it, no other point's marker
+/// and no box of `avoid` (a legend).
 pub(crate) fn place_labels(
     at: &[(i32, i32)],
     text: &[String],
     font: u32,
     area: [i32; 4],
+    avoid: &[[i32; 4]],
 ) -> Vec<(i32, i32)> {
     let f = font as i32;
     let size = |t: &str| (t.chars().count() as i32 * f * 6 / 10, f);
@@ -303,6 +318,7 @@ pub(crate) fn place_labels(
                 let padded = [b[0] - pad, b[1], b[2] + pad, b[3]];
                 inside
                     && placed.iter().all(|p| !overlaps(*p, padded))
+                    && avoid.iter().all(|a| !overlaps(*a, b))
                     && (markers.iter().enumerate()).all(|(j, m)| j == i || !overlaps(*m, b))
             })
             .unwrap_or((8, -h - 4));
@@ -697,6 +713,7 @@ pub fn projections_svg(
                 &labels,
                 LABEL_FONT,
                 pixel_box(chart.plotting_area()),
+                &[],
             );
             chart
                 .draw_series(front.iter().zip(labels.iter().zip(&offsets)).map(

@@ -160,25 +160,31 @@ impl Problem for Search<'_> {
         })
     }
 
-    fn least_energy_under(&self, budget: f64, joint: Joint) -> Option<([f64; DIM], f64, f64)> {
-        let bound = |e: &Evaluated| e.estimate.map(|est| self.reliability.bound(&est));
-        let under = || {
-            (self.designs.iter())
-                .filter(move |e| e.design.joint == joint && e.derived.mass <= budget)
-                .filter_map(move |e| bound(e).map(|r| (e, r)))
-        };
-        let floor = under().map(|(_, r)| r).fold(f64::NEG_INFINITY, f64::max);
-        if floor <= 0.0 {
-            return None;
-        }
-        let energy = |e: &Evaluated| {
-            let j = e.estimate.map_or(f64::NAN, |est| est.energy_per_metre);
+    fn reliability_floor(&self, budget: f64, joint: Joint) -> Option<f64> {
+        let floor = (self.designs.iter())
+            .filter(|e| e.design.joint == joint && e.derived.mass <= budget)
+            .filter_map(|e| e.estimate.map(|est| self.reliability.bound(&est)))
+            .fold(f64::NEG_INFINITY, f64::max);
+        (floor > 0.0).then_some(floor)
+    }
+
+    fn least_energy(
+        &self,
+        budget: f64,
+        joint: Option<Joint>,
+        floor: f64,
+    ) -> Option<([f64; DIM], f64)> {
+        // Energy not measured ranks after any measured.
+        let energy = |est: &crate::estimate::Estimate| {
+            let j = est.energy_per_metre;
             if j.is_nan() { f64::INFINITY } else { j }
         };
-        under()
-            .filter(|&(_, r)| r >= floor)
-            .min_by(|(a, _), (b, _)| energy(a).total_cmp(&energy(b)))
-            .map(|(e, _)| (self.space.normalise(&e.design), floor, energy(e)))
+        (self.designs.iter())
+            .filter(|e| joint.is_none_or(|j| e.design.joint == j) && e.derived.mass <= budget)
+            .filter_map(|e| e.estimate.map(|est| (e, est)))
+            .filter(|(_, est)| self.reliability.bound(est) >= floor)
+            .min_by(|(_, a), (_, b)| energy(a).total_cmp(&energy(b)))
+            .map(|(e, est)| (self.space.normalise(&e.design), energy(&est)))
     }
 
     fn prepare(&mut self, designs: &[Design], _budget: f64, _b: usize) -> Result<(), StudyError> {
