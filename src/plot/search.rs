@@ -119,6 +119,15 @@ pub fn pareto_svg(
                 }),
             )
             .map_err(msg)?;
+        // The legend's two longest entries (also what sizes its box, below).
+        let free_label = format!(
+            "evaluated, FREE joint ({} on search terrains)",
+            axis.estimate
+        );
+        let fresh_label = format!(
+            "front designs on fresh terrains ({}, interval)",
+            axis.estimate
+        );
         let blue = RGBColor(31, 119, 180);
         let orange = RGBColor(255, 127, 14);
         chart
@@ -128,10 +137,7 @@ pub fn pareto_svg(
                     .map(|d| Circle::new((d.mass, d.p), 4, blue.mix(0.6).filled())),
             )
             .map_err(msg)?
-            .label(format!(
-                "evaluated, FREE joint ({} on search terrains)",
-                axis.estimate
-            ))
+            .label(free_label.clone())
             .legend(move |(x, y)| Circle::new((x + 8, y), 4, blue.filled()));
         chart
             .draw_series(
@@ -165,10 +171,7 @@ pub fn pareto_svg(
                 ErrorBar::new_vertical(d.mass, d.ci[0], d.p, d.ci[1], BLACK.stroke_width(2), 8)
             }))
             .map_err(msg)?
-            .label(format!(
-                "front designs on fresh terrains ({}, interval)",
-                axis.estimate
-            ))
+            .label(fresh_label.clone())
             .legend(|(x, y)| {
                 PathElement::new(vec![(x + 8, y - 6), (x + 8, y + 6)], BLACK.stroke_width(2))
             });
@@ -198,11 +201,7 @@ pub fn pareto_svg(
         // Keep the labels off the legend: its box, estimated generously from its entries
         // (plotters draws it after the labels, over them, in the corner chosen below).
         let area = pixel_box(chart.plotting_area());
-        let entries = [
-            format!("evaluated, FREE joint ({} on search terrains)", axis.estimate),
-            format!("front designs on fresh terrains ({}, interval)", axis.estimate),
-        ];
-        let chars = entries.iter().map(|e| e.chars().count()).max().unwrap_or(0) as i32;
+        let chars = free_label.chars().count().max(fresh_label.chars().count()) as i32;
         let (w, h) = (60 + chars * 13 * 6 / 10, 14 + 7 * 22);
         let legend = if axis.log {
             [area[0], area[1], area[0] + w, area[1] + h]
