@@ -201,8 +201,10 @@ pub fn pareto_svg(
         // Keep the labels off the legend: its box, estimated generously from its entries
         // (plotters draws it after the labels, over them, in the corner chosen below).
         let area = pixel_box(chart.plotting_area());
+        // Six entries and the baseline's; 13 px text, rows of about 22 px.
         let chars = free_label.chars().count().max(fresh_label.chars().count()) as i32;
-        let (w, h) = (60 + chars * 13 * 6 / 10, 14 + 7 * 22);
+        let entries = 6 + i32::from(baseline.is_some());
+        let (w, h) = (60 + chars * 13 * 6 / 10, 14 + entries * 22);
         let legend = if axis.log {
             [area[0], area[1], area[0] + w, area[1] + h]
         } else {
