@@ -41,7 +41,7 @@ impl Objectives {
 }
 
 /// Energy as an objective: NaN (not measured) ranks after every measured value.
-fn energy_key(e: f64) -> f64 {
+pub(crate) fn energy_key(e: f64) -> f64 {
     if e.is_nan() { f64::INFINITY } else { e }
 }
 

@@ -13,6 +13,7 @@ mod racing;
 mod search;
 mod sweep;
 
+pub(crate) use archive::energy_key;
 pub use archive::{Archive, ArchivePoint, Objectives, dominates, dominates_on, hypervolume};
 pub use climb::{ClimbCapability, ClimbError, climb_capability, slope_limit, step_limit};
 pub use limits::{Limit, limits};

@@ -174,11 +174,8 @@ impl Problem for Search<'_> {
         joint: Option<Joint>,
         floor: f64,
     ) -> Option<([f64; DIM], f64)> {
-        // Energy not measured ranks after any measured.
-        let energy = |est: &crate::estimate::Estimate| {
-            let j = est.energy_per_metre;
-            if j.is_nan() { f64::INFINITY } else { j }
-        };
+        // Energy not measured ranks after any measured, as in the archive.
+        let energy = |est: &crate::estimate::Estimate| optimize::energy_key(est.energy_per_metre);
         (self.designs.iter())
             .filter(|e| joint.is_none_or(|j| e.design.joint == j) && e.derived.mass <= budget)
             .filter_map(|e| e.estimate.map(|est| (e, est)))
