@@ -277,19 +277,23 @@ fn a_rover_driving_straight_leaves_ruts_of_its_wheels_width() {
     let _ = Vector3::<f64>::zeros();
 }
 
-/// A soil as stiff as the ground the rigid model stands for: k_φ 1e9 N/m³ (the rover's 10 N
-/// wheel sinks 0.1 mm on flat ground), Coulomb at the tyre's friction (tan φ = μ = 0.9), no
-/// cohesion, and a shear modulus K of 0.3 mm, which mobilises the shear within the few percent
-/// of slip the rigid model's Gim tyre needs over an arc of a few degrees.
+/// A soil as stiff as the ground the rigid model stands for: k_φ 1e12 N/m³, elastic (its
+/// unloading line is its loading line, so it keeps no ruts), Coulomb at the tyre's friction
+/// (tan φ = μ = 0.9), no cohesion, and a shear modulus K of 10 µm. Rough ground needs both
+/// limits. On brick-like fBm a wheel bears on asperities over arcs of a millimetre or two:
+/// a Bekker plate 2 mm wide carrying 10 N on a knife-edge sinks √(W/(k b)), 2 mm at k_φ 1e9
+/// and 0.07 mm at 1e12; and the shear displacement along an arc of length L is about s·L, so
+/// a K of 0.3 mm (enough on flat ground) leaves the shear half mobilised at the slips the
+/// rigid model's Gim tyre needs (at σ 8 mm, 11 of 16 crossings with K 0.3 mm, 16 with 10 µm).
 fn stiff() -> Soil {
     Soil {
         n: 1.0,
         k_c: 0.0,
-        k_phi: 1e9,
+        k_phi: 1e12,
         cohesion: 0.0,
         friction: 0.9_f64.atan(),
-        shear_modulus: 3e-4,
-        shear_modulus_lateral: 3e-4,
+        shear_modulus: 1e-5,
+        shear_modulus_lateral: 1e-5,
         density: 1700.0,
         a0: 0.4,
         a1: 0.15,
@@ -299,21 +303,22 @@ fn stiff() -> Soil {
     .unwrap()
 }
 
-/// The rigid limit on rough ground: on brick-like fBm at σ = 5 mm (Table 1's brick is 8 mm),
-/// stiff soil carries the rover across where rigid ground does, at about the same pace. The
+/// The rigid limit on rough ground: on Table 1's brick (fBm, H 0.36, σ 8 mm), the fixed-joint
+/// rover on stiff soil crosses where it does on rigid ground, at about the same pace. The
 /// pace may differ by the few percent of extra slip the soil's shear needs (the Gim tyre and
-/// the Janosi–Hanamoto curve are not the same law), so the crossing times agree to 12%. Where
-/// the limit is not yet reached (rougher ground, wheel lift, rut depth) is in docs/soil.md.
+/// the Janosi–Hanamoto curve are not the same law), so the crossing times agree to 12% (over
+/// seeds 0–15 they differ by −6% to +9%). What is left of the limit (σ 12 mm) is in
+/// docs/soil.md.
 #[test]
 fn on_very_stiff_soil_the_rover_does_what_it_does_on_rigid_ground() {
     use rover_opt::terrain::{Band, FbmParams, GridSpec, generate};
     let (d, p) = Preset::PaperD90.build(Joint::Fixed);
     let model = RoverModel::new(&d, &p);
     let protocol = Protocol::default();
-    let params = FbmParams::new(0.36, 0.005, Band::ALL).unwrap();
+    let params = FbmParams::new(0.36, 0.008, Band::ALL).unwrap();
     let grid = GridSpec::new(256, 256, 1.0, 1.0).unwrap();
     let stiff = stiff();
-    for seed in 0..6 {
+    for seed in 0..8 {
         let map = generate(&params, &grid, seed);
         let rigid_ground = Ground::new(&map);
         let soil_ground = Ground::new(&map).with_soil(Some(stiff));

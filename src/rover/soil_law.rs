@@ -22,7 +22,8 @@
 //!
 //! **Stresses (Wong–Reece).** θm = θn + (a0 + a1 s)(θ₁ − θn), where θn is the original
 //! ground's normal under the arc (0 on level ground, Wong–Reece's own form; α on a slope of
-//! α, so a wheel going downhill bears as one on the level does). In front of θm the normal
+//! α, so a wheel going downhill bears as one on the level does; never ahead of the arc's
+//! middle, where no plane puts it: see [`ground_normal_angle`]). In front of θm the normal
 //! stress is the pressure at the rim point; behind it, the pressure at the front angle
 //! θ₁ − (θ − θ₂)/(θm − θ₂)·(θ₁ − θm). Shear follows Janosi–Hanamoto,
 //! τ = (c + σ tan φ)(1 − e^(−|j|/K)) sign j, with
@@ -368,33 +369,52 @@ impl Bearing<'_> {
         d - rebounded(self.soil, self.k, z_max)
     }
 
-    /// The end of a bearing arc between `inside` (bearing, value `g_in`) and `outside`.
+    /// The end of a bearing arc between `inside` (bearing, value `g_in`) and `outside`:
+    /// false position (Illinois), safeguarded by bisection. Where the soil's surface falls
+    /// away steeply (a face of an asperity), `below` is far from linear in θ, and Illinois
+    /// alone keeps a stale end for many steps: after [`END_ITERATIONS`] its last
+    /// interpolation, on the halved stale value, could lie millimetres above the soil, and
+    /// the section's ends, ground normal and θm with it. So a step that does not halve the
+    /// bracket is followed by a bisection, and the answer is interpolated on the bracket's
+    /// true values, so that it lies within the final bracket.
     fn end(&self, rim: &Rim, inside: f64, g_in: f64, outside: f64) -> f64 {
         let (mut a, mut ga) = (inside, g_in);
         let (mut b, mut gb) = (outside, self.below(rim, outside));
         if gb > 0.0 {
             return outside; // still bearing at the next sector's angle (a culled neighbour)
         }
+        // The ends' values as the interpolation weighs them (Illinois halves a stale one).
+        let (mut wa, mut wb) = (ga, gb);
         let mut side = 0;
+        let mut bisect = false;
         for _ in 0..END_ITERATIONS {
-            let t = a + (b - a) * ga / (ga - gb);
+            let width = (b - a).abs();
+            let t = if bisect {
+                0.5 * (a + b)
+            } else {
+                a + (b - a) * wa / (wa - wb)
+            };
             let g = self.below(rim, t);
             if g.abs() <= END_TOLERANCE {
                 return t;
             }
             if g > 0.0 {
-                (a, ga) = (t, g);
+                (a, ga, wa) = (t, g, g);
                 if side == 1 {
-                    gb *= 0.5; // Illinois: keep the stale end from stalling the iteration
+                    wb *= 0.5; // Illinois: keep the stale end from stalling the iteration
                 }
                 side = 1;
             } else {
-                (b, gb) = (t, g);
+                (b, gb, wb) = (t, g, g);
                 if side == -1 {
-                    ga *= 0.5;
+                    wa *= 0.5;
                 }
                 side = -1;
             }
+            if bisect {
+                (wa, wb, side) = (ga, gb, 0);
+            }
+            bisect = (b - a).abs() > 0.5 * width;
         }
         a + (b - a) * ga / (ga - gb)
     }
@@ -547,6 +567,15 @@ fn runs(sectors: &[(usize, f64)], m: usize) -> Vec<Vec<(usize, f64)>> {
 /// slope of the chord between the arc's ends, seen in the wheel plane. Level ground gives
 /// exactly 0, a plane slope of angle α exactly α (its deepest rim point); an arc too short
 /// for a chord, its middle.
+///
+/// It is kept between the exit and the arc's middle. On a plane the normal lies there: the
+/// arc is symmetric about it but for the rebound, which shortens the rear half only. A chord
+/// ahead of the middle is not a plane's: the arc bears on a corner (a wheel over the edge of
+/// a step, the rear end on its face) or on a rut's wall, and the original ground between
+/// its ends is not what it bears on. Left there (up to the entry, as before), θm would sit
+/// at the entry, where the pressure is nil, and the section would bear nothing however deep
+/// it lay (a fifth of the sections on rough gravel did). The middle is the normal of the
+/// chord the arc itself subtends: a corner's contact normal.
 fn ground_normal_angle(bearing: &Bearing, rim: &Rim, entry: f64, exit: f64) -> f64 {
     let (front, rear) = (rim.at(entry), rim.at(exit));
     let run = (front - rear).dot(&rim.f);
@@ -555,7 +584,7 @@ fn ground_normal_angle(bearing: &Bearing, rim: &Rim, entry: f64, exit: f64) -> f
     }
     let map = bearing.ground.map();
     let rise = map.height(front.x, front.y) - map.height(rear.x, rear.y);
-    (rise / run).atan().clamp(exit, entry)
+    (rise / run).atan().clamp(exit, 0.5 * (entry + exit))
 }
 
 /// The section of disk `disk` over (θ₁, θ₂) with θm at slip `slip`.

@@ -101,3 +101,129 @@ fn the_rim_sine_and_cosine_agree_with_libm_over_the_contact_angles() {
         );
     }
 }
+
+/// One upright disk of the D90 wheel, 11 mm wide, its bottom at `x`, `depth` below z = 0.
+fn disk_on_edge(x: f64, depth: f64) -> (WheelContactModel, WheelPose) {
+    let model = WheelContactModel::new(0.09, 0.011, 1, 36, 3000.0, 200.0, 10.0);
+    let pose = WheelPose {
+        centre: Vector3::new(x, 0.0, 0.045 - depth),
+        axle: Vector3::y(),
+        velocity: Vector3::zeros(),
+        angular_velocity: Vector3::zeros(),
+    };
+    (model, pose)
+}
+
+/// The rim's bottom barely in level soil (10 µm), the ground behind it rising 0.6 mm to a
+/// ridge 4 mm back, then falling 20 mm over the next grid step (a face of slope 5). The rear
+/// end lies between the bottom ray (10 µm in) and the ray 10° back (19 mm above the floor):
+/// false position's first steps from so lopsided a bracket creep along the rising stretch,
+/// and Illinois alone kept the stale end; after its iterations it returned an exit in the
+/// air, 6° behind the ridge and 15 mm above the face (the section's ground normal and θm
+/// with it). The safeguarded iteration puts the exit on the ridge's face to a micrometre.
+#[test]
+fn an_arc_ends_on_the_soil_where_the_ground_falls_away_steeply() {
+    let (n, dx) = (41, 0.004);
+    let origin = (-0.08, -0.08);
+    let z = (0..n * n)
+        .map(|k| match k % n {
+            20.. => 0.0,
+            19 => 0.0006,
+            _ => -0.02,
+        })
+        .collect();
+    let map = crate::terrain::Heightmap::new(n, n, (dx, dx), origin, z).unwrap();
+    let soil = Soil::preset("gravel").unwrap();
+    let ground = Ground::new(&map).with_soil(Some(soil));
+    let ruts = Ruts::new(&ground);
+    let (model, pose) = disk_on_edge(0.0, 1e-5);
+    let (mut cache, mut out) = (ContactCache::default(), Vec::new());
+    model.soil_sections(&ground, &soil, &ruts, &pose, 0.0, &mut cache, &mut out);
+    assert_eq!(out.len(), 1, "{out:?}");
+    let rim = Rim {
+        c: pose.centre,
+        f: Vector3::x(),
+        u: Vector3::z(),
+        r: 0.045,
+    };
+    let bearing = Bearing::new(&ground, &soil, &ruts, model.width, model.radius);
+    for end in [out[0].entry, out[0].exit] {
+        let g = bearing.below(&rim, end);
+        assert!(g.abs() < 1e-6, "end {:.3}°: {g} m", end.to_degrees());
+    }
+    // The exit lies on the ridge's face, just behind its top (4 mm back).
+    let x = rim.at(out[0].exit).x;
+    assert!((-0.0042..-0.004).contains(&x), "{x}");
+}
+
+/// A disk rolling into a rut across its path: level ground, pressed 3 mm deep for x ≥ 0 (on
+/// gravel it rebounds to 2.55 mm, so the rut's edge falls over the grid step behind x = 0),
+/// the rim's bottom 1.5 mm below the original level over the rut, 0.5 mm above its floor.
+/// The arc lies wholly behind the bottom, on the rut's rear edge (about −15° to −7°), and
+/// the original ground between its ends is level: its normal (0) lies ahead of the whole
+/// arc. Taken as the ground normal, it put θm at the entry, so that every node of the
+/// quadrature sampled the pressure at the arc's end (nil, but for the slack's 15 kPa on
+/// gravel: the load came from an artefact). The normal is now the arc's middle, θm lies
+/// inside the arc with (1 − a0)/2 of it ahead, and the section bears what the soil's
+/// pressure law gives over the arc: within a factor of 2.5 of a plate pressed as deep,
+/// b ∫ p(d) dx with the rim's depth d and the law's slack. (Wong–Reece redistribute the
+/// stress along the arc: on level ground they bear 0.72 of the plate's load, here 1.5.)
+#[test]
+fn a_wheel_rolling_into_a_rut_bears_on_its_edge() {
+    let soil = Soil::preset("gravel").unwrap();
+    let k = soil.modulus(0.011);
+    let level =
+        crate::terrain::Heightmap::new(41, 41, (0.004, 0.004), (-0.08, -0.08), vec![0.0; 41 * 41])
+            .unwrap();
+    let ground = Ground::new(&level).with_soil(Some(soil));
+    let load_over = |ruts: &Ruts, x: f64, depth: f64| {
+        let (model, pose) = disk_on_edge(x, depth);
+        let (mut cache, mut out) = (ContactCache::default(), Vec::new());
+        model.soil_sections(&ground, &soil, ruts, &pose, 0.0, &mut cache, &mut out);
+        let up: f64 = out.iter().map(|s| s.forces(&soil, 0.0, 0.0, 0.0).up).sum();
+        // The plate: the soil's pressure at the rim's depth, 4000 points across its bottom,
+        // as the law takes it (the pressed depth less the bilinear surface's slack).
+        let slack = 0.004f64.powi(2) / (4.0 * 0.045);
+        let dx = 0.05 / 4000.0;
+        let plate: f64 = (0..4000)
+            .map(|i| {
+                let px = x - 0.025 + dx * (f64::from(i) + 0.5);
+                let rim_z = pose.centre.z - (0.045f64.powi(2) - (px - x).powi(2)).sqrt();
+                let (h, z_max) = ruts.height_and_depth(&level, px, 0.0);
+                0.011 * dx * pressure(&soil, k, h - rim_z, (z_max - slack).max(0.0))
+            })
+            .sum();
+        (out, up, plate)
+    };
+    let fresh = Ruts::new(&ground);
+    let (_, level_up, level_plate) = load_over(&fresh, 0.0, 0.001);
+    let level_ratio = level_up / level_plate;
+    assert!((0.3..=1.0).contains(&level_ratio), "{level_ratio}");
+    // The rut: a flat plate 3 mm deep over x ≥ 0 (a rim of 1 km radius sags 1 µm over it).
+    let mut rut = Ruts::new(&ground);
+    let big = 1000.0;
+    let disk = crate::terrain::Disk {
+        centre: [0.04, 0.0, big - 0.003],
+        radius: big,
+        width: 0.2,
+        axle: [0.0, 1.0, 0.0],
+    };
+    rut.press(&level, &disk, (-0.04 - 1e-9, 0.04));
+    assert!((rut.depth(0.0, 0.0) - 0.003).abs() < 1e-5 && rut.depth(-0.004, 0.0) == 0.0);
+    let (out, up, plate) = load_over(&rut, 0.003, 0.0015);
+    assert_eq!(out.len(), 1, "{out:?}");
+    assert!(
+        out[0].entry < 0.0,
+        "the arc lies behind the bottom: {out:?}"
+    );
+    let s = &out[0];
+    let mid = 0.5 * (s.entry + s.exit);
+    assert!((s.normal - mid).abs() < 1e-12, "{s:?}");
+    let ahead = (s.entry - s.peak) / (s.entry - s.exit);
+    assert!((ahead - 0.5 * (1.0 - soil.a0)).abs() < 1e-9, "{ahead}");
+    let ratio = up / plate;
+    assert!(
+        (0.4..2.5).contains(&ratio),
+        "rut edge {up} N of a plate's {plate} N ({ratio}); level ground {level_ratio}"
+    );
+}
