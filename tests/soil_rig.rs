@@ -307,7 +307,7 @@ fn stiff() -> Soil {
 /// rover on stiff soil crosses where it does on rigid ground, at about the same pace. The
 /// pace may differ by the few percent of extra slip the soil's shear needs (the Gim tyre and
 /// the Janosi–Hanamoto curve are not the same law), so the crossing times agree to 12% (over
-/// seeds 0–15 they differ by −6% to +9%). What is left of the limit (σ 12 mm) is in
+/// seeds 0–15 they differ by −10% to +11%). What is left of the limit (σ 12 mm) is in
 /// docs/soil.md.
 #[test]
 fn on_very_stiff_soil_the_rover_does_what_it_does_on_rigid_ground() {

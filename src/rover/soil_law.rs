@@ -70,8 +70,11 @@ const GAUSS: [(f64, f64); 6] = [
 const END_ITERATIONS: usize = 8;
 
 /// Where false position stops early: the rim point within this of the soil's surface, m. At
-/// the arc's end the rim meets the soil at an angle, so 1 nm there is under 1e-6 rad.
-const END_TOLERANCE: f64 = 1e-9;
+/// the arc's end the rim meets the soil at an angle β, its depth changing by r sin β per
+/// radian (2 mm at β = 2.6°: a 45 mm wheel sunk 0.05 mm on level soil), so 0.1 µm there is
+/// under 5e-5 rad, a few hundredths of a percent of so small an entry angle. (1 nm cost three-quarters of an
+/// iteration more per end, for nothing the forces show.)
+const END_TOLERANCE: f64 = 1e-7;
 
 /// sin and cos of a rim angle: the Taylor series to x¹⁷ and x¹⁸ where |x| ≤ π/2 (contact
 /// angles lie there: rays never rise above the hub), within 5e-14 of the exact values and
@@ -375,8 +378,10 @@ impl Bearing<'_> {
     /// alone keeps a stale end for many steps: after [`END_ITERATIONS`] its last
     /// interpolation, on the halved stale value, could lie millimetres above the soil, and
     /// the section's ends, ground normal and θm with it. So a step that does not halve the
-    /// bracket is followed by a bisection, and the answer is interpolated on the bracket's
-    /// true values, so that it lies within the final bracket.
+    /// distance from the surface at the end it replaces is followed by a bisection, and the
+    /// answer is interpolated on the bracket's true values, so that it lies within the final
+    /// bracket. (Bisecting whenever the bracket did not halve cost most ends all their
+    /// iterations on smooth ground, where Illinois converges in a few.)
     fn end(&self, rim: &Rim, inside: f64, g_in: f64, outside: f64) -> f64 {
         let (mut a, mut ga) = (inside, g_in);
         let (mut b, mut gb) = (outside, self.below(rim, outside));
@@ -388,7 +393,6 @@ impl Bearing<'_> {
         let mut side = 0;
         let mut bisect = false;
         for _ in 0..END_ITERATIONS {
-            let width = (b - a).abs();
             let t = if bisect {
                 0.5 * (a + b)
             } else {
@@ -398,13 +402,17 @@ impl Bearing<'_> {
             if g.abs() <= END_TOLERANCE {
                 return t;
             }
+            // Progress: the end replaced at least halves its distance from the surface.
+            let slow;
             if g > 0.0 {
+                slow = g > 0.5 * ga;
                 (a, ga, wa) = (t, g, g);
                 if side == 1 {
                     wb *= 0.5; // Illinois: keep the stale end from stalling the iteration
                 }
                 side = 1;
             } else {
+                slow = g < 0.5 * gb;
                 (b, gb, wb) = (t, g, g);
                 if side == -1 {
                     wa *= 0.5;
@@ -414,7 +422,7 @@ impl Bearing<'_> {
             if bisect {
                 (wa, wb, side) = (ga, gb, 0);
             }
-            bisect = (b - a).abs() > 0.5 * width;
+            bisect = slow && !bisect;
         }
         a + (b - a) * ga / (ga - gb)
     }
