@@ -1,0 +1,112 @@
+//! The rigid limit on rough ground (docs/soil.md): the D90 rover on brick-like fBm, rigid and on
+//! a very stiff soil, seed by seed, with the crossing times' ratio and the pressed depths.
+//!
+//! ```text
+//! cargo run --release --example rigid_limit -- SIGMA_M JOINT [SEEDS] [K_PHI] [K_M]
+//! cargo run --release --example rigid_limit -- 0.008 fixed        # Table 1's brick, 16 seeds
+//! cargo run --release --example rigid_limit -- 0.008 fixed 16 1e12 3e-4
+//! ```
+//!
+//! The soil is k_φ = K_PHI N/m³ (default 1e12), elastic (unloading line = loading line),
+//! c = 0, tan φ = 0.9 (the rigid tyre's μ), Janosi K = K_M m (default 10 µm).
+
+use rover_opt::rover::{Joint, Preset};
+use rover_opt::sim::{Outcome, Protocol, RoverModel, run_trial_with_ruts};
+use rover_opt::terrain::{Band, FbmParams, GridSpec, Ground, Soil, generate};
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let arg = |i: usize, default: &str| args.get(i).map_or(default, String::as_str).to_owned();
+    let number = |i: usize, default: &str| -> f64 {
+        let text = arg(i, default);
+        text.parse()
+            .unwrap_or_else(|_| panic!("argument {}: {text:?} is not a number", i + 1))
+    };
+    if args.len() < 2 {
+        eprintln!("usage: rigid_limit SIGMA_M free|fixed [SEEDS] [K_PHI] [K_M]");
+        std::process::exit(2);
+    }
+    let sigma = number(0, "");
+    let joint = match arg(1, "").as_str() {
+        "free" => Joint::Free,
+        "fixed" => Joint::Fixed,
+        other => panic!("joint {other:?}: free or fixed"),
+    };
+    let seeds = number(2, "16") as u64;
+    let (k_phi, k) = (number(3, "1e12"), number(4, "1e-5"));
+    let soil = Soil {
+        n: 1.0,
+        k_c: 0.0,
+        k_phi,
+        cohesion: 0.0,
+        friction: 0.9_f64.atan(),
+        shear_modulus: k,
+        shear_modulus_lateral: k,
+        density: 1700.0,
+        a0: 0.4,
+        a1: 0.15,
+        unload_modulus: k_phi,
+    }
+    .validated()
+    .expect("a valid soil");
+    let (d, p) = Preset::PaperD90.build(joint);
+    let model = RoverModel::new(&d, &p);
+    let protocol = Protocol::default();
+    let params = FbmParams::new(0.36, sigma, Band::ALL).expect("a valid fBm");
+    let grid = GridSpec::new(256, 256, 1.0, 1.0).expect("a valid grid");
+    let (mut crossed, mut ratios, mut pressed) = ((0, 0), Vec::new(), Vec::new());
+    for seed in 0..seeds {
+        let map = generate(&params, &grid, seed);
+        let rigid_ground = Ground::new(&map);
+        let soil_ground = Ground::new(&map).with_soil(Some(soil));
+        let start = protocol.start_pose(&rigid_ground, seed, 0);
+        let run = |g: &Ground| {
+            run_trial_with_ruts(&model, g, start, &protocol, p.omega_desired, None)
+                .expect("a finite run")
+        };
+        let ((rigid, _), (on_soil, ruts)) = (run(&rigid_ground), run(&soil_ground));
+        // Each ground's outcome, crossing time and the share of wheel-time off the ground.
+        let line = |o: &rover_opt::sim::TrialOutcome| {
+            format!(
+                "{} in {:.2} s, lift {:.2}",
+                o.outcome.name(),
+                o.time,
+                o.wheel_lift
+            )
+        };
+        println!(
+            "seed {seed}: rigid {} | soil {}",
+            line(&rigid),
+            line(&on_soil)
+        );
+        crossed.0 += u32::from(rigid.outcome == Outcome::Success);
+        crossed.1 += u32::from(on_soil.outcome == Outcome::Success);
+        if rigid.outcome == Outcome::Success && on_soil.outcome == Outcome::Success {
+            ratios.push(on_soil.time / rigid.time);
+        }
+        let ruts = ruts.expect("ruts on soil");
+        pressed.extend(ruts.map().samples().iter().copied().filter(|&z| z > 0.0));
+    }
+    println!(
+        "crossed: rigid {}/{seeds}, soil {}/{seeds}",
+        crossed.0, crossed.1
+    );
+    let quantile = |v: &mut Vec<f64>, f: f64| {
+        v.sort_by(f64::total_cmp);
+        v.get(((v.len().max(1) - 1) as f64 * f) as usize)
+            .copied()
+            .unwrap_or(f64::NAN)
+    };
+    println!(
+        "time on soil / rigid where both cross: {:.2}–{:.2}, median {:.2}",
+        quantile(&mut ratios, 0.0),
+        quantile(&mut ratios, 1.0),
+        quantile(&mut ratios, 0.5)
+    );
+    println!(
+        "pressed depths: median {:.2} mm, 90th percentile {:.2} mm, 99th {:.2} mm",
+        1e3 * quantile(&mut pressed, 0.5),
+        1e3 * quantile(&mut pressed, 0.9),
+        1e3 * quantile(&mut pressed, 0.99)
+    );
+}
