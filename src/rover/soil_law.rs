@@ -72,8 +72,8 @@ const END_ITERATIONS: usize = 8;
 /// Where false position stops early: the rim point within this of the soil's surface, m. At
 /// the arc's end the rim meets the soil at an angle β, its depth changing by r sin β per
 /// radian (2 mm at β = 2.6°: a 45 mm wheel sunk 0.05 mm on level soil), so 0.1 µm there is
-/// under 5e-5 rad, a few hundredths of a percent of so small an entry angle. (1 nm cost three-quarters of an
-/// iteration more per end, for nothing the forces show.)
+/// under 5e-5 rad, a few hundredths of a percent of so small an entry angle. (1 nm cost
+/// three-quarters of an iteration more per end, for nothing the forces show.)
 const END_TOLERANCE: f64 = 1e-7;
 
 /// sin and cos of a rim angle: the Taylor series to x¹⁷ and x¹⁸ where |x| ≤ π/2 (contact

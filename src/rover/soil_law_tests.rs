@@ -119,8 +119,9 @@ fn disk_on_edge(x: f64, depth: f64) -> (WheelContactModel, WheelPose) {
 /// end lies between the bottom ray (10 µm in) and the ray 10° back (19 mm above the floor):
 /// false position's first steps from so lopsided a bracket creep along the rising stretch,
 /// and Illinois alone kept the stale end; after its iterations it returned an exit in the
-/// air, 6° behind the ridge and 15 mm above the face (the section's ground normal and θm
-/// with it). The safeguarded iteration puts the exit on the ridge's face to a micrometre.
+/// air, behind the ridge and far above the face (in the run that found it, 6° behind and 15
+/// mm above; the section's ground normal and θm with it). The safeguarded iteration puts the
+/// exit on the ridge's face to a micrometre.
 #[test]
 fn an_arc_ends_on_the_soil_where_the_ground_falls_away_steeply() {
     let (n, dx) = (41, 0.004);
