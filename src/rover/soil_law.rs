@@ -199,6 +199,10 @@ pub struct SoilSection {
     /// The angle of that deepest rim point (of those the section sampled), rad: where the
     /// next sample looks for the arc if no ray finds it.
     pub probe: f64,
+    /// The shear's torque and its slope in s ([`SoilSection::torque`]) at the slip θm was
+    /// placed at, N·m: set by the caller with the forces it takes there, so that the spin
+    /// solve, which starts at that slip, does not integrate them again.
+    pub start_torque: (f64, f64),
 }
 
 /// A section's forces at a slip, in the wheel plane's frame, and their slopes.
@@ -330,6 +334,9 @@ struct Bearing<'a> {
     /// rim point within it of its pressed depth is still loading virgin soil, so interpolation
     /// never puts a loading point on the stiff unloading line.
     slack: f64,
+    /// tan φ and Rankine's N_φ, taken once a sample rather than once a section.
+    tan_phi: f64,
+    passive: f64,
 }
 
 impl<'a> Bearing<'a> {
@@ -347,6 +354,8 @@ impl<'a> Bearing<'a> {
             ruts,
             k: soil.modulus(width),
             slack: m.dx().max(m.dy()).powi(2) / (4.0 * radius),
+            tan_phi: soil.friction.tan(),
+            passive: soil.passive_coefficient(),
         }
     }
 }
@@ -507,12 +516,11 @@ impl WheelContactModel {
         };
         let first = out.len();
         for run in runs(bearing_sectors, self.rays.len()) {
-            let (first, g_first) = run[0];
-            let (last, g_last) = run[run.len() - 1];
+            let ((first, g_first), (last, g_last)) = (run.rear, run.front);
             let (th_rear, th_front) = (self.angles[first], self.angles[last]);
             let exit = bearing.end(rim, th_rear, g_first, th_rear - step);
             let entry = bearing.end(rim, th_front, g_last, th_front + step);
-            let deepest = run.iter().fold(0.0_f64, |m, &(_, g)| m.max(g));
+            let deepest = run.deepest;
             let mut sec = section(bearing, rim, disk, slice, (entry, exit), slip, edge);
             sec.reach = sec.reach.max(deepest);
             out.push(sec);
@@ -545,28 +553,42 @@ impl WheelContactModel {
     }
 }
 
+/// A run of contiguous bearing sectors: its rear-most and front-most sectors with how far
+/// each lies below the soil, and the largest of those depths over the run, m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Run {
+    rear: (usize, f64),
+    front: (usize, f64),
+    deepest: f64,
+}
+
 /// Runs of contiguous sectors (mod `m`) in ascending sector order, each ordered rear to front
 /// (a run never reaches the top of the wheel, so angles rise along it).
-fn runs(sectors: &[(usize, f64)], m: usize) -> Vec<Vec<(usize, f64)>> {
-    let mut out: Vec<Vec<(usize, f64)>> = Vec::new();
+fn runs(sectors: &[(usize, f64)], m: usize) -> Vec<Run> {
+    let mut out: Vec<Run> = Vec::new();
     for &(j, g) in sectors {
         match out.last_mut() {
-            Some(run) if run.last().is_some_and(|&(l, _)| l + 1 == j) => run.push((j, g)),
-            _ => out.push(vec![(j, g)]),
+            Some(run) if run.front.0 + 1 == j => {
+                run.front = (j, g);
+                run.deepest = run.deepest.max(g);
+            }
+            _ => out.push(Run {
+                rear: (j, g),
+                front: (j, g),
+                deepest: g.max(0.0),
+            }),
         }
     }
     // A run through sector 0 (straight down) is one run: the last one (ending at m − 1)
     // continues into the first (starting at 0).
-    if out.len() > 1
-        && out[0][0].0 == 0
-        && out
-            .last()
-            .and_then(|r| r.last())
-            .is_some_and(|&(l, _)| l == m - 1)
-    {
-        let mut tail = out.pop().expect("two runs");
-        tail.extend(out.remove(0));
-        out.insert(0, tail);
+    if out.len() > 1 && out[0].rear.0 == 0 && out.last().is_some_and(|r| r.front.0 == m - 1) {
+        let tail = out.pop().expect("two runs");
+        let head = out[0];
+        out[0] = Run {
+            rear: tail.rear,
+            front: head.front,
+            deepest: tail.deepest.max(head.deepest),
+        };
     }
     out
 }
@@ -628,7 +650,7 @@ fn section(
     let mut reach = reach_at(&rim.at(normal)).max(0.0);
     let mut probe = normal;
     // Rankine's ½γh²N_φ + 2ch√N_φ with N_φ taken once.
-    let n_phi = soil.passive_coefficient();
+    let n_phi = bearing.passive;
     let (gamma, two_c_root) = (
         soil.density * crate::STANDARD_GRAVITY,
         2.0 * soil.cohesion * n_phi.sqrt(),
@@ -699,12 +721,13 @@ fn section(
         bulldozing,
         edge,
         radius: rim.r,
-        tan_phi: soil.friction.tan(),
+        tan_phi: bearing.tan_phi,
         entry_sin_cos: entry.sin_cos(),
         nodes,
         reach,
         probe,
         climb: 0.0,
+        start_torque: (0.0, 0.0),
     }
 }
 

@@ -141,6 +141,7 @@ impl Sampler<'_, '_> {
         for sec in sections.iter_mut() {
             sec.climb = self.climb;
             let f = sec.forces(w.soil, self.slip, 0.0, self.side);
+            sec.start_torque = (f.torque, f.d_torque);
             plane += sec.up * f.up + sec.forward * f.forward;
             reach = reach.max(sec.reach);
         }
@@ -283,11 +284,12 @@ impl SoilWheel<'_> {
         }
         state.tyre_deflection[i] = rest.deflection;
         let share = if soil_up > 0.0 { tyre / soil_up } else { 0.0 };
-        // The shear torque on the spin (resisting forward spin) and its slope in spin.
-        let torque_at = |spin: f64| -> (f64, f64) {
-            let (slip, [d_long, _]) = Slip::with_rates(v, v_lat, tread(spin));
+        // The shear torque on the spin (resisting forward spin) and its slope in spin, at
+        // the step's starting slip, where the sample took them.
+        let (tau, slope) = {
+            let [d_long, _] = Slip::with_rates(v, v_lat, tread(spin)).1;
             sections.iter().fold((0.0, 0.0), |(t, slope), sec| {
-                let (torque, d_torque) = sec.torque(self.soil, -slip.longitudinal);
+                let (torque, d_torque) = sec.start_torque;
                 // s = −S_t: ∂s/∂v_w = −∂S_t/∂v_w, and ∂v_w/∂ω = R.
                 (
                     t - share * torque,
@@ -295,7 +297,6 @@ impl SoilWheel<'_> {
                 )
             })
         };
-        let (tau, slope) = torque_at(spin);
         let motor = state.motor_torque[i];
         let new_spin = spin + dt * (motor + tau) / (model.spin_inertia - dt * slope.min(0.0));
         let v_w = tread(new_spin);
