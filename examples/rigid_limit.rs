@@ -2,13 +2,15 @@
 //! a very stiff soil, seed by seed, with the crossing times' ratio and the pressed depths.
 //!
 //! ```text
-//! cargo run --release --example rigid_limit -- SIGMA_M JOINT [SEEDS] [K_PHI] [K_M]
+//! cargo run --release --example rigid_limit -- SIGMA_M JOINT [SEEDS] [K_PHI] [K_M] [SECTORS] [DISKS]
 //! cargo run --release --example rigid_limit -- 0.008 fixed        # Table 1's brick, 16 seeds
 //! cargo run --release --example rigid_limit -- 0.008 fixed 16 1e12 3e-4
+//! cargo run --release --example rigid_limit -- 0.012 fixed 16 1e12 1e-5 36 1   # one disk
 //! ```
 //!
 //! The soil is k_φ = K_PHI N/m³ (default 1e12), elastic (unloading line = loading line),
-//! c = 0, tan φ = 0.9 (the rigid tyre's μ), Janosi K = K_M m (default 10 µm).
+//! c = 0, tan φ = 0.9 (the rigid tyre's μ), Janosi K = K_M m (default 10 µm). SECTORS and
+//! DISKS set the wheels' rays and disks on both grounds (default Table 2's 36 and 5).
 
 use rover_opt::rover::{Joint, Preset};
 use rover_opt::sim::{Outcome, Protocol, RoverModel, run_trial_with_ruts};
@@ -23,7 +25,7 @@ fn main() {
             .unwrap_or_else(|_| panic!("argument {}: {text:?} is not a number", i + 1))
     };
     if args.len() < 2 {
-        eprintln!("usage: rigid_limit SIGMA_M free|fixed [SEEDS] [K_PHI] [K_M]");
+        eprintln!("usage: rigid_limit SIGMA_M free|fixed [SEEDS] [K_PHI] [K_M] [SECTORS] [DISKS]");
         std::process::exit(2);
     }
     let sigma = number(0, "");
@@ -49,7 +51,16 @@ fn main() {
     }
     .validated()
     .expect("a valid soil");
-    let (d, p) = Preset::PaperD90.build(joint);
+    let (d, mut p) = Preset::PaperD90.build(joint);
+    // The wheels' discretisation, on both grounds.
+    let count = |i: usize, default: usize| -> usize {
+        args.get(i).map_or(default, |text| {
+            text.parse()
+                .unwrap_or_else(|_| panic!("argument {}: {text:?} is not a count", i + 1))
+        })
+    };
+    p.sectors = count(5, p.sectors);
+    p.disks = count(6, p.disks);
     let model = RoverModel::new(&d, &p);
     let protocol = Protocol::default();
     let params = FbmParams::new(0.36, sigma, Band::ALL).expect("a valid fBm");
