@@ -199,9 +199,10 @@ pub struct SoilSection {
     /// The angle of that deepest rim point (of those the section sampled), rad: where the
     /// next sample looks for the arc if no ray finds it.
     pub probe: f64,
-    /// The shear's torque and its slope in s ([`SoilSection::torque`]) at the slip θm was
-    /// placed at, N·m: set by the caller with the forces it takes there, so that the spin
-    /// solve, which starts at that slip, does not integrate them again.
+    /// The shear's torque resisting forward spin and its slope in s ([`SoilForces::torque`]
+    /// and `d_torque`) at the slip θm was placed at, N·m: set by the caller from the forces
+    /// it takes there, so that the spin solve, which starts at that slip, does not integrate
+    /// them again.
     pub start_torque: (f64, f64),
 }
 
@@ -241,19 +242,6 @@ impl SoilSection {
             strength * e * inv_k * dj,
             strength,
         )
-    }
-
-    /// The shear's torque resisting forward spin at slip `s`, N·m, and its slope in s: what
-    /// the spin solve needs of [`SoilSection::forces`], without the rest.
-    pub fn torque(&self, soil: &Soil, s: f64) -> (f64, f64) {
-        let r = self.radius;
-        self.nodes
-            .iter()
-            .filter(|n| n.weight != 0.0)
-            .fold((0.0, 0.0), |(t, d), n| {
-                let (tau, d_tau, _) = self.shear(soil, n, s);
-                (t + n.weight * r * tau, d + n.weight * r * d_tau)
-            })
     }
 
     /// The forces at slip `s` (positive driving, [−1, 1]) and lateral slip ratio `s_lat` ≥ 0,
