@@ -66,6 +66,7 @@ fn main() {
     let params = FbmParams::new(0.36, sigma, Band::ALL).expect("a valid fBm");
     let grid = GridSpec::new(256, 256, 1.0, 1.0).expect("a valid grid");
     let (mut crossed, mut ratios, mut pressed) = ((0, 0), Vec::new(), Vec::new());
+    let mut lifts = (Vec::new(), Vec::new());
     for seed in 0..seeds {
         let map = generate(&params, &grid, seed);
         let rigid_ground = Ground::new(&map);
@@ -90,6 +91,8 @@ fn main() {
             line(&rigid),
             line(&on_soil)
         );
+        lifts.0.push(rigid.wheel_lift);
+        lifts.1.push(on_soil.wheel_lift);
         crossed.0 += u32::from(rigid.outcome == Outcome::Success);
         crossed.1 += u32::from(on_soil.outcome == Outcome::Success);
         if rigid.outcome == Outcome::Success && on_soil.outcome == Outcome::Success {
@@ -113,6 +116,13 @@ fn main() {
         quantile(&mut ratios, 0.0),
         quantile(&mut ratios, 1.0),
         quantile(&mut ratios, 0.5)
+    );
+    println!(
+        "share of wheel-time off the ground: rigid {:.2}–{:.2}, soil {:.2}–{:.2}",
+        quantile(&mut lifts.0, 0.0),
+        quantile(&mut lifts.0, 1.0),
+        quantile(&mut lifts.1, 0.0),
+        quantile(&mut lifts.1, 1.0)
     );
     println!(
         "pressed depths: median {:.2} mm, 90th percentile {:.2} mm, 99th {:.2} mm",
