@@ -341,3 +341,42 @@ fn on_very_stiff_soil_the_rover_does_what_it_does_on_rigid_ground() {
         );
     }
 }
+
+/// The same limit where the two models' tyres have the same structure: with one disk a
+/// wheel on soil is one tread ring on the tyre's spring, and on rigid ground one row of
+/// elements, so on very stiff soil the share of wheel-time off the ground (a measure of how
+/// the tyre's compliance and damping meet rough ground, averaged over the run) agrees with
+/// the rigid model's. With five disks it does not: one ring spans the width and bears an
+/// asperity under one disk with the whole tyre's stiffness, where the rigid model's disks
+/// comply apart (docs/soil.md, "The wheels are off the ground more"). Over seeds 0–3 at σ 8
+/// mm the shares differ by at most 0.04 (0.32–0.39 rigid); 0.08 is twice that, a quarter of
+/// the five-disk gap (0.12–0.23 rigid against 0.36–0.37 on soil, seeds 0–3).
+#[test]
+fn with_one_disk_the_wheels_leave_stiff_soil_as_often_as_rigid_ground() {
+    use rover_opt::terrain::{Band, FbmParams, GridSpec, generate};
+    let (d, mut p) = Preset::PaperD90.build(Joint::Fixed);
+    p.disks = 1;
+    let model = RoverModel::new(&d, &p);
+    let protocol = Protocol::default();
+    let params = FbmParams::new(0.36, 0.008, Band::ALL).unwrap();
+    let grid = GridSpec::new(256, 256, 1.0, 1.0).unwrap();
+    let stiff = stiff();
+    for seed in 0..4 {
+        let map = generate(&params, &grid, seed);
+        let rigid_ground = Ground::new(&map);
+        let soil_ground = Ground::new(&map).with_soil(Some(stiff));
+        let start = protocol.start_pose(&rigid_ground, seed, 0);
+        let run = |g: &Ground| {
+            run_trial_with_ruts(&model, g, start, &protocol, p.omega_desired, None)
+                .unwrap()
+                .0
+        };
+        let (rigid, soil) = (run(&rigid_ground), run(&soil_ground));
+        assert!(
+            (soil.wheel_lift - rigid.wheel_lift).abs() < 0.08,
+            "seed {seed}: off the ground {:.3} of the time on soil, {:.3} rigid",
+            soil.wheel_lift,
+            rigid.wheel_lift
+        );
+    }
+}
