@@ -3,7 +3,7 @@
 
 use nalgebra::Vector3;
 use rover_opt::rover::{Joint, Preset};
-use rover_opt::sim::{Protocol, Rig, RoverModel, StartPose, run_trial_with_ruts};
+use rover_opt::sim::{Protocol, Rig, RoverModel, StartPose, TrialOutcome, run_trial_with_ruts};
 use rover_opt::terrain::{Ground, Heightmap, Soil};
 
 fn soil(name: &str) -> Soil {
@@ -303,6 +303,33 @@ fn stiff() -> Soil {
     .unwrap()
 }
 
+/// The D90 rover with `joint` and `disks` disks a wheel on Table 1's brick (fBm, H 0.36, σ 8
+/// mm), seed by seed: its trial on rigid ground and on the stiff soil of the same terrain.
+fn rigid_and_stiff(joint: Joint, disks: usize, seeds: u64) -> Vec<(TrialOutcome, TrialOutcome)> {
+    use rover_opt::terrain::{Band, FbmParams, GridSpec, generate};
+    let (d, mut p) = Preset::PaperD90.build(joint);
+    p.disks = disks;
+    let model = RoverModel::new(&d, &p);
+    let protocol = Protocol::default();
+    let params = FbmParams::new(0.36, 0.008, Band::ALL).unwrap();
+    let grid = GridSpec::new(256, 256, 1.0, 1.0).unwrap();
+    let stiff = stiff();
+    (0..seeds)
+        .map(|seed| {
+            let map = generate(&params, &grid, seed);
+            let rigid_ground = Ground::new(&map);
+            let soil_ground = Ground::new(&map).with_soil(Some(stiff));
+            let start = protocol.start_pose(&rigid_ground, seed, 0);
+            let run = |g: &Ground| {
+                run_trial_with_ruts(&model, g, start, &protocol, p.omega_desired, None)
+                    .unwrap()
+                    .0
+            };
+            (run(&rigid_ground), run(&soil_ground))
+        })
+        .collect()
+}
+
 /// The rigid limit on rough ground: on Table 1's brick (fBm, H 0.36, σ 8 mm), the fixed-joint
 /// rover on stiff soil crosses where it does on rigid ground, at about the same pace. The
 /// pace may differ by the few percent of extra slip the soil's shear needs (the Gim tyre and
@@ -311,24 +338,8 @@ fn stiff() -> Soil {
 /// docs/soil.md.
 #[test]
 fn on_very_stiff_soil_the_rover_does_what_it_does_on_rigid_ground() {
-    use rover_opt::terrain::{Band, FbmParams, GridSpec, generate};
-    let (d, p) = Preset::PaperD90.build(Joint::Fixed);
-    let model = RoverModel::new(&d, &p);
-    let protocol = Protocol::default();
-    let params = FbmParams::new(0.36, 0.008, Band::ALL).unwrap();
-    let grid = GridSpec::new(256, 256, 1.0, 1.0).unwrap();
-    let stiff = stiff();
-    for seed in 0..8 {
-        let map = generate(&params, &grid, seed);
-        let rigid_ground = Ground::new(&map);
-        let soil_ground = Ground::new(&map).with_soil(Some(stiff));
-        let start = protocol.start_pose(&rigid_ground, seed, 0);
-        let run = |g: &Ground| {
-            run_trial_with_ruts(&model, g, start, &protocol, p.omega_desired, None)
-                .unwrap()
-                .0
-        };
-        let (rigid, soil) = (run(&rigid_ground), run(&soil_ground));
+    let disks = Preset::PaperD90.build(Joint::Fixed).1.disks;
+    for (seed, (rigid, soil)) in rigid_and_stiff(Joint::Fixed, disks, 8).iter().enumerate() {
         assert_eq!(
             rigid.outcome, soil.outcome,
             "seed {seed}: {rigid:?} vs {soil:?}"
@@ -353,25 +364,7 @@ fn on_very_stiff_soil_the_rover_does_what_it_does_on_rigid_ground() {
 /// the five-disk gap (0.12–0.23 rigid against 0.36–0.37 on soil, seeds 0–3).
 #[test]
 fn with_one_disk_the_wheels_leave_stiff_soil_as_often_as_rigid_ground() {
-    use rover_opt::terrain::{Band, FbmParams, GridSpec, generate};
-    let (d, mut p) = Preset::PaperD90.build(Joint::Fixed);
-    p.disks = 1;
-    let model = RoverModel::new(&d, &p);
-    let protocol = Protocol::default();
-    let params = FbmParams::new(0.36, 0.008, Band::ALL).unwrap();
-    let grid = GridSpec::new(256, 256, 1.0, 1.0).unwrap();
-    let stiff = stiff();
-    for seed in 0..4 {
-        let map = generate(&params, &grid, seed);
-        let rigid_ground = Ground::new(&map);
-        let soil_ground = Ground::new(&map).with_soil(Some(stiff));
-        let start = protocol.start_pose(&rigid_ground, seed, 0);
-        let run = |g: &Ground| {
-            run_trial_with_ruts(&model, g, start, &protocol, p.omega_desired, None)
-                .unwrap()
-                .0
-        };
-        let (rigid, soil) = (run(&rigid_ground), run(&soil_ground));
+    for (seed, (rigid, soil)) in rigid_and_stiff(Joint::Fixed, 1, 4).iter().enumerate() {
         assert!(
             (soil.wheel_lift - rigid.wheel_lift).abs() < 0.08,
             "seed {seed}: off the ground {:.3} of the time on soil, {:.3} rigid",
