@@ -7,6 +7,9 @@
 use super::mass::Sizing;
 use super::tyre::TyreParams;
 
+/// The most disks a wheel may have (each tread ring on soil keeps its deflection per disk).
+pub const MAX_DISKS: usize = 64;
+
 /// The body joint between the front and rear halves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum Joint {
@@ -216,7 +219,7 @@ pub struct RoverParams {
     /// How the drives and struts follow the design (`None`: as built, with `half_mass` and
     /// `stall_torque` as given). See [`Sizing`].
     pub sizing: Option<Sizing>,
-    /// Disks per wheel N (1 ..= 64). Default 5.
+    /// Disks per wheel N (1 ..= [`MAX_DISKS`]). Default 5.
     pub disks: usize,
     /// Sectors per disk M (8 ..= 720). Default 36: a gravel run's time to goal moves by under
     /// 0.3% against 144 sectors and 10 disks.
@@ -438,7 +441,7 @@ impl RoverParams {
         check(
             "disks",
             disks,
-            (1..=64).contains(&self.disks),
+            (1..=MAX_DISKS).contains(&self.disks),
             "a whole number in [1, 64]",
         )?;
         let sectors = self.sectors as f64;

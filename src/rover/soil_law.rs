@@ -439,13 +439,31 @@ impl WheelContactModel {
         cache: &mut ContactCache,
         out: &mut Vec<SoilSection>,
     ) {
+        let all = 0..self.disks;
+        self.disks_soil_sections(ground, soil, ruts, pose, slip, cache, all, out);
+    }
+
+    /// The same for the disks `disks` alone (each tread ring of a wheel whose disks deflect
+    /// apart is sampled at its own pose).
+    #[allow(clippy::too_many_arguments)]
+    pub fn disks_soil_sections(
+        &self,
+        ground: &Ground,
+        soil: &Soil,
+        ruts: &Ruts,
+        pose: &WheelPose,
+        slip: f64,
+        cache: &mut ContactCache,
+        disks: std::ops::Range<usize>,
+        out: &mut Vec<SoilSection>,
+    ) {
         out.clear();
         let (forward, up) = wheel_plane(pose.axle);
         let r = self.radius;
         let bearing = Bearing::new(ground, soil, ruts, self.width, self.radius);
         cache.bind(ground, self.disks);
         let mut bearing_sectors: Vec<(usize, f64)> = Vec::new();
-        for disk in 0..self.disks {
+        for disk in disks {
             let Some((centre, top)) = cache.disk_centre(ground, self, pose, (forward, up), disk)
             else {
                 continue;

@@ -15,7 +15,9 @@ use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 use super::body::{ColumnCache, body_contact};
 use super::model::{GRAVITY, Half, RoverModel};
 use super::soil_wheel::SoilWheel;
-use crate::rover::{ContactCache, Joint, Rates, Section, SectionLaw, SoilSection, WheelPose};
+use crate::rover::{
+    ContactCache, Joint, MAX_DISKS, Rates, Section, SectionLaw, SoilSection, WheelPose,
+};
 use crate::terrain::{Ground, KeptMax, Ruts};
 
 /// The rover's state.
@@ -39,9 +41,10 @@ pub struct State {
     pub spin: [f64; 4],
     /// Motor torques held since the last control update, N·m at the wheel.
     pub motor_torque: [f64; 4],
-    /// On soil, each tyre's radial deflection, m: the rigid tread ring sits this far up from
-    /// the hub (0 on rigid ground, where the element law carries the tyre's compliance).
-    pub tyre_deflection: [f64; 4],
+    /// On soil, each tyre's radial deflection under each disk, m: the disk's rigid tread ring
+    /// sits this far up from the hub (0 on rigid ground, where the element law carries the
+    /// tyre's compliance).
+    pub tyre_deflection: [[f64; MAX_DISKS]; 4],
 }
 
 /// What one step measured, for the trial protocol and traces.
@@ -100,7 +103,7 @@ impl State {
             joint_rate: 0.0,
             spin: [0.0; 4],
             motor_torque: [0.0; 4],
-            tyre_deflection: [0.0; 4],
+            tyre_deflection: [[0.0; MAX_DISKS]; 4],
         }
     }
 

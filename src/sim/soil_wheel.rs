@@ -6,7 +6,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::dynamics::{Damper, State, StepReport, Wrenches};
 use super::model::RoverModel;
-use crate::rover::{ContactCache, Slip, SoilSection, WheelPose};
+use crate::rover::{ContactCache, MAX_DISKS, Slip, SoilSection, WheelPose};
 use crate::terrain::{Disk, Ground, Ruts, Soil};
 
 /// The soil's force on the tread ring as the ring rises, from one sample: a Bekker wheel's
@@ -110,9 +110,10 @@ struct Rest {
     stiffness: f64,
 }
 
-/// Samples the soil under a wheel's tread ring at a deflection.
+/// Samples the soil under one disk's tread ring at a deflection.
 struct Sampler<'w, 'a> {
     wheel: &'w SoilWheel<'a>,
+    disk: usize,
     up: Vector3<f64>,
     slip: f64,
     side: f64,
@@ -134,9 +135,10 @@ impl Sampler<'_, '_> {
             centre: w.pose.centre + self.up * deflection,
             ..*w.pose
         };
-        w.model
-            .wheel
-            .soil_sections(w.ground, w.soil, ruts, &ring, self.slip, cache, sections);
+        let disks = self.disk..self.disk + 1;
+        w.model.wheel.disks_soil_sections(
+            w.ground, w.soil, ruts, &ring, self.slip, cache, disks, sections,
+        );
         let (mut plane, mut reach) = (Vector3::zeros(), 0.0_f64);
         for sec in sections.iter_mut() {
             sec.climb = self.climb;
@@ -169,7 +171,8 @@ impl Sampler<'_, '_> {
         sections: &mut Vec<SoilSection>,
     ) -> Rest {
         let w = self.wheel;
-        let k = w.model.radial.0;
+        // The disk's share of the tyre's spring.
+        let k = w.model.radial.0 / w.model.wheel.disks() as f64;
         // Sampled this far below the predicted rest (`SAMPLE_MARGIN`).
         let depth = 0.5 * w.model.wheel.sector_sag() + SAMPLE_MARGIN;
         let mut sampled = (predicted - depth).max(0.0);
@@ -256,40 +259,58 @@ impl SoilWheel<'_> {
         let spin = state.spin[i];
         let slip0 = -Slip::new(v, v_lat, tread(spin)).longitudinal;
         let up = forward.cross(&axle);
-        let sampler = Sampler {
-            wheel: self,
-            up,
-            slip: slip0,
-            side,
-            // The hub's rise over the tread speed, for the shear's kinematics (fixed for the
-            // step, as θm is), normalised as the slip is.
-            climb: (pose.velocity.dot(&up) / v.abs().max(tread(spin).abs()).max(1e-3))
-                .clamp(-1.0, 1.0),
-        };
-        // The ring rests on the ground while the hub moves: its deflection is predicted from
-        // where it was in the world, less the hub's rise since the last step. (Predicted
-        // from the hub it would be lifted off the ground with the hub, and the load would
-        // chatter.)
-        let predicted = (state.tyre_deflection[i] - pose.velocity.dot(&up) * dt).max(0.0);
-        let rest = sampler.rest(predicted, ruts, cache, sections);
-        let (soil_up, mut tyre) = (rest.plane.norm(), 0.0);
-        if soil_up > 0.0 {
-            // The tyre's damper sees the hub's approach to the ground along the force, the
-            // tyre's share of it as springs in series share a displacement (all of it on
-            // rigid ground: the rigid model's c·ṗen).
-            let (k, c) = model.radial;
-            let approach = -pose.velocity.dot(&rest.plane) / soil_up;
-            let series = rest.stiffness / (rest.stiffness + k);
-            tyre = (k * rest.deflection + c * approach * series).max(0.0);
+        // Each disk's tread ring deflects apart, on its share of the tyre's spring and damper
+        // (as the rigid model's disks comply apart): on flat ground the disks deflect alike
+        // and the wheel bears K δ, as one ring would; on an asperity under one disk, that
+        // disk's share bears it.
+        let disks = model.wheel.disks();
+        let (k, c) = model.radial;
+        let (k_d, c_d) = (k / disks as f64, c / disks as f64);
+        let mut share = [0.0; MAX_DISKS];
+        let mut lifted = [(0.0, 0.0); MAX_DISKS];
+        let mut tyre = 0.0;
+        sections.clear();
+        let mut own = Vec::new();
+        for d in 0..disks {
+            let sampler = Sampler {
+                wheel: self,
+                disk: d,
+                up,
+                slip: slip0,
+                side,
+                // The hub's rise over the tread speed, for the shear's kinematics (fixed for
+                // the step, as θm is), normalised as the slip is.
+                climb: (pose.velocity.dot(&up) / v.abs().max(tread(spin).abs()).max(1e-3))
+                    .clamp(-1.0, 1.0),
+            };
+            // The ring rests on the ground while the hub moves: its deflection is predicted
+            // from where it was in the world, less the hub's rise since the last step.
+            // (Predicted from the hub it would be lifted off the ground with the hub, and the
+            // load would chatter.)
+            let predicted = (state.tyre_deflection[i][d] - pose.velocity.dot(&up) * dt).max(0.0);
+            let rest = sampler.rest(predicted, ruts, cache, &mut own);
+            let soil_up = rest.plane.norm();
+            if soil_up > 0.0 {
+                // The tyre's damper sees the hub's approach to the ground along the force,
+                // the tyre's share of it as springs in series share a displacement (all of
+                // it on rigid ground: the rigid model's c·ṗen).
+                let approach = -pose.velocity.dot(&rest.plane) / soil_up;
+                let series = rest.stiffness / (rest.stiffness + k_d);
+                let carried = (k_d * rest.deflection + c_d * approach * series).max(0.0);
+                share[d] = carried / soil_up;
+                tyre += carried;
+            }
+            state.tyre_deflection[i][d] = rest.deflection;
+            lifted[d] = (rest.deflection, rest.sampled);
+            sections.append(&mut own);
         }
-        state.tyre_deflection[i] = rest.deflection;
-        let share = if soil_up > 0.0 { tyre / soil_up } else { 0.0 };
         // The shear torque on the spin (resisting forward spin) and its slope in spin, at
-        // the step's starting slip, where the sample took them.
+        // the step's starting slip, where the samples took them.
         let (tau, slope) = {
             let [d_long, _] = Slip::with_rates(v, v_lat, tread(spin)).1;
             sections.iter().fold((0.0, 0.0), |(t, slope), sec| {
                 let (torque, d_torque) = sec.start_torque;
+                let share = share[sec.disk];
                 // s = −S_t: ∂s/∂v_w = −∂S_t/∂v_w, and ∂v_w/∂ω = R.
                 (
                     t - share * torque,
@@ -307,6 +328,7 @@ impl SoilWheel<'_> {
         let centre = pose.centre;
         for sec in sections.iter() {
             let f = sec.forces(self.soil, -slip.longitudinal, slip.lateral, side);
+            let share = share[sec.disk];
             let force =
                 (sec.up * f.up + sec.forward * f.forward - axle * (f.lateral * side)) * share;
             // The carrier takes the force but not its moment about the axle: the shear's
@@ -322,7 +344,8 @@ impl SoilWheel<'_> {
             // The sample lies below the ring's rest by the difference in deflection; depths
             // are vertical, sinkage is along the ground's normal (on a face of α, a vertical
             // depth is 1/cos α of the rim's sinkage into it).
-            let vertical = sec.sinkage - (rest.deflection - rest.sampled);
+            let (deflection, sampled) = lifted[sec.disk];
+            let vertical = sec.sinkage - (deflection - sampled);
             sinkage = sinkage.max(vertical * sec.normal.cos());
         }
         if !sections.is_empty() {
@@ -332,7 +355,7 @@ impl SoilWheel<'_> {
                 c: damping,
             });
         }
-        self.press(ruts, sections, pose.centre + up * rest.deflection);
+        self.press(ruts, sections, up, &lifted);
         wrench.torque[self.half] -= axle * motor;
         report.wheel_load[i] = tyre;
         report.wheel_sinkage[i] = sinkage;
@@ -341,15 +364,22 @@ impl SoilWheel<'_> {
         state.spin[i] = new_spin;
     }
 
-    /// Presses each section's arc into the ruts.
-    fn press(&self, ruts: &mut Ruts, sections: &[SoilSection], centre: Vector3<f64>) {
+    /// Presses each section's arc into the ruts, from its disk's ring at rest (`lifted`: each
+    /// disk's deflection along `up`, and where it was sampled).
+    fn press(
+        &self,
+        ruts: &mut Ruts,
+        sections: &[SoilSection],
+        up: Vector3<f64>,
+        lifted: &[(f64, f64)],
+    ) {
         let wheel = &self.model.wheel;
         let axle = self.pose.axle;
         let slice = wheel.width() / wheel.disks() as f64;
         let r = wheel.radius();
         for sec in sections {
             let offset = (sec.disk as f64 + 0.5) * slice - wheel.width() / 2.0;
-            let c = centre + axle * offset;
+            let c = self.pose.centre + up * lifted[sec.disk].0 + axle * offset;
             let disk = Disk {
                 centre: [c.x, c.y, c.z],
                 radius: r,
