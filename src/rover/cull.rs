@@ -22,6 +22,10 @@ pub struct ContactCache {
     disks: Vec<DiskCache>,
     /// The penetrating elements of the disk being gathered, with their sector indices.
     pub(super) elements: Vec<(usize, Element)>,
+    /// On soil, the bearing sectors of the disk being sampled (sector, depth below the soil).
+    pub(super) bearing: Vec<(usize, f64)>,
+    /// Their runs of contiguous sectors.
+    pub(super) runs: Vec<super::soil_law::Run>,
 }
 
 /// One disk's bounds.
@@ -40,6 +44,9 @@ struct DiskCache {
     /// arc narrower than the rays' spacing (a rim on a sharp asperity) is looked for where it
     /// was, not lost between the rays. Every arc found this way does bear.
     probes: Vec<f64>,
+    /// Soil only: the (exit, entry) angles of those arcs, rad, where the next sample's search
+    /// for an end in the same bracket starts.
+    ends: Vec<(f64, f64)>,
 }
 
 /// A sector that may touch, and what bounds its gap to the ground while the disk stays near
@@ -117,11 +124,25 @@ impl ContactCache {
         self.disks.get(disk).map_or(&[], |d| &d.probes)
     }
 
-    /// Keeps the angles of the arcs disk `disk` bears on, for the next sample to look at.
-    pub(super) fn set_probes(&mut self, disk: usize, angles: impl Iterator<Item = f64>) {
-        let probes = &mut self.disks[disk].probes;
-        probes.clear();
-        probes.extend(angles);
+    /// The (exit, entry) angles of the arcs of disk `disk`'s last bearing sample, rad.
+    pub(super) fn ends(&self, disk: usize) -> &[(f64, f64)] {
+        self.disks.get(disk).map_or(&[], |d| &d.ends)
+    }
+
+    /// Keeps the deepest angles and the (exit, entry) angles of the arcs disk `disk` bears
+    /// on, for the next sample to look at.
+    pub(super) fn set_probes(
+        &mut self,
+        disk: usize,
+        arcs: impl Iterator<Item = (f64, (f64, f64))>,
+    ) {
+        let d = &mut self.disks[disk];
+        d.probes.clear();
+        d.ends.clear();
+        for (probe, ends) in arcs {
+            d.probes.push(probe);
+            d.ends.push(ends);
+        }
     }
 
     /// Forgets every bound if they were taken on another ground, and makes room for `disks`.

@@ -76,6 +76,11 @@ const END_ITERATIONS: usize = 8;
 /// three-quarters of an iteration more per end, for nothing the forces show.)
 const END_TOLERANCE: f64 = 1e-7;
 
+/// How far past the last sample's end the search for an end looks first, rad: about twice
+/// how far an end moves in a step (a hub at 0.1 m/s moves 50 µm in 0.5 ms, 1.1e-3 rad of a
+/// 45 mm rim).
+const HINT_STEP: f64 = 2e-3;
+
 /// sin and cos of a rim angle: the Taylor series to x¹⁷ and x¹⁸ where |x| ≤ π/2 (contact
 /// angles lie there: rays never rise above the hub), within 5e-14 of the exact values and
 /// cheaper than libm's general sincos; libm's beyond.
@@ -379,11 +384,47 @@ impl Bearing<'_> {
     /// answer is interpolated on the bracket's true values, so that it lies within the final
     /// bracket. (Bisecting whenever the bracket did not halve cost most ends all their
     /// iterations on smooth ground, where Illinois converges in a few.)
-    fn end(&self, rim: &Rim, inside: f64, g_in: f64, outside: f64) -> f64 {
+    ///
+    /// `hint`, an angle strictly inside the bracket (the last sample's end there), starts the
+    /// search: it and a point [`HINT_STEP`] from it towards the surface narrow the bracket
+    /// before false position, which then needs one or two lookups where it needed five or
+    /// six from the ray's whole spacing (and `outside` none, once a point short of it is
+    /// found clear of the soil).
+    fn end(&self, rim: &Rim, inside: f64, g_in: f64, outside: f64, hint: Option<f64>) -> f64 {
         let (mut a, mut ga) = (inside, g_in);
-        let (mut b, mut gb) = (outside, self.below(rim, outside));
-        if gb > 0.0 {
-            return outside; // still bearing at the next sector's angle (a culled neighbour)
+        // `outside` is looked up only if no hint point is found outside the soil first.
+        let (mut b, mut gb) = (outside, f64::NAN);
+        let within = |t: f64, p: f64, q: f64| t > p.min(q) && t < p.max(q);
+        if let Some(h) = hint.filter(|&h| within(h, a, b)) {
+            let g = self.below(rim, h);
+            if g.abs() <= END_TOLERANCE {
+                return h;
+            }
+            // The surface lies between h and the bracket's end of the other sign.
+            let towards = if g > 0.0 { b } else { a };
+            if g > 0.0 {
+                (a, ga) = (h, g);
+            } else {
+                (b, gb) = (h, g);
+            }
+            let next = h + HINT_STEP.copysign(towards - h);
+            if within(next, h, towards) {
+                let g = self.below(rim, next);
+                if g.abs() <= END_TOLERANCE {
+                    return next;
+                }
+                if g > 0.0 {
+                    (a, ga) = (next, g);
+                } else {
+                    (b, gb) = (next, g);
+                }
+            }
+        }
+        if gb.is_nan() {
+            gb = self.below(rim, outside);
+            if gb > 0.0 {
+                return outside; // still bearing at the next sector's angle (a culled neighbour)
+            }
         }
         // The ends' values as the interpolation weighs them (Illinois halves a stale one).
         let (mut wa, mut wb) = (ga, gb);
@@ -439,12 +480,13 @@ impl WheelContactModel {
         cache: &mut ContactCache,
         out: &mut Vec<SoilSection>,
     ) {
+        out.clear();
         let all = 0..self.disks;
         self.disks_soil_sections(ground, soil, ruts, pose, slip, cache, all, out);
     }
 
-    /// The same for the disks `disks` alone (each tread ring of a wheel whose disks deflect
-    /// apart is sampled at its own pose).
+    /// The sections of the disks `disks` alone, appended to `out` (each disk's tread ring is
+    /// sampled at its own pose).
     #[allow(clippy::too_many_arguments)]
     pub fn disks_soil_sections(
         &self,
@@ -457,12 +499,12 @@ impl WheelContactModel {
         disks: std::ops::Range<usize>,
         out: &mut Vec<SoilSection>,
     ) {
-        out.clear();
         let (forward, up) = wheel_plane(pose.axle);
         let r = self.radius;
         let bearing = Bearing::new(ground, soil, ruts, self.width, self.radius);
         cache.bind(ground, self.disks);
-        let mut bearing_sectors: Vec<(usize, f64)> = Vec::new();
+        let mut bearing_sectors = std::mem::take(&mut cache.bearing);
+        let mut runs = std::mem::take(&mut cache.runs);
         for disk in disks {
             let Some((centre, top)) = cache.disk_centre(ground, self, pose, (forward, up), disk)
             else {
@@ -492,24 +534,29 @@ impl WheelContactModel {
                 }
             }
             let first = out.len();
-            let probes = cache.probes(disk);
-            self.disk_sections(&bearing, &rim, disk, slip, (&bearing_sectors, probes), out);
+            let last = (cache.probes(disk), cache.ends(disk));
+            runs_of(&bearing_sectors, self.rays.len(), &mut runs);
+            self.disk_sections(&bearing, &rim, disk, slip, (&runs, last), out);
             if out.len() > first {
-                cache.set_probes(disk, out[first..].iter().map(|s| s.probe));
+                let arcs = out[first..].iter().map(|s| (s.probe, (s.exit, s.entry)));
+                cache.set_probes(disk, arcs);
             }
         }
+        // Keep the allocations.
+        (cache.bearing, cache.runs) = (bearing_sectors, runs);
     }
 
-    /// The narrow phase of one disk: the sections of its bearing sectors (ascending, with how
-    /// far each lies below the soil), then of the arcs found last time (`probes`, angles) that
-    /// no bearing sector is within a ray's spacing of, appended to `out`.
+    /// The narrow phase of one disk: the sections of its bearing sectors' runs, then of the
+    /// arcs found last time (`probes`, angles) that no bearing sector is within a ray's
+    /// spacing of, appended to `out`. Each end's search starts from the last sample's end in
+    /// its bracket (`ends`), if any.
     fn disk_sections(
         &self,
         bearing: &Bearing,
         rim: &Rim,
         disk: usize,
         slip: f64,
-        (bearing_sectors, probes): (&[(usize, f64)], &[f64]),
+        (runs, (probes, ends)): (&[Run], (&[f64], &[(f64, f64)])),
         out: &mut Vec<SoilSection>,
     ) {
         let step = std::f64::consts::TAU / self.rays.len() as f64;
@@ -520,12 +567,22 @@ impl WheelContactModel {
             (false, true) => 1,
             (false, false) => 0,
         };
+        // The last sample's end within a ray's spacing behind (exits) or ahead of (entries)
+        // the bearing ray at θ.
+        let hint_exit = |theta: f64| {
+            let inside = |exit: &f64| *exit < theta && *exit > theta - step;
+            ends.iter().map(|e| e.0).find(inside)
+        };
+        let hint_entry = |theta: f64| {
+            let inside = |entry: &f64| *entry > theta && *entry < theta + step;
+            ends.iter().map(|e| e.1).find(inside)
+        };
         let first = out.len();
-        for run in runs(bearing_sectors, self.rays.len()) {
+        for run in runs {
             let ((first, g_first), (last, g_last)) = (run.rear, run.front);
             let (th_rear, th_front) = (self.angles[first], self.angles[last]);
-            let exit = bearing.end(rim, th_rear, g_first, th_rear - step);
-            let entry = bearing.end(rim, th_front, g_last, th_front + step);
+            let exit = bearing.end(rim, th_rear, g_first, th_rear - step, hint_exit(th_rear));
+            let entry = bearing.end(rim, th_front, g_last, th_front + step, hint_entry(th_front));
             let deepest = run.deepest;
             let mut sec = section(bearing, rim, disk, slice, (entry, exit), slip, edge);
             sec.reach = sec.reach.max(deepest);
@@ -550,8 +607,8 @@ impl WheelContactModel {
             if g <= 0.0 {
                 continue;
             }
-            let exit = bearing.end(rim, probe, g, probe - step);
-            let entry = bearing.end(rim, probe, g, probe + step);
+            let exit = bearing.end(rim, probe, g, probe - step, hint_exit(probe));
+            let entry = bearing.end(rim, probe, g, probe + step, hint_entry(probe));
             let mut sec = section(bearing, rim, disk, slice, (entry, exit), slip, edge);
             sec.reach = sec.reach.max(g);
             out.push(sec);
@@ -562,7 +619,7 @@ impl WheelContactModel {
 /// A run of contiguous bearing sectors: its rear-most and front-most sectors with how far
 /// each lies below the soil, and the largest of those depths over the run, m.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Run {
+pub(super) struct Run {
     rear: (usize, f64),
     front: (usize, f64),
     deepest: f64,
@@ -570,8 +627,8 @@ struct Run {
 
 /// Runs of contiguous sectors (mod `m`) in ascending sector order, each ordered rear to front
 /// (a run never reaches the top of the wheel, so angles rise along it).
-fn runs(sectors: &[(usize, f64)], m: usize) -> Vec<Run> {
-    let mut out: Vec<Run> = Vec::new();
+fn runs_of(sectors: &[(usize, f64)], m: usize, out: &mut Vec<Run>) {
+    out.clear();
     for &(j, g) in sectors {
         match out.last_mut() {
             Some(run) if run.front.0 + 1 == j => {
@@ -596,7 +653,6 @@ fn runs(sectors: &[(usize, f64)], m: usize) -> Vec<Run> {
             deepest: tail.deepest.max(head.deepest),
         };
     }
-    out
 }
 
 /// The angle on the rim of the original ground's normal under the arc (θ₁, θ₂), rad: the

@@ -9,14 +9,15 @@ fn unculled(
     bearing: &Bearing,
     pose: &WheelPose,
     slip: f64,
-    probes: &[Vec<f64>],
+    last: &[(Vec<f64>, Vec<(f64, f64)>)],
 ) -> Vec<SoilSection> {
     let a = pose.axle;
     let forward = a.cross(&Vector3::z()).normalize();
     let up = forward.cross(&a);
     let slice = model.width / model.disks as f64;
     let mut out = Vec::new();
-    for (disk, probes) in probes.iter().enumerate().take(model.disks) {
+    let mut runs = Vec::new();
+    for (disk, (probes, ends)) in last.iter().enumerate().take(model.disks) {
         let centre = pose.centre + a * ((disk as f64 + 0.5) * slice - model.width / 2.0);
         let rim = Rim {
             c: centre,
@@ -31,7 +32,8 @@ fn unculled(
                 (e.z <= MAX_RAY_RISE && g > 0.0).then_some((j, g))
             })
             .collect();
-        model.disk_sections(bearing, &rim, disk, slip, (&sectors, probes), &mut out);
+        runs_of(&sectors, model.rays.len(), &mut runs);
+        model.disk_sections(bearing, &rim, disk, slip, (&runs, (probes, ends)), &mut out);
     }
     out
 }
@@ -63,13 +65,16 @@ fn culling_never_changes_the_soil_sections_as_the_ruts_deepen() {
             angular_velocity: Vector3::zeros(),
         };
         let slip = 0.3;
-        // The arcs the last sample found are looked for again, culled or not.
-        let probes: Vec<Vec<f64>> = (0..model.disks).map(|d| cache.probes(d).to_vec()).collect();
+        // The arcs the last sample found are looked for again, and their ends' searches
+        // start where they were, culled or not.
+        let last: Vec<_> = (0..model.disks)
+            .map(|d| (cache.probes(d).to_vec(), cache.ends(d).to_vec()))
+            .collect();
         model.soil_sections(&ground, &soil, &ruts, &pose, slip, &mut cache, &mut out);
         let bearing = Bearing::new(&ground, &soil, &ruts, model.width, model.radius);
         assert_eq!(
             out,
-            unculled(&model, &bearing, &pose, slip, &probes),
+            unculled(&model, &bearing, &pose, slip, &last),
             "step {k}"
         );
         touching += usize::from(!out.is_empty());

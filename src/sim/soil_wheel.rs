@@ -114,6 +114,8 @@ struct Rest {
 struct Sampler<'w, 'a> {
     wheel: &'w SoilWheel<'a>,
     disk: usize,
+    /// Where the disk's sections start in the wheel's (those before are other disks').
+    from: usize,
     up: Vector3<f64>,
     slip: f64,
     side: f64,
@@ -121,8 +123,9 @@ struct Sampler<'w, 'a> {
 }
 
 impl Sampler<'_, '_> {
-    /// The sections of the ring raised `deflection` m above the hub, into `sections`, with
-    /// their in-plane force at the step's starting slip and how far they reach into the soil.
+    /// The sections of the ring raised `deflection` m above the hub, into `sections` from
+    /// `from` on (replacing the disk's last sample), with their in-plane force at the step's
+    /// starting slip and how far they reach into the soil.
     fn sample(
         &self,
         deflection: f64,
@@ -136,11 +139,12 @@ impl Sampler<'_, '_> {
             ..*w.pose
         };
         let disks = self.disk..self.disk + 1;
+        sections.truncate(self.from);
         w.model.wheel.disks_soil_sections(
             w.ground, w.soil, ruts, &ring, self.slip, cache, disks, sections,
         );
         let (mut plane, mut reach) = (Vector3::zeros(), 0.0_f64);
-        for sec in sections.iter_mut() {
+        for sec in &mut sections[self.from..] {
             sec.climb = self.climb;
             let f = sec.forces(w.soil, self.slip, 0.0, self.side);
             sec.start_torque = (f.torque, f.d_torque);
@@ -270,11 +274,11 @@ impl SoilWheel<'_> {
         let mut lifted = [(0.0, 0.0); MAX_DISKS];
         let mut tyre = 0.0;
         sections.clear();
-        let mut own = Vec::new();
         for d in 0..disks {
             let sampler = Sampler {
                 wheel: self,
                 disk: d,
+                from: sections.len(),
                 up,
                 slip: slip0,
                 side,
@@ -288,7 +292,7 @@ impl SoilWheel<'_> {
             // (Predicted from the hub it would be lifted off the ground with the hub, and the
             // load would chatter.)
             let predicted = (state.tyre_deflection[i][d] - pose.velocity.dot(&up) * dt).max(0.0);
-            let rest = sampler.rest(predicted, ruts, cache, &mut own);
+            let rest = sampler.rest(predicted, ruts, cache, sections);
             let soil_up = rest.plane.norm();
             if soil_up > 0.0 {
                 // The tyre's damper sees the hub's approach to the ground along the force,
@@ -302,7 +306,6 @@ impl SoilWheel<'_> {
             }
             state.tyre_deflection[i][d] = rest.deflection;
             lifted[d] = (rest.deflection, rest.sampled);
-            sections.append(&mut own);
         }
         // The shear torque on the spin (resisting forward spin) and its slope in spin, at
         // the step's starting slip, where the samples took them.

@@ -93,8 +93,8 @@ impl<'a> Ground<'a> {
     /// offset is clamped at zero first, and NaN maps to 0.)
     fn cell(&self, x: f64, y: f64) -> (usize, usize) {
         let (ox, oy) = self.origin;
-        let i = (((x - ox) * self.inv.0).max(0.0) as usize).min(self.last_cell.0);
-        let j = (((y - oy) * self.inv.1).max(0.0) as usize).min(self.last_cell.1);
+        let i = (((x - ox) * self.inv.0).max(0.0) as i64 as usize).min(self.last_cell.0);
+        let j = (((y - oy) * self.inv.1).max(0.0) as i64 as usize).min(self.last_cell.1);
         (i, j)
     }
 

@@ -143,8 +143,10 @@ impl Heightmap {
     fn locate(&self, x: f64, y: f64) -> (usize, usize, f64, f64) {
         let fx = ((x - self.x0) * self.inv.0).clamp(0.0, (self.nx - 1) as f64);
         let fy = ((y - self.y0) * self.inv.1).clamp(0.0, (self.ny - 1) as f64);
-        let i = (fx as usize).min(self.nx - 2);
-        let j = (fy as usize).min(self.ny - 2);
+        // Through i64: x86-64 converts to a signed integer in one instruction, to an unsigned
+        // one in several (the same value here: fx, fy ≥ 0).
+        let i = (fx as i64 as usize).min(self.nx - 2);
+        let j = (fy as i64 as usize).min(self.ny - 2);
         (i, j, fx - i as f64, fy - j as f64)
     }
 
