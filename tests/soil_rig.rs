@@ -334,8 +334,8 @@ fn rigid_and_stiff(joint: Joint, disks: usize, seeds: u64) -> Vec<(TrialOutcome,
 /// rover on stiff soil crosses where it does on rigid ground, at about the same pace. The
 /// pace may differ by the few percent of extra slip the soil's shear needs (the Gim tyre and
 /// the Janosi–Hanamoto curve are not the same law), so the crossing times agree to 12% (over
-/// seeds 0–15 they differ by −10% to +11%). What is left of the limit (σ 12 mm) is in
-/// docs/soil.md.
+/// seeds 0–7 the soil is 3–5% slower; over seeds 0–15, 1–20%, median 4%). What is left of
+/// the limit (σ 12 mm) is in docs/soil.md.
 #[test]
 fn on_very_stiff_soil_the_rover_does_what_it_does_on_rigid_ground() {
     let disks = Preset::PaperD90.build(Joint::Fixed).1.disks;
@@ -353,23 +353,26 @@ fn on_very_stiff_soil_the_rover_does_what_it_does_on_rigid_ground() {
     }
 }
 
-/// The same limit where the two models' tyres have the same structure: with one disk a
-/// wheel on soil is one tread ring on the tyre's spring, and on rigid ground one row of
-/// elements, so on very stiff soil the share of wheel-time off the ground (a measure of how
-/// the tyre's compliance and damping meet rough ground, averaged over the run) agrees with
-/// the rigid model's. With five disks it does not: one ring spans the width and bears an
-/// asperity under one disk with the whole tyre's stiffness, where the rigid model's disks
-/// comply apart (docs/soil.md, "The wheels are off the ground more"). Over seeds 0–3 at σ 8
-/// mm the shares differ by at most 0.04 (0.32–0.39 rigid); 0.08 is twice that, a quarter of
-/// the five-disk gap (0.12–0.23 rigid against 0.36–0.37 on soil, seeds 0–3).
+/// The same limit in how the tyre meets rough ground: on very stiff soil the share of
+/// wheel-time off the ground (a measure of how the tyre's compliance and damping meet the
+/// asperities, averaged over the run) agrees with the rigid model's, with one disk a wheel
+/// and with five. Each disk's tread ring deflects apart on its share of the tyre's spring, as
+/// the rigid model's disks comply apart. (One ring across the width, as before, bore an
+/// asperity under one disk with the whole tyre's stiffness: with five disks the wheels were
+/// off the ground 0.36–0.37 of the time on soil against 0.12–0.23 rigid, seeds 0–3, and this
+/// test failed; docs/soil.md.) Over seeds 0–3 at σ 8 mm the shares differ by at most 0.05
+/// with five disks (0.12–0.23 rigid) and 0.04 with one (0.32–0.39 rigid); 0.08 is under the
+/// one ring's smallest gap, 0.13.
 #[test]
-fn with_one_disk_the_wheels_leave_stiff_soil_as_often_as_rigid_ground() {
-    for (seed, (rigid, soil)) in rigid_and_stiff(Joint::Fixed, 1, 4).iter().enumerate() {
-        assert!(
-            (soil.wheel_lift - rigid.wheel_lift).abs() < 0.08,
-            "seed {seed}: off the ground {:.3} of the time on soil, {:.3} rigid",
-            soil.wheel_lift,
-            rigid.wheel_lift
-        );
+fn the_wheels_leave_stiff_soil_as_often_as_rigid_ground_with_one_disk_or_five() {
+    for disks in [1, 5] {
+        for (seed, (rigid, soil)) in rigid_and_stiff(Joint::Fixed, disks, 4).iter().enumerate() {
+            assert!(
+                (soil.wheel_lift - rigid.wheel_lift).abs() < 0.08,
+                "{disks} disks, seed {seed}: off the ground {:.3} of the time on soil, {:.3} rigid",
+                soil.wheel_lift,
+                rigid.wheel_lift
+            );
+        }
     }
 }
