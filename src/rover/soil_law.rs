@@ -556,7 +556,7 @@ impl WheelContactModel {
         rim: &Rim,
         disk: usize,
         slip: f64,
-        (runs, (probes, ends)): (&[Run], (&[f64], &[(f64, f64)])),
+        (runs, (probes, ends)): (&[Run], LastArcs),
         out: &mut Vec<SoilSection>,
     ) {
         let step = std::f64::consts::TAU / self.rays.len() as f64;
@@ -615,6 +615,10 @@ impl WheelContactModel {
         }
     }
 }
+
+/// The arcs a disk's last bearing sample found: their deepest angles and their (exit, entry)
+/// angles, rad ([`ContactCache`] keeps them).
+type LastArcs<'a> = (&'a [f64], &'a [(f64, f64)]);
 
 /// A run of contiguous bearing sectors: its rear-most and front-most sectors with how far
 /// each lies below the soil, and the largest of those depths over the run, m.

@@ -3,13 +3,16 @@
 use super::*;
 use crate::terrain::{Band, FbmParams, GridSpec, generate};
 
+/// A disk's last sample's arcs, owned: deepest angles and (exit, entry) angles.
+type LastSample = (Vec<f64>, Vec<(f64, f64)>);
+
 /// Every section with no culling: every sector of every disk tested against the soil.
 fn unculled(
     model: &WheelContactModel,
     bearing: &Bearing,
     pose: &WheelPose,
     slip: f64,
-    last: &[(Vec<f64>, Vec<(f64, f64)>)],
+    last: &[LastSample],
 ) -> Vec<SoilSection> {
     let a = pose.axle;
     let forward = a.cross(&Vector3::z()).normalize();
