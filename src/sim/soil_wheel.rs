@@ -273,6 +273,10 @@ impl SoilWheel<'_> {
         let mut share = [0.0; MAX_DISKS];
         let mut lifted = [(0.0, 0.0); MAX_DISKS];
         let mut tyre = 0.0;
+        // The hub's rise over the tread speed, for the shear's kinematics (fixed for the step,
+        // as θm is), normalised as the slip is.
+        let climb =
+            (pose.velocity.dot(&up) / v.abs().max(tread(spin).abs()).max(1e-3)).clamp(-1.0, 1.0);
         sections.clear();
         for d in 0..disks {
             let sampler = Sampler {
@@ -282,10 +286,7 @@ impl SoilWheel<'_> {
                 up,
                 slip: slip0,
                 side,
-                // The hub's rise over the tread speed, for the shear's kinematics (fixed for
-                // the step, as θm is), normalised as the slip is.
-                climb: (pose.velocity.dot(&up) / v.abs().max(tread(spin).abs()).max(1e-3))
-                    .clamp(-1.0, 1.0),
+                climb,
             };
             // The ring rests on the ground while the hub moves: its deflection is predicted
             // from where it was in the world, less the hub's rise since the last step.
