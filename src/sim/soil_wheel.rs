@@ -116,6 +116,8 @@ struct Sampler<'w, 'a> {
     disk: usize,
     /// Where the disk's sections start in the wheel's (those before are other disks').
     from: usize,
+    /// The disk's share of the tyre's radial spring, N/m.
+    spring: f64,
     up: Vector3<f64>,
     slip: f64,
     side: f64,
@@ -175,8 +177,7 @@ impl Sampler<'_, '_> {
         sections: &mut Vec<SoilSection>,
     ) -> Rest {
         let w = self.wheel;
-        // The disk's share of the tyre's spring.
-        let k = w.model.radial.0 / w.model.wheel.disks() as f64;
+        let k = self.spring;
         // Sampled this far below the predicted rest (`SAMPLE_MARGIN`).
         let depth = 0.5 * w.model.wheel.sector_sag() + SAMPLE_MARGIN;
         let mut sampled = (predicted - depth).max(0.0);
@@ -283,6 +284,7 @@ impl SoilWheel<'_> {
                 wheel: self,
                 disk: d,
                 from: sections.len(),
+                spring: k_d,
                 up,
                 slip: slip0,
                 side,
