@@ -153,6 +153,15 @@ impl WheelContactModel {
         self.radius * (1.0 - (std::f64::consts::TAU / self.rays.len() as f64).cos())
     }
 
+    /// How far below the tread ring's predicted rest the soil is sampled (the tyre in
+    /// series), m: half a sector's sag, whose cut of ±Δθ/√2 always holds a ray, and 0.1 mm,
+    /// more than the ground under a wheel moves in a step (0.2 m/s · 0.5 ms on a 45° face =
+    /// 0.07 mm). A rim point deeper than this below its pressed depth in the sample loads
+    /// virgin soil at the ring's rest.
+    pub fn soil_sample_margin(&self) -> f64 {
+        0.5 * self.sector_sag() + 1e-4
+    }
+
     /// The element law.
     pub fn law(&self) -> NormalLaw {
         self.law

@@ -330,6 +330,9 @@ struct Bearing<'a> {
     /// tan φ and Rankine's N_φ, taken once a sample rather than once a section.
     tan_phi: f64,
     passive: f64,
+    /// How far below the ring's rest the soil is sampled (the tyre in series): a rim point
+    /// deeper than this below its pressed depth loads virgin soil at the rest.
+    margin: f64,
 }
 
 impl<'a> Bearing<'a> {
@@ -337,9 +340,9 @@ impl<'a> Bearing<'a> {
         ground: &'a Ground<'a>,
         soil: &'a Soil,
         ruts: &'a Ruts,
-        width: f64,
-        radius: f64,
+        wheel: &WheelContactModel,
     ) -> Self {
+        let (width, radius) = (wheel.width, wheel.radius);
         let m = ground.map();
         Self {
             ground,
@@ -349,6 +352,7 @@ impl<'a> Bearing<'a> {
             slack: m.dx().max(m.dy()).powi(2) / (4.0 * radius),
             tan_phi: soil.friction.tan(),
             passive: soil.passive_coefficient(),
+            margin: wheel.soil_sample_margin(),
         }
     }
 }
@@ -501,7 +505,7 @@ impl WheelContactModel {
     ) {
         let (forward, up) = wheel_plane(pose.axle);
         let r = self.radius;
-        let bearing = Bearing::new(ground, soil, ruts, self.width, self.radius);
+        let bearing = Bearing::new(ground, soil, ruts, self);
         cache.bind(ground, self.disks);
         let mut bearing_sectors = std::mem::take(&mut cache.bearing);
         let mut runs = std::mem::take(&mut cache.runs);
@@ -743,22 +747,36 @@ fn section(
         // The rear node carrying the same stress: θ₁ − θ maps onto θ − θ₂ in proportion.
         let back = exit + (entry - theta) * if front > 0.0 { rear / front } else { 0.0 };
         let (back_sin, back_cos) = rim_sin_cos(back);
+        let back_p = rim.at_sin_cos(back_sin, back_cos);
+        // Behind θm Wong–Reece map the front's stress: the rear unloads soil the bottom
+        // pressed. A rear point deeper than the soil was pressed (a wheel rolling off a bump)
+        // loads it for the first time, and bears at least the virgin line's pressure.
+        let (d_b, pressed_b) = bearing.depths(&back_p);
+        let z_b = (pressed_b - bearing.slack).max(0.0);
+        let sigma_b = if d_b - bearing.margin > z_b {
+            sigma.max(pressure(soil, bearing.k, d_b, z_b))
+        } else {
+            sigma
+        };
+        sinkage = sinkage.max(d_b);
         nodes[6 + i] = Node {
             theta: back,
             sin: back_sin,
             cos: back_cos,
             weight: area * rear * w,
-            sigma,
+            sigma: sigma_b,
         };
         let below = d - rebounded(soil, bearing.k, z_max);
         if below > reach {
             (reach, probe) = (below, theta);
         }
-        let load = sigma * (front + rear) * w;
-        weighted += (p
-            + (rim.at_sin_cos(back_sin, back_cos) - p) * (rear / (front + rear).max(1e-300)))
-            * load;
-        total += load;
+        let below_b = d_b - rebounded(soil, bearing.k, z_b);
+        if below_b > reach {
+            (reach, probe) = (below_b, back);
+        }
+        let (load_f, load_b) = (sigma * front * w, sigma_b * rear * w);
+        weighted += p * load_f + back_p * load_b;
+        total += load_f + load_b;
         if edge != 0 {
             // The sidewall's lower edge is the rim: its chord, r cos θ dθ, bulldozes soil to
             // the rim point's depth.

@@ -74,7 +74,7 @@ fn culling_never_changes_the_soil_sections_as_the_ruts_deepen() {
             .map(|d| (cache.probes(d).to_vec(), cache.ends(d).to_vec()))
             .collect();
         model.soil_sections(&ground, &soil, &ruts, &pose, slip, &mut cache, &mut out);
-        let bearing = Bearing::new(&ground, &soil, &ruts, model.width, model.radius);
+        let bearing = Bearing::new(&ground, &soil, &ruts, &model);
         assert_eq!(
             out,
             unculled(&model, &bearing, &pose, slip, &last),
@@ -155,7 +155,7 @@ fn an_arc_ends_on_the_soil_where_the_ground_falls_away_steeply() {
         u: Vector3::z(),
         r: 0.045,
     };
-    let bearing = Bearing::new(&ground, &soil, &ruts, model.width, model.radius);
+    let bearing = Bearing::new(&ground, &soil, &ruts, &model);
     for end in [out[0].entry, out[0].exit] {
         let g = bearing.below(&rim, end);
         assert!(g.abs() < 1e-6, "end {:.3}°: {g} m", end.to_degrees());
@@ -234,5 +234,43 @@ fn a_wheel_rolling_into_a_rut_bears_on_its_edge() {
     assert!(
         (0.4..2.5).contains(&ratio),
         "rut edge {up} N of a plate's {plate} N ({ratio}); level ground {level_ratio}"
+    );
+}
+
+/// A disk pressed 1 mm into level virgin gravel and not yet rolling: the rear of its arc is
+/// loading soil for the first time, as the front is, so it bears the virgin line's pressure
+/// there, and the disk bears about what a plate pressed to the rim's depth bears. Wong–Reece's
+/// rear, mapped from the front, is the steady state of a rolling wheel, whose rear unloads soil
+/// the bottom pressed; applied here, it bore 0.72 of the plate (the rut test above). With the
+/// rear's virgin loading the disk bears 0.95 of it (the nodes within the sampling margin of
+/// the surface bear the mapped stress).
+#[test]
+fn a_disk_pressed_into_virgin_soil_bears_on_the_rear_of_its_arc_too() {
+    let soil = Soil::preset("gravel").unwrap();
+    let k = soil.modulus(0.011);
+    let level =
+        crate::terrain::Heightmap::new(41, 41, (0.004, 0.004), (-0.08, -0.08), vec![0.0; 41 * 41])
+            .unwrap();
+    let ground = Ground::new(&level).with_soil(Some(soil));
+    let ruts = Ruts::new(&ground);
+    let depth = 0.001;
+    let (model, pose) = disk_on_edge(0.0, depth);
+    let (mut cache, mut out) = (ContactCache::default(), Vec::new());
+    model.soil_sections(&ground, &soil, &ruts, &pose, 0.0, &mut cache, &mut out);
+    let up: f64 = out.iter().map(|s| s.forces(&soil, 0.0, 0.0, 0.0).up).sum();
+    // The plate: the virgin pressure at the rim's depth over the arc, 4000 points.
+    let half = (0.045f64.powi(2) - (0.045 - depth).powi(2)).sqrt();
+    let dx = 2.0 * half / 4000.0;
+    let plate: f64 = (0..4000)
+        .map(|i| {
+            let px = -half + dx * (f64::from(i) + 0.5);
+            let d = (0.045f64.powi(2) - px * px).sqrt() - (0.045 - depth);
+            0.011 * dx * pressure(&soil, k, d, 0.0)
+        })
+        .sum();
+    let ratio = up / plate;
+    assert!(
+        (0.9..=1.1).contains(&ratio),
+        "{ratio}: {up} N against {plate} N"
     );
 }

@@ -76,12 +76,6 @@ impl Ring {
     }
 }
 
-/// How far below the ring's predicted rest the soil is sampled beyond half the sectors' sag,
-/// m: more than the ground under a wheel moves in a step (0.2 m/s · 0.5 ms on a 45° face =
-/// 0.07 mm). Half the sag cuts an arc of 1/√2 of ±Δθ, wider than the rays' spacing Δθ, so
-/// it always holds a ray.
-const SAMPLE_MARGIN: f64 = 1e-4;
-
 /// Samples at most, after the first, to bring the soil's sample near the ring's rest.
 const RESAMPLES: usize = 4;
 
@@ -178,8 +172,7 @@ impl Sampler<'_, '_> {
     ) -> Rest {
         let w = self.wheel;
         let k = self.spring;
-        // Sampled this far below the predicted rest (`SAMPLE_MARGIN`).
-        let depth = 0.5 * w.model.wheel.sector_sag() + SAMPLE_MARGIN;
+        let depth = w.model.wheel.soil_sample_margin();
         let mut sampled = (predicted - depth).max(0.0);
         let (mut plane, mut reach) = self.sample(sampled, ruts, cache, sections);
         if plane == Vector3::zeros() && sampled > 0.0 {
