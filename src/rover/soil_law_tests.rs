@@ -122,6 +122,32 @@ fn disk_on_edge(x: f64, depth: f64) -> (WheelContactModel, WheelPose) {
     (model, pose)
 }
 
+/// The `gravel` preset, its Bekker k for the 11 mm disk of [`disk_on_edge`], and a level
+/// 41 × 41 map of 4 mm cells around the origin.
+fn level_gravel() -> (Soil, f64, crate::terrain::Heightmap) {
+    let soil = Soil::preset("gravel").unwrap();
+    let level =
+        crate::terrain::Heightmap::new(41, 41, (0.004, 0.004), (-0.08, -0.08), vec![0.0; 41 * 41])
+            .unwrap();
+    (soil, soil.modulus(0.011), level)
+}
+
+/// The sections of [`disk_on_edge`]'s disk at `x`, `depth` deep, over `ruts` at zero slip,
+/// and the load they bear, N.
+fn disk_sections_and_load(
+    ground: &Ground,
+    ruts: &Ruts,
+    x: f64,
+    depth: f64,
+) -> (Vec<SoilSection>, f64) {
+    let soil = *ground.soil().unwrap();
+    let (model, pose) = disk_on_edge(x, depth);
+    let (mut cache, mut out) = (ContactCache::default(), Vec::new());
+    model.soil_sections(ground, &soil, ruts, &pose, 0.0, &mut cache, &mut out);
+    let up = out.iter().map(|s| s.forces(&soil, 0.0, 0.0, 0.0).up).sum();
+    (out, up)
+}
+
 /// The rim's bottom barely in level soil (10 µm), the ground behind it rising 0.6 mm to a
 /// ridge 4 mm back, then falling 20 mm over the next grid step (a face of slope 5). The rear
 /// end lies between the bottom ray (10 µm in) and the ray 10° back (19 mm above the floor):
@@ -176,20 +202,13 @@ fn an_arc_ends_on_the_soil_where_the_ground_falls_away_steeply() {
 /// inside the arc with (1 − a0)/2 of it ahead, and the section bears what the soil's
 /// pressure law gives over the arc: within a factor of 2.5 of a plate pressed as deep,
 /// b ∫ p(d) dx with the rim's depth d and the law's slack. (Wong–Reece redistribute the
-/// stress along the arc: on level ground they bear 0.72 of the plate's load, here 1.5.)
+/// stress along the arc, so the ratio is not 1 even on level ground: the next test.)
 #[test]
 fn a_wheel_rolling_into_a_rut_bears_on_its_edge() {
-    let soil = Soil::preset("gravel").unwrap();
-    let k = soil.modulus(0.011);
-    let level =
-        crate::terrain::Heightmap::new(41, 41, (0.004, 0.004), (-0.08, -0.08), vec![0.0; 41 * 41])
-            .unwrap();
+    let (soil, k, level) = level_gravel();
     let ground = Ground::new(&level).with_soil(Some(soil));
     let load_over = |ruts: &Ruts, x: f64, depth: f64| {
-        let (model, pose) = disk_on_edge(x, depth);
-        let (mut cache, mut out) = (ContactCache::default(), Vec::new());
-        model.soil_sections(&ground, &soil, ruts, &pose, 0.0, &mut cache, &mut out);
-        let up: f64 = out.iter().map(|s| s.forces(&soil, 0.0, 0.0, 0.0).up).sum();
+        let (out, up) = disk_sections_and_load(&ground, ruts, x, depth);
         // The plate: the soil's pressure at the rim's depth, 4000 points across its bottom,
         // as the law takes it (the pressed depth less the bilinear surface's slack).
         let slack = 0.004f64.powi(2) / (4.0 * 0.045);
@@ -197,7 +216,7 @@ fn a_wheel_rolling_into_a_rut_bears_on_its_edge() {
         let plate: f64 = (0..4000)
             .map(|i| {
                 let px = x - 0.025 + dx * (f64::from(i) + 0.5);
-                let rim_z = pose.centre.z - (0.045f64.powi(2) - (px - x).powi(2)).sqrt();
+                let rim_z = (0.045 - depth) - (0.045f64.powi(2) - (px - x).powi(2)).sqrt();
                 let (h, z_max) = ruts.height_and_depth(&level, px, 0.0);
                 0.011 * dx * pressure(&soil, k, h - rim_z, (z_max - slack).max(0.0))
             })
@@ -241,23 +260,15 @@ fn a_wheel_rolling_into_a_rut_bears_on_its_edge() {
 /// loading soil for the first time, as the front is, so it bears the virgin line's pressure
 /// there, and the disk bears about what a plate pressed to the rim's depth bears. Wong–Reece's
 /// rear, mapped from the front, is the steady state of a rolling wheel, whose rear unloads soil
-/// the bottom pressed; applied here, it bore 0.72 of the plate (the rut test above). With the
+/// the bottom pressed; applied here, it bore 0.72 of the plate (before this rule). With the
 /// rear's virgin loading the disk bears 0.95 of it (the nodes within the sampling margin of
 /// the surface bear the mapped stress).
 #[test]
 fn a_disk_pressed_into_virgin_soil_bears_on_the_rear_of_its_arc_too() {
-    let soil = Soil::preset("gravel").unwrap();
-    let k = soil.modulus(0.011);
-    let level =
-        crate::terrain::Heightmap::new(41, 41, (0.004, 0.004), (-0.08, -0.08), vec![0.0; 41 * 41])
-            .unwrap();
+    let (soil, k, level) = level_gravel();
     let ground = Ground::new(&level).with_soil(Some(soil));
-    let ruts = Ruts::new(&ground);
     let depth = 0.001;
-    let (model, pose) = disk_on_edge(0.0, depth);
-    let (mut cache, mut out) = (ContactCache::default(), Vec::new());
-    model.soil_sections(&ground, &soil, &ruts, &pose, 0.0, &mut cache, &mut out);
-    let up: f64 = out.iter().map(|s| s.forces(&soil, 0.0, 0.0, 0.0).up).sum();
+    let (_, up) = disk_sections_and_load(&ground, &Ruts::new(&ground), 0.0, depth);
     // The plate: the virgin pressure at the rim's depth over the arc, 4000 points.
     let half = (0.045f64.powi(2) - (0.045 - depth).powi(2)).sqrt();
     let dx = 2.0 * half / 4000.0;
