@@ -79,8 +79,11 @@ fn main() {
         let ((rigid, _), (on_soil, ruts)) = (run(&rigid_ground), run(&soil_ground));
         // Each ground's outcome, crossing time and the share of wheel-time off the ground.
         let line = |o: &rover_opt::sim::TrialOutcome| {
+            let cause = o
+                .cause
+                .map_or(String::new(), |c| format!(" ({})", c.name()));
             format!(
-                "{} in {:.2} s, lift {:.2}",
+                "{}{cause} in {:.2} s, lift {:.2}",
                 o.outcome.name(),
                 o.time,
                 o.wheel_lift

@@ -23,7 +23,12 @@ const REFERENCE_SOIL: Soil = Soil {
     unload_modulus: 2e8,
 };
 
-/// The bits of two short reference trials (paper-d90 on a small rough patch, `protocol` with
+/// Raised with each change to the simulator's arithmetic that the reference trials below may
+/// not show (one that acts only on rarer ground than theirs): 1, the tyre in series' sample
+/// kept near the ring's rest on jagged ground.
+const REVISION: u64 = 1;
+
+/// The revision above and the bits of two short reference trials (paper-d90 on a small rough patch, `protocol` with
 /// a 0.5 s drive), one on rigid ground and one on the firm gravel written out above: a run on
 /// rough ground is chaotic, so any change to the simulator's arithmetic, rigid or soil, shows
 /// in them, while changes that keep every result (culling) do not.
@@ -43,6 +48,7 @@ pub fn physics_fingerprint(protocol: &Protocol) -> u64 {
     };
     let model = RoverModel::new(&d, &p);
     let mut h = Fnv::default();
+    h.write(&REVISION.to_le_bytes());
     for soil in [None, Some(REFERENCE_SOIL)] {
         let outcome = run_trial(
             &model,

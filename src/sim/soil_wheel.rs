@@ -76,8 +76,13 @@ impl Ring {
     }
 }
 
-/// Samples at most, after the first, to bring the soil's sample near the ring's rest.
-const RESAMPLES: usize = 4;
+/// Samples at most, after the first, to bring the soil's sample near the ring's rest. Each
+/// either raises the sample by at least the sampling margin or halves the bracket below the
+/// height found clear. Four were too few on jagged ground: after a sample that missed the
+/// soil, the one at the hub could end millimetres below the rest, and the rest was then the
+/// power law's extrapolation over that distance (σ 12 mm brick-like fBm on stiff soil: three
+/// quarters of the rim points left over 1 mm deep at rest).
+const RESAMPLES: usize = 16;
 
 /// A wheel on soil for one step.
 pub(super) struct SoilWheel<'a> {
@@ -175,8 +180,11 @@ impl Sampler<'_, '_> {
         let depth = w.model.wheel.soil_sample_margin();
         let mut sampled = (predicted - depth).max(0.0);
         let (mut plane, mut reach) = self.sample(sampled, ruts, cache, sections);
+        // Where the ring was found clear of the soil: its rest lies below.
+        let mut clear = f64::INFINITY;
         if plane == Vector3::zeros() && sampled > 0.0 {
             // The ground fell away under the ring: it extends to the hub's own position.
+            clear = sampled;
             sampled = 0.0;
             (plane, reach) = self.sample(0.0, ruts, cache, sections);
         }
@@ -195,9 +203,7 @@ impl Sampler<'_, '_> {
             at,
         };
         let mut ring = ring_at(sampled, plane.norm(), reach);
-        // Where the ring was found clear of the soil: its rest lies below.
-        let mut clear = f64::INFINITY;
-        let mut deflection = ring.settle(k);
+        let mut deflection = ring.settle(k).min(clear);
         let mut stale = false;
         for _ in 0..RESAMPLES {
             let mut target = deflection - depth;
@@ -391,5 +397,107 @@ impl SoilWheel<'_> {
                 (r * sec.exit.sin(), r * sec.entry.sin()),
             );
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rover::{ContactCache, Joint, Preset};
+    use crate::terrain::Heightmap;
+
+    /// A ring whose up leans 15° uphill on a face rising 3 in 1 across the track: raising it
+    /// relieves its depth at 0.19 of the rise (cos 15° − 3 sin 15°), where the power law of
+    /// [`Ring`] assumes all of it, so each sample's rest lies short and the sample is taken
+    /// again, a dozen times before it lies within two margins of the rest. Stopped after
+    /// four, as before, the ring rested 2 mm deep in soil stiff enough to bear its load a
+    /// micrometre deep.
+    #[test]
+    fn a_ring_leaning_into_a_steep_face_rests_on_the_face_not_inside_it() {
+        let (d, p) = Preset::PaperD90.build(Joint::Free);
+        let model = RoverModel::new(&d, &p);
+        let (n, dx, origin) = (241, 0.0025, (-0.3, -0.3));
+        let z = (0..n * n)
+            .map(|k| 3.0 * (origin.1 + (k / n) as f64 * dx))
+            .collect();
+        let map = Heightmap::new(n, n, (dx, dx), origin, z).expect("a valid map");
+        let soil = Soil {
+            n: 1.0,
+            k_c: 0.0,
+            k_phi: 1e12,
+            cohesion: 0.0,
+            friction: 0.9_f64.atan(),
+            shear_modulus: 1e-5,
+            shear_modulus_lateral: 1e-5,
+            density: 1700.0,
+            a0: 0.4,
+            a1: 0.15,
+            unload_modulus: 1e12,
+        }
+        .validated()
+        .expect("a valid soil");
+        let ground = Ground::new(&map).with_soil(Some(soil));
+        let ruts = Ruts::new(&ground);
+        // Axle (0, cos ρ, −sin ρ): forward +x, up (0, sin ρ, cos ρ), leaning up the face.
+        let lean = 15f64.to_radians();
+        let axle = Vector3::new(0.0, lean.cos(), -lean.sin());
+        let forward = axle.cross(&Vector3::z()).normalize();
+        let up = forward.cross(&axle);
+        let r = model.wheel.radius();
+        // The middle disk's rim bottom 5 mm into the face; its depth at θ is r cos θ ·
+        // (cos ρ − 3 sin ρ) less the hub's height.
+        let relief = lean.cos() - 3.0 * lean.sin();
+        let pose = WheelPose {
+            centre: Vector3::new(0.0, 0.0, relief * r - 0.005),
+            axle,
+            velocity: Vector3::zeros(),
+            angular_velocity: Vector3::zeros(),
+        };
+        let wheel = SoilWheel {
+            model: &model,
+            ground: &ground,
+            soil: &soil,
+            pose: &pose,
+            half: 0,
+            com: Vector3::zeros(),
+            carrier_spin: 0.0,
+        };
+        let disks = model.wheel.disks();
+        let spring = model.radial.0 / disks as f64;
+        let sampler = Sampler {
+            wheel: &wheel,
+            disk: disks / 2,
+            from: 0,
+            spring,
+            up,
+            slip: 0.0,
+            side: 0.0,
+            climb: 0.0,
+        };
+        let (mut cache, mut sections) = (ContactCache::default(), Vec::new());
+        let rest = sampler.rest(0.0, &ruts, &mut cache, &mut sections);
+        // The middle disk's line is the hub's; its rim, raised to the rest, against the face.
+        let centre = pose.centre + up * rest.deflection;
+        let deepest = (0..=600)
+            .map(|q| {
+                let theta = -1.5 + 3.0 * f64::from(q) / 600.0;
+                let p = centre + (forward * theta.sin() - up * theta.cos()) * r;
+                map.height(p.x, p.y) - p.z
+            })
+            .fold(f64::NEG_INFINITY, f64::max);
+        let margin = model.wheel.soil_sample_margin();
+        // Clearing 5 mm at 0.19 of the rise takes 26 mm; the spring then bears 16 N.
+        assert!(
+            (rest.deflection - 0.005 / relief).abs() < 2.0 * margin / relief,
+            "rest {:.2} mm",
+            1e3 * rest.deflection
+        );
+        // The sample lies within two margins below the rest, and the rest is the sample's.
+        assert!(
+            deepest < 2.0 * margin,
+            "{:.3} mm deep at rest (margin {:.3} mm)",
+            1e3 * deepest,
+            1e3 * margin
+        );
     }
 }
