@@ -81,7 +81,7 @@ impl Ring {
 /// height found clear. Four were too few on jagged ground: after a sample that missed the
 /// soil, the one at the hub could end millimetres below the rest, and the rest was then the
 /// power law's extrapolation over that distance (σ 12 mm brick-like fBm on stiff soil: three
-/// quarters of the rim points left over 1 mm deep at rest).
+/// quarters of the rests that left a rim point over 1 mm deep).
 const RESAMPLES: usize = 16;
 
 /// A wheel on soil for one step.
@@ -409,9 +409,9 @@ mod tests {
     /// A ring whose up leans 15° uphill on a face rising 3 in 1 across the track: raising it
     /// relieves its depth at 0.19 of the rise (cos 15° − 3 sin 15°), where the power law of
     /// [`Ring`] assumes all of it, so each sample's rest lies short and the sample is taken
-    /// again, a dozen times before it lies within two margins of the rest. Stopped after
-    /// four, as before, the ring rested 2 mm deep in soil stiff enough to bear its load a
-    /// micrometre deep.
+    /// again, more than four times before it lies within two margins of the rest. Stopped
+    /// after four, as before, the ring rested 16 mm up where 26 mm clears the face: 2 mm
+    /// deep in soil stiff enough to bear its load a micrometre deep.
     #[test]
     fn a_ring_leaning_into_a_steep_face_rests_on_the_face_not_inside_it() {
         let (d, p) = Preset::PaperD90.build(Joint::Free);
