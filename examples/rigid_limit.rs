@@ -8,9 +8,10 @@
 //! cargo run --release --example rigid_limit -- 0.012 fixed 16 1e12 1e-5 36 1   # one disk
 //! ```
 //!
-//! The soil is k_φ = K_PHI N/m³ (default 1e12), elastic (unloading line = loading line),
-//! c = 0, tan φ = 0.9 (the rigid tyre's μ), Janosi K = K_M m (default 10 µm). SECTORS and
-//! DISKS set the wheels' rays and disks on both grounds (default Table 2's 36 and 5).
+//! The soil is `Soil::rigid_limit` with k_φ = K_PHI N/m³ (default 1e12), elastic (unloading
+//! line = loading line), c = 0, tan φ = 0.9 (the rigid tyre's μ), Janosi K = K_M m (default
+//! 10 µm). SECTORS and DISKS set the wheels' rays and disks on both grounds (default Table 2's
+//! 36 and 5). Each stop's cause is printed as the trial protocol names it.
 
 use rover_opt::rover::{Joint, Preset};
 use rover_opt::sim::{Outcome, Protocol, RoverModel, run_trial_with_ruts};
@@ -37,17 +38,11 @@ fn main() {
     let seeds = number(2, "16") as u64;
     let (k_phi, k) = (number(3, "1e12"), number(4, "1e-5"));
     let soil = Soil {
-        n: 1.0,
-        k_c: 0.0,
         k_phi,
-        cohesion: 0.0,
-        friction: 0.9_f64.atan(),
+        unload_modulus: k_phi,
         shear_modulus: k,
         shear_modulus_lateral: k,
-        density: 1700.0,
-        a0: 0.4,
-        a1: 0.15,
-        unload_modulus: k_phi,
+        ..Soil::rigid_limit()
     }
     .validated()
     .expect("a valid soil");

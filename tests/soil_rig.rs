@@ -277,30 +277,10 @@ fn a_rover_driving_straight_leaves_ruts_of_its_wheels_width() {
     let _ = Vector3::<f64>::zeros();
 }
 
-/// A soil as stiff as the ground the rigid model stands for: k_φ 1e12 N/m³, elastic (its
-/// unloading line is its loading line, so it keeps no ruts), Coulomb at the tyre's friction
-/// (tan φ = μ = 0.9), no cohesion, and a shear modulus K of 10 µm. Rough ground needs both
-/// limits. On brick-like fBm a wheel bears on asperities over arcs of a millimetre or two:
-/// a Bekker plate 2 mm wide carrying 10 N on a knife-edge sinks √(W/(k b)), 2 mm at k_φ 1e9
-/// and 0.07 mm at 1e12; and the shear displacement along an arc of length L is about s·L, so
-/// a K of 0.3 mm (enough on flat ground) leaves the shear half mobilised at the slips the
-/// rigid model's Gim tyre needs (at σ 8 mm, 11 of 16 crossings with K 0.3 mm, 16 with 10 µm).
+/// The rigid limit's soil (`Soil::rigid_limit`; at σ 8 mm, 11 of 16 crossings with K 0.3 mm,
+/// 16 with its 10 µm).
 fn stiff() -> Soil {
-    Soil {
-        n: 1.0,
-        k_c: 0.0,
-        k_phi: 1e12,
-        cohesion: 0.0,
-        friction: 0.9_f64.atan(),
-        shear_modulus: 1e-5,
-        shear_modulus_lateral: 1e-5,
-        density: 1700.0,
-        a0: 0.4,
-        a1: 0.15,
-        unload_modulus: 1e12,
-    }
-    .validated()
-    .unwrap()
+    Soil::rigid_limit().validated().unwrap()
 }
 
 /// The D90 rover with `joint` and `disks` disks a wheel on Table 1's brick (fBm, H 0.36, σ 8

@@ -421,21 +421,7 @@ mod tests {
             .map(|k| 3.0 * (origin.1 + (k / n) as f64 * dx))
             .collect();
         let map = Heightmap::new(n, n, (dx, dx), origin, z).expect("a valid map");
-        let soil = Soil {
-            n: 1.0,
-            k_c: 0.0,
-            k_phi: 1e12,
-            cohesion: 0.0,
-            friction: 0.9_f64.atan(),
-            shear_modulus: 1e-5,
-            shear_modulus_lateral: 1e-5,
-            density: 1700.0,
-            a0: 0.4,
-            a1: 0.15,
-            unload_modulus: 1e12,
-        }
-        .validated()
-        .expect("a valid soil");
+        let soil = Soil::rigid_limit();
         let ground = Ground::new(&map).with_soil(Some(soil));
         let ruts = Ruts::new(&ground);
         // Axle (0, cos ρ, −sin ρ): forward +x, up (0, sin ρ, cos ρ), leaning up the face.

@@ -156,6 +156,31 @@ impl Soil {
         PRESETS.iter().find(|p| p.name == name).map(|p| p.soil)
     }
 
+    /// A soil as stiff as the ground the rigid model stands for, to test the rigid limit
+    /// against (`docs/soil.md`): k_φ 1e12 N/m³, elastic (its unloading line is its loading
+    /// line, so it keeps no ruts), Coulomb at the rigid tyre's friction (tan φ = μ = 0.9), no
+    /// cohesion, and a Janosi K of 10 µm. Rough ground needs both limits. On brick-like fBm a
+    /// wheel bears on asperities over arcs of a millimetre or two: a Bekker plate 2 mm wide
+    /// carrying 10 N on a knife-edge sinks √(W/(k b)), 2 mm at k_φ 1e9 and 0.07 mm at 1e12;
+    /// and the shear displacement along an arc of length L is about s·L, so a K of 0.3 mm
+    /// (enough on flat ground) leaves the shear half mobilised at the slips the rigid model's
+    /// Gim tyre needs.
+    pub fn rigid_limit() -> Soil {
+        Soil {
+            n: 1.0,
+            k_c: 0.0,
+            k_phi: 1e12,
+            cohesion: 0.0,
+            friction: 0.9_f64.atan(),
+            shear_modulus: 1e-5,
+            shear_modulus_lateral: 1e-5,
+            density: 1700.0,
+            a0: 0.4,
+            a1: 0.15,
+            unload_modulus: 1e12,
+        }
+    }
+
     /// The preset names, for error messages.
     pub fn preset_names() -> String {
         PRESETS.map(|p| p.name).join(", ")
