@@ -28,10 +28,11 @@ const REFERENCE_SOIL: Soil = Soil {
 /// kept near the ring's rest on jagged ground.
 const REVISION: u64 = 1;
 
-/// The revision above and the bits of two short reference trials (paper-d90 on a small rough patch, `protocol` with
-/// a 0.5 s drive), one on rigid ground and one on the firm gravel written out above: a run on
-/// rough ground is chaotic, so any change to the simulator's arithmetic, rigid or soil, shows
-/// in them, while changes that keep every result (culling) do not.
+/// The revision above and the bits of two short reference trials (paper-d90 on a small rough
+/// patch, `protocol` with a 0.5 s drive), one on rigid ground and one on the firm gravel
+/// written out above: a run on rough ground is chaotic, so most changes to the simulator's
+/// arithmetic, rigid or soil, show in them, while changes that keep every result (culling) do
+/// not.
 pub fn physics_fingerprint(protocol: &Protocol) -> u64 {
     let grid = GridSpec::new(64, 64, 0.5, 0.5).expect("valid grid");
     let fbm = FbmParams::new(0.36, 0.008, Band::ALL).expect("valid fBm");
