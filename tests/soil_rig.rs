@@ -124,14 +124,17 @@ fn rig_agrees_with_an_independent_wong_reece_quadrature() {
     for (name, d, b, w) in [
         ("dry-sand", 0.3, 0.1, 100.0),
         ("lunar-nominal", 0.25, 0.08, 60.0),
+        ("gravel", 0.09, 0.055, 12.0),
+        ("gravel", 0.06, 0.025, 8.0),
     ] {
         let s = soil(name);
-        for slip in [0.1, 0.3, 0.6] {
+        for slip in [0.0, 0.1, 0.3, 0.6, 0.9] {
             let p = rig(s, d, b, w).run(slip).unwrap();
             let (z, dp, t) = wong_reece(&s, d, b, w, slip);
             // The rig finds θ₁ and θ₂ on a gridded surface and integrates with a 6-point rule
             // per region: a few percent, and drawbar pull (a difference of two larger terms)
-            // to 4% of the load.
+            // to 4% of the load. (Measured: within 0.07%, and 0.01% of the load, for all three
+            // soils; gravel with the paper's two wheels.)
             assert!(
                 (p.sinkage / z - 1.0).abs() < 0.03,
                 "{name} s {slip}: sinkage {} vs {z}",

@@ -193,7 +193,7 @@ pub struct SoilSection {
     tan_phi: f64,
     /// sin θ₁ and cos θ₁.
     entry_sin_cos: (f64, f64),
-    nodes: [Node; 12],
+    nodes: [Node; 2 * GAUSS.len()],
     /// The hub's speed along `up` over the tread speed, v_u/(rω): the shear's kinematics
     /// (0 for a hub that neither rises nor sinks, as on a rig). Set by the caller for the
     /// step; [`WheelContactModel::soil_sections`] leaves it 0.
@@ -706,7 +706,7 @@ fn section(
     let normal = ground_normal_angle(bearing, rim, entry, exit);
     let peak =
         (normal + (soil.a0 + soil.a1 * slip.clamp(0.0, 1.0)) * (entry - normal)).clamp(exit, entry);
-    let mut nodes = [Node::default(); 12];
+    let mut nodes = [Node::default(); 2 * GAUSS.len()];
     let (front, rear) = (0.5 * (entry - peak), 0.5 * (peak - exit));
     let area = rim.r * width;
     let mut sinkage: f64 = 0.0;
@@ -759,7 +759,7 @@ fn section(
             sigma
         };
         sinkage = sinkage.max(d_b);
-        nodes[6 + i] = Node {
+        nodes[GAUSS.len() + i] = Node {
             theta: back,
             sin: back_sin,
             cos: back_cos,

@@ -285,3 +285,147 @@ fn a_disk_pressed_into_virgin_soil_bears_on_the_rear_of_its_arc_too() {
         "{ratio}: {up} N against {plate} N"
     );
 }
+
+/// A section's forces at slip `s` (no side slip) by the composite midpoint rule over `panels`
+/// panels a region, from its own geometry (entry, exit, θm) and the same stress field as the
+/// Gauss rule samples: the pressure at each rim point in front of θm, the mapped front
+/// pressure behind it (virgin loading where a rear point lies deeper than the soil was
+/// pressed), Janosi–Hanamoto shear. Returns (up, forward, torque).
+fn reference_forces(
+    bearing: &Bearing,
+    rim: &Rim,
+    sec: &SoilSection,
+    width: f64,
+    s: f64,
+    panels: usize,
+) -> (f64, f64, f64) {
+    let soil = bearing.soil;
+    let (t1, t2, tm) = (sec.entry, sec.exit, sec.peak);
+    let pressure_at = |theta: f64| {
+        let (d, pressed) = bearing.depths(&rim.at(theta));
+        let z = (pressed - bearing.slack).max(0.0);
+        (pressure(soil, bearing.k, d, z), d, z)
+    };
+    let (mut up, mut fwd, mut torque) = (0.0, 0.0, 0.0);
+    let mut add = |theta: f64, sigma: f64, dtheta: f64| {
+        let j = rim.r * ((t1 - theta) - (1.0 - s) * (t1.sin() - theta.sin()));
+        let tau = (soil.cohesion + sigma * bearing.tan_phi)
+            * (1.0 - (-j.abs() / soil.shear_modulus).exp())
+            * j.signum();
+        let w = rim.r * width * dtheta;
+        up += w * (sigma * theta.cos() + tau * theta.sin());
+        fwd += w * (tau * theta.cos() - sigma * theta.sin());
+        torque += w * rim.r * tau;
+    };
+    let (front, rear) = ((t1 - tm) / panels as f64, (tm - t2) / panels as f64);
+    for q in 0..panels {
+        let theta = tm + (q as f64 + 0.5) * front;
+        add(theta, pressure_at(theta).0, front);
+        let back = t2 + (q as f64 + 0.5) * rear;
+        let mapped = t1 - (back - t2) / (tm - t2) * (t1 - tm);
+        let sigma = pressure_at(mapped).0;
+        let (virgin, d_b, z_b) = pressure_at(back);
+        let sigma_b = if d_b - bearing.margin > z_b {
+            sigma.max(virgin)
+        } else {
+            sigma
+        };
+        add(back, sigma_b, rear);
+    }
+    (up, fwd, torque)
+}
+
+/// The Gauss rule's forces on rough ground against the same sections integrated over 2,000
+/// panels a region: a wheel rolling, weaving and bobbing over σ 8 mm brick-like gravel,
+/// pressing its ruts. The pressure along the rim is bilinear in the grid and kinked where
+/// the rim crosses a cell's edge, so no rule of a few nodes is exact there, and a rule's
+/// error falls only about as the inverse of its nodes (on level soil, 2 nodes a region agree
+/// with `tests/soil_rig.rs`'s independent quadrature to 0.3%, 3 to 0.03%). Summed section by
+/// section, the error is 1% of the load and of the torque with 6 nodes a region.
+#[test]
+fn the_sections_quadrature_holds_on_rough_ground() {
+    let fbm = FbmParams::new(0.36, 0.008, Band::ALL).unwrap();
+    let map = generate(&fbm, &GridSpec::new(256, 256, 1.0, 1.0).unwrap(), 1);
+    let soil = Soil::preset("gravel").unwrap();
+    let ground = Ground::new(&map).with_soil(Some(soil));
+    let mut ruts = Ruts::new(&ground);
+    let model = WheelContactModel::new(0.09, 0.055, 5, 36, 3000.0, 200.0, 10.0);
+    let slice = model.width / model.disks as f64;
+    let mut cache = ContactCache::default();
+    let mut out = Vec::new();
+    let (mut load, mut load_err, mut torque, mut torque_err, mut pull_err) =
+        (0.0, 0.0, 0.0, 0.0, 0.0);
+    let mut count = 0;
+    for k in 0..2000 {
+        let t = k as f64 * 1e-3;
+        let x = -0.3 + 0.3 * t;
+        let y = 0.03 * (2.0 * t).sin();
+        let z = map.height(x, y) + 0.045 - 0.003 + 0.002 * (7.0 * t).sin();
+        let (yaw, roll) = (0.3 * (0.5 * t).sin(), 0.15 * (1.3 * t).sin());
+        let axle = Vector3::new(-yaw.sin(), yaw.cos() * roll.cos(), roll.sin()).normalize();
+        let pose = WheelPose {
+            centre: Vector3::new(x, y, z),
+            axle,
+            velocity: Vector3::zeros(),
+            angular_velocity: Vector3::zeros(),
+        };
+        let slip = 0.2;
+        model.soil_sections(&ground, &soil, &ruts, &pose, slip, &mut cache, &mut out);
+        let bearing = Bearing::new(&ground, &soil, &ruts, &model);
+        let (forward, up) = wheel_plane(axle);
+        let mut presses = Vec::new();
+        for sec in &out {
+            let centre = pose.centre + axle * ((sec.disk as f64 + 0.5) * slice - model.width / 2.0);
+            let rim = Rim {
+                c: centre,
+                f: forward,
+                u: up,
+                r: model.radius,
+            };
+            let f = sec.forces(&soil, slip, 0.0, 0.0);
+            let (r_up, r_fwd, r_torque) = reference_forces(&bearing, &rim, sec, slice, slip, 2000);
+            load += r_up.abs();
+            load_err += (f.up - r_up).abs();
+            pull_err += (f.forward - r_fwd).abs();
+            torque += r_torque.abs();
+            torque_err += (f.torque - r_torque).abs();
+            count += 1;
+            let disk = crate::terrain::Disk {
+                centre: [centre.x, centre.y, centre.z],
+                radius: model.radius,
+                width: slice,
+                axle: [axle.x, axle.y, axle.z],
+            };
+            presses.push((
+                disk,
+                (
+                    model.radius * sec.exit.sin(),
+                    model.radius * sec.entry.sin(),
+                ),
+            ));
+        }
+        for (disk, xi) in presses {
+            ruts.press(&map, &disk, xi);
+        }
+    }
+    // Measured on this path: 2.6%, 1.9%, 2.8% with 3 nodes a region; 1.8%, 1.4%, 2.2% with 4;
+    // 1.0%, 0.8%, 1.2% with 6 (the rule); 0.6%, 0.5%, 0.7% with 10. The kinks keep it from
+    // converging faster, so these bounds hold the rule at 6 nodes.
+    assert!(count > 5000, "{count} sections");
+    let percent = |err: f64, of: f64| 100.0 * err / of;
+    assert!(
+        load_err < 0.015 * load,
+        "load off by {:.2}%",
+        percent(load_err, load)
+    );
+    assert!(
+        pull_err < 0.012 * load,
+        "pull off by {:.2}% of the load",
+        percent(pull_err, load)
+    );
+    assert!(
+        torque_err < 0.015 * torque,
+        "torque off by {:.2}%",
+        percent(torque_err, torque)
+    );
+}

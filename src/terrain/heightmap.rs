@@ -17,6 +17,8 @@ pub struct Heightmap {
     y0: f64,
     /// 1/dx and 1/dy: queries multiply rather than divide (the simulator makes millions).
     inv: (f64, f64),
+    /// The last node's fractional index along x and y, (nx − 1, ny − 1), for the clamp.
+    last: (f64, f64),
     z: Vec<f64>,
 }
 
@@ -56,6 +58,7 @@ impl Heightmap {
             x0,
             y0,
             inv: (1.0 / dx, 1.0 / dy),
+            last: ((nx - 1) as f64, (ny - 1) as f64),
             z,
         })
     }
@@ -140,14 +143,18 @@ impl Heightmap {
     /// Locates (x, y) in the grid: the cell's lower-left indices and the fractions within it.
     /// Points outside the sampled range are clamped onto its edge, so the surface continues
     /// flat beyond the scan rather than wrapping (a scan is not periodic).
+    #[inline]
     fn locate(&self, x: f64, y: f64) -> (usize, usize, f64, f64) {
-        let fx = ((x - self.x0) * self.inv.0).clamp(0.0, (self.nx - 1) as f64);
-        let fy = ((y - self.y0) * self.inv.1).clamp(0.0, (self.ny - 1) as f64);
+        // Not `clamp`: its check that the bounds are ordered, and its NaN branch, cost more
+        // than the query's arithmetic, a million times a second. (The same values, NaN kept.)
+        let fx = clamp_index((x - self.x0) * self.inv.0, self.last.0);
+        let fy = clamp_index((y - self.y0) * self.inv.1, self.last.1);
         // Through i64: x86-64 converts to a signed integer in one instruction, to an unsigned
         // one in several (the same value here: fx, fy ≥ 0).
         let i = (fx as i64 as usize).min(self.nx - 2);
         let j = (fy as i64 as usize).min(self.ny - 2);
-        (i, j, fx - i as f64, fy - j as f64)
+        // Back through i64 too (one instruction; exact, so the same value).
+        (i, j, fx - i as i64 as f64, fy - j as i64 as f64)
     }
 
     /// Where (x, y) lies on the grid, for [`Heightmap::surface`] (clamped as
@@ -233,14 +240,25 @@ impl Heightmap {
         top
     }
 
+    #[inline]
     fn corners(&self, i: usize, j: usize) -> [f64; 4] {
         let k = j * self.nx + i;
-        [
-            self.z[k],
-            self.z[k + 1],
-            self.z[k + self.nx],
-            self.z[k + self.nx + 1],
-        ]
+        // Two rows of two: two bounds checks where four indices took four.
+        let pair = |at: usize| -> [f64; 2] { self.z[at..at + 2].try_into().expect("two samples") };
+        let ([z00, z10], [z01, z11]) = (pair(k), pair(k + self.nx));
+        [z00, z10, z01, z11]
+    }
+}
+
+/// `f` within [0, `last`], NaN kept (as `f64::clamp` does).
+#[inline]
+fn clamp_index(f: f64, last: f64) -> f64 {
+    if f > 0.0 {
+        if f < last { f } else { last }
+    } else if f.is_nan() {
+        f
+    } else {
+        0.0
     }
 }
 

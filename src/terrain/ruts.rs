@@ -123,8 +123,12 @@ impl Ruts {
         let (j0, j1) = (lo(ys, oy, dy, ny), hi(ys, oy, dy, ny));
         let depth = self.depth.samples_mut();
         for j in j0..j1 {
+            // Node coordinates through i64: one conversion instruction on x86-64, where
+            // usize takes several (the same value).
+            let y = oy + j as i64 as f64 * dy;
             for i in i0..i1 {
-                let (px, py) = (ox + i as f64 * dx - c[0], oy + j as f64 * dy - c[1]);
+                let x = ox + i as i64 as f64 * dx;
+                let (px, py) = (x - c[0], y - c[1]);
                 let along = px * f[0] + py * f[1];
                 if along < xi.0 || along > xi.1 || along.abs() >= r {
                     continue;
@@ -136,8 +140,7 @@ impl Ruts {
                     c[1] + r * (sin * f[1] - cos * u[1]),
                     c[2] - r * cos * u[2],
                 ];
-                let across = (ox + i as f64 * dx - rim[0]) * across_dir[0]
-                    + (oy + j as f64 * dy - rim[1]) * across_dir[1];
+                let across = (x - rim[0]) * across_dir[0] + (y - rim[1]) * across_dir[1];
                 if across.abs() > 0.5 * w {
                     continue;
                 }
