@@ -119,7 +119,6 @@ struct Sampler<'w, 'a> {
     spring: f64,
     up: Vector3<f64>,
     slip: f64,
-    side: f64,
     climb: f64,
 }
 
@@ -147,7 +146,7 @@ impl Sampler<'_, '_> {
         let (mut plane, mut reach) = (Vector3::zeros(), 0.0_f64);
         for sec in &mut sections[self.from..] {
             sec.climb = self.climb;
-            let f = sec.forces(w.soil, self.slip, 0.0, self.side);
+            let f = sec.in_plane_forces(w.soil, self.slip);
             sec.start_torque = (f.torque, f.d_torque);
             plane += sec.up * f.up + sec.forward * f.forward;
             reach = reach.max(sec.reach);
@@ -286,7 +285,6 @@ impl SoilWheel<'_> {
                 spring: k_d,
                 up,
                 slip: slip0,
-                side,
                 climb,
             };
             // The ring rests on the ground while the hub moves: its deflection is predicted
@@ -457,7 +455,6 @@ mod tests {
             spring,
             up,
             slip: 0.0,
-            side: 0.0,
             climb: 0.0,
         };
         let (mut cache, mut sections) = (ContactCache::default(), Vec::new());
