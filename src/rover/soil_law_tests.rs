@@ -41,6 +41,27 @@ fn unculled(
     out
 }
 
+/// The D90 wheel's pose at (x, y) over `map` at time `t`: its rim's bottom `sink` into the
+/// surface under the hub, bobbing by `bob` at 7 rad/s, yawing and rolling by `sway` at 0.5 and
+/// 1.3 rad/s.
+fn weaving(
+    map: &crate::terrain::Heightmap,
+    (x, y): (f64, f64),
+    t: f64,
+    (sink, bob): (f64, f64),
+    sway: (f64, f64),
+) -> WheelPose {
+    let z = map.height(x, y) + 0.045 - sink + bob * (7.0 * t).sin();
+    let (yaw, roll) = (sway.0 * (0.5 * t).sin(), sway.1 * (1.3 * t).sin());
+    let axle = Vector3::new(-yaw.sin(), yaw.cos() * roll.cos(), roll.sin()).normalize();
+    WheelPose {
+        centre: Vector3::new(x, y, z),
+        axle,
+        velocity: Vector3::zeros(),
+        angular_velocity: Vector3::zeros(),
+    }
+}
+
 #[test]
 fn culling_never_changes_the_soil_sections_as_the_ruts_deepen() {
     // A wheel rolling, weaving and bobbing over rough soil, pressing ruts as it goes (and
@@ -58,15 +79,8 @@ fn culling_never_changes_the_soil_sections_as_the_ruts_deepen() {
         let t = k as f64 * 5e-4;
         let x = -0.15 + 0.15 * (1.0 - (0.8 * t).cos());
         let y = 0.02 * (2.0 * t).sin();
-        let z = map.height(x, y) + 0.045 - 0.004 + 0.006 * (7.0 * t).sin();
-        let (yaw, roll) = (0.4 * (0.5 * t).sin(), 0.2 * (1.3 * t).sin());
-        let axle = Vector3::new(-yaw.sin(), yaw.cos() * roll.cos(), roll.sin()).normalize();
-        let pose = WheelPose {
-            centre: Vector3::new(x, y, z),
-            axle,
-            velocity: Vector3::zeros(),
-            angular_velocity: Vector3::zeros(),
-        };
+        let pose = weaving(&map, (x, y), t, (0.004, 0.006), (0.4, 0.2));
+        let axle = pose.axle;
         let slip = 0.3;
         // The arcs the last sample found are looked for again, and their ends' searches
         // start where they were, culled or not.
@@ -358,17 +372,9 @@ fn the_sections_quadrature_holds_on_rough_ground() {
     let mut count = 0;
     for k in 0..2000 {
         let t = k as f64 * 1e-3;
-        let x = -0.3 + 0.3 * t;
-        let y = 0.03 * (2.0 * t).sin();
-        let z = map.height(x, y) + 0.045 - 0.003 + 0.002 * (7.0 * t).sin();
-        let (yaw, roll) = (0.3 * (0.5 * t).sin(), 0.15 * (1.3 * t).sin());
-        let axle = Vector3::new(-yaw.sin(), yaw.cos() * roll.cos(), roll.sin()).normalize();
-        let pose = WheelPose {
-            centre: Vector3::new(x, y, z),
-            axle,
-            velocity: Vector3::zeros(),
-            angular_velocity: Vector3::zeros(),
-        };
+        let (x, y) = (-0.3 + 0.3 * t, 0.03 * (2.0 * t).sin());
+        let pose = weaving(&map, (x, y), t, (0.003, 0.002), (0.3, 0.15));
+        let axle = pose.axle;
         let slip = 0.2;
         model.soil_sections(&ground, &soil, &ruts, &pose, slip, &mut cache, &mut out);
         let bearing = Bearing::new(&ground, &soil, &ruts, &model);
