@@ -354,7 +354,7 @@ fn reference_forces(
 /// pressing its ruts. The pressure along the rim is bilinear in the grid and kinked where
 /// the rim crosses a cell's edge, so no rule of a few nodes is exact there, and a rule's
 /// error falls only about as the inverse of its nodes (on level soil, 2 nodes a region agree
-/// with `tests/soil_rig.rs`'s independent quadrature to 0.3%, 3 to 0.03%). Summed section by
+/// with `tests/soil_rig.rs`'s independent quadrature to 0.3%, 3 to 0.04%). Summed section by
 /// section, the error is 1% of the load and of the torque with 6 nodes a region.
 #[test]
 fn the_sections_quadrature_holds_on_rough_ground() {
