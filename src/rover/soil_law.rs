@@ -249,25 +249,6 @@ impl SoilSection {
         )
     }
 
-    /// The in-plane forces at slip `s` alone: `up`, `forward`, `torque` and `d_torque` as
-    /// [`SoilSection::forces`] gives them with no side slip (the same sums, bit for bit), the
-    /// other fields 0. The tread ring's rest needs no more.
-    pub fn in_plane_forces(&self, soil: &Soil, s: f64) -> SoilForces {
-        let r = self.radius;
-        let mut out = SoilForces::default();
-        for n in &self.nodes {
-            if n.weight == 0.0 {
-                continue;
-            }
-            let (tau, d_tau, _) = self.shear(soil, n, s);
-            out.up += n.weight * (n.sigma * n.cos + tau * n.sin);
-            out.forward += n.weight * (tau * n.cos - n.sigma * n.sin);
-            out.torque += n.weight * r * tau;
-            out.d_torque += n.weight * r * d_tau;
-        }
-        out
-    }
-
     /// The forces at slip `s` (positive driving, [−1, 1]) and lateral slip ratio `s_lat` ≥ 0,
     /// with bulldozing included when the edge disk leads the sideways motion `side` (±1).
     pub fn forces(&self, soil: &Soil, s: f64, s_lat: f64, side: f64) -> SoilForces {

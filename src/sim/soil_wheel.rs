@@ -119,6 +119,7 @@ struct Sampler<'w, 'a> {
     spring: f64,
     up: Vector3<f64>,
     slip: f64,
+    side: f64,
     climb: f64,
 }
 
@@ -146,7 +147,7 @@ impl Sampler<'_, '_> {
         let (mut plane, mut reach) = (Vector3::zeros(), 0.0_f64);
         for sec in &mut sections[self.from..] {
             sec.climb = self.climb;
-            let f = sec.in_plane_forces(w.soil, self.slip);
+            let f = sec.forces(w.soil, self.slip, 0.0, self.side);
             sec.start_torque = (f.torque, f.d_torque);
             plane += sec.up * f.up + sec.forward * f.forward;
             reach = reach.max(sec.reach);
@@ -285,6 +286,7 @@ impl SoilWheel<'_> {
                 spring: k_d,
                 up,
                 slip: slip0,
+                side,
                 climb,
             };
             // The ring rests on the ground while the hub moves: its deflection is predicted
@@ -455,6 +457,7 @@ mod tests {
             spring,
             up,
             slip: 0.0,
+            side: 0.0,
             climb: 0.0,
         };
         let (mut cache, mut sections) = (ContactCache::default(), Vec::new());
