@@ -1,17 +1,18 @@
 //! The rigid limit on rough ground (docs/soil.md): the D90 rover on brick-like fBm, rigid and on
-//! a very stiff soil, seed by seed, with the crossing times' ratio and the pressed depths.
+//! a very stiff soil, seed by seed, with the crossing times' ratio, the motors' energy per metre
+//! and the pressed depths.
 //!
 //! ```text
-//! cargo run --release --example rigid_limit -- SIGMA_M JOINT [SEEDS] [K_PHI] [K_M] [SECTORS] [DISKS]
+//! cargo run --release --example rigid_limit -- SIGMA_M JOINT [SEEDS] [K_PHI] [K_M] [SECTORS] [DISKS] [TAN_PHI]
 //! cargo run --release --example rigid_limit -- 0.008 fixed        # Table 1's brick, 16 seeds
 //! cargo run --release --example rigid_limit -- 0.008 fixed 16 1e12 3e-4
-//! cargo run --release --example rigid_limit -- 0.012 fixed 16 1e12 1e-5 36 1   # one disk
+//! cargo run --release --example rigid_limit -- 0.012 fixed 16 1e12 1e-6 36 1   # one disk
 //! ```
 //!
 //! The soil is `Soil::rigid_limit` with k_φ = K_PHI N/m³ (default 1e12), elastic (unloading
-//! line = loading line), c = 0, tan φ = 0.9 (the rigid tyre's μ), Janosi K = K_M m (default
-//! 10 µm). SECTORS and DISKS set the wheels' rays and disks on both grounds (default Table 2's
-//! 36 and 5). Each stop's cause is printed as the trial protocol names it.
+//! line = loading line), c = 0, Janosi K = K_M m (default 1 µm) and tan φ = TAN_PHI (default
+//! 1.2, the D 90 mm tread's larger μ). SECTORS and DISKS set the wheels' rays and disks on both grounds
+//! (default Table 2's 36 and 5). Each stop's cause is printed as the trial protocol names it.
 
 use rover_opt::rover::{Joint, Preset};
 use rover_opt::sim::{Outcome, Protocol, RoverModel, run_trial_with_ruts};
@@ -26,7 +27,9 @@ fn main() {
             .unwrap_or_else(|_| panic!("argument {}: {text:?} is not a number", i + 1))
     };
     if args.len() < 2 {
-        eprintln!("usage: rigid_limit SIGMA_M free|fixed [SEEDS] [K_PHI] [K_M] [SECTORS] [DISKS]");
+        eprintln!(
+            "usage: rigid_limit SIGMA_M free|fixed [SEEDS] [K_PHI] [K_M] [SECTORS] [DISKS] [TAN_PHI]"
+        );
         std::process::exit(2);
     }
     let sigma = number(0, "");
@@ -36,12 +39,13 @@ fn main() {
         other => panic!("joint {other:?}: free or fixed"),
     };
     let seeds = number(2, "16") as u64;
-    let (k_phi, k) = (number(3, "1e12"), number(4, "1e-5"));
+    let (k_phi, k) = (number(3, "1e12"), number(4, "1e-6"));
     let soil = Soil {
         k_phi,
         unload_modulus: k_phi,
         shear_modulus: k,
         shear_modulus_lateral: k,
+        friction: number(7, "1.2").atan(),
         ..Soil::rigid_limit()
     }
     .validated()
@@ -62,6 +66,7 @@ fn main() {
     let grid = GridSpec::new(256, 256, 1.0, 1.0).expect("a valid grid");
     let (mut crossed, mut ratios, mut pressed) = ((0, 0), Vec::new(), Vec::new());
     let mut lifts = (Vec::new(), Vec::new());
+    let mut energies = (Vec::new(), Vec::new());
     for seed in 0..seeds {
         let map = generate(&params, &grid, seed);
         let rigid_ground = Ground::new(&map);
@@ -95,6 +100,8 @@ fn main() {
         crossed.1 += u32::from(on_soil.outcome == Outcome::Success);
         if rigid.outcome == Outcome::Success && on_soil.outcome == Outcome::Success {
             ratios.push(on_soil.time / rigid.time);
+            energies.0.push(rigid.energy / rigid.distance);
+            energies.1.push(on_soil.energy / on_soil.distance);
         }
         let ruts = ruts.expect("ruts on soil");
         pressed.extend(ruts.map().samples().iter().copied().filter(|&z| z > 0.0));
@@ -114,6 +121,11 @@ fn main() {
         quantile(&mut ratios, 0.0),
         quantile(&mut ratios, 1.0),
         quantile(&mut ratios, 0.5)
+    );
+    println!(
+        "motors' energy per metre where both cross, median: rigid {:.2} J/m, soil {:.2} J/m",
+        quantile(&mut energies.0, 0.5),
+        quantile(&mut energies.1, 0.5)
     );
     println!(
         "share of wheel-time off the ground: rigid {:.2}–{:.2}, soil {:.2}–{:.2}",

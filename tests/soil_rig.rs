@@ -280,8 +280,8 @@ fn a_rover_driving_straight_leaves_ruts_of_its_wheels_width() {
     let _ = Vector3::<f64>::zeros();
 }
 
-/// The rigid limit's soil (`Soil::rigid_limit`; at σ 8 mm, 11 of 16 crossings with K 0.3 mm,
-/// 16 with its 10 µm).
+/// The rigid limit's soil (`Soil::rigid_limit`: k_φ 1e12, tan φ 1.2, K 1 µm; at σ 8 mm, 11 of
+/// 16 crossings with K 0.3 mm before the tread was in series, 16 with 10 µm).
 fn stiff() -> Soil {
     Soil::rigid_limit().validated().unwrap()
 }
@@ -314,11 +314,12 @@ fn rigid_and_stiff(joint: Joint, disks: usize, seeds: u64) -> Vec<(TrialOutcome,
 }
 
 /// The rigid limit on rough ground: on Table 1's brick (fBm, H 0.36, σ 8 mm), the fixed-joint
-/// rover on stiff soil crosses where it does on rigid ground, at about the same pace. The
-/// pace may differ by the few percent of extra slip the soil's shear needs (the Gim tyre and
-/// the Janosi–Hanamoto curve are not the same law), so the crossing times agree to 12% (over
-/// seeds 0–7 the soil is 3–5% slower; over seeds 0–15, 1–20%, median 4%). What is left of
-/// the limit (σ 12 mm) is in docs/soil.md.
+/// rover on soil stiff and strong in shear crosses where it does on rigid ground, at the same
+/// pace, because the tyre's tread is in series with the soil's shear and the soil then leaves
+/// the tread's law, the rigid model's. The crossing times agree to 8% (over seeds 0–7 the
+/// soil is 2–5% slower; over seeds 0–63, 2% faster to 8% slower, median 3% slower). Without
+/// the tread the wheels gripped this soil at no slip and crossed 15–33% faster, and with the
+/// shear's K at 10 µm 0–9% slower. What is left of the limit (σ 12 mm) is in docs/soil.md.
 #[test]
 fn on_very_stiff_soil_the_rover_does_what_it_does_on_rigid_ground() {
     let disks = Preset::PaperD90.build(Joint::Fixed).1.disks;
@@ -328,7 +329,7 @@ fn on_very_stiff_soil_the_rover_does_what_it_does_on_rigid_ground() {
             "seed {seed}: {rigid:?} vs {soil:?}"
         );
         assert!(
-            (soil.time / rigid.time - 1.0).abs() < 0.12,
+            (soil.time / rigid.time - 1.0).abs() < 0.08,
             "seed {seed}: {} s on soil, {} s rigid",
             soil.time,
             rigid.time

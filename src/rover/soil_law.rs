@@ -204,11 +204,10 @@ pub struct SoilSection {
     /// The angle of that deepest rim point (of those the section sampled), rad: where the
     /// next sample looks for the arc if no ray finds it.
     pub probe: f64,
-    /// The shear's torque resisting forward spin and its slope in s ([`SoilForces::torque`]
-    /// and `d_torque`) at the slip θm was placed at, N·m: set by the caller from the forces
-    /// it takes there, so that the spin solve, which starts at that slip, does not integrate
-    /// them again.
-    pub start_torque: (f64, f64),
+    /// The section's force along `up`, the shear's torque resisting forward spin and that
+    /// torque's slope in s, at the slip θm was placed at (N, N·m, N·m): set by the caller
+    /// from the forces it takes there, for the tread's load and the spin solve.
+    pub start: (f64, f64, f64),
 }
 
 /// A section's forces at a slip, in the wheel plane's frame, and their slopes.
@@ -231,10 +230,9 @@ pub struct SoilForces {
 }
 
 impl SoilSection {
-    /// Janosi–Hanamoto at node `n` for slip `s`: the shear stress, its slope in s, and the
-    /// soil's shear strength there.
+    /// Janosi–Hanamoto at node `n` for slip `s`: the shear stress and its slope in s.
     #[inline]
-    fn shear(&self, soil: &Soil, n: &Node, s: f64) -> (f64, f64, f64) {
+    fn shear(&self, soil: &Soil, n: &Node, s: f64) -> (f64, f64) {
         let r = self.radius;
         let (sin1, cos1) = self.entry_sin_cos;
         let inv_k = 1.0 / soil.shear_modulus;
@@ -242,36 +240,54 @@ impl SoilSection {
         let j = r * (self.entry - n.theta) - (1.0 - s) * dj + self.climb * r * (cos1 - n.cos);
         let strength = soil.cohesion + n.sigma * self.tan_phi;
         let e = (-j.abs() * inv_k).exp();
-        (
-            strength * (1.0 - e) * j.signum(),
-            strength * e * inv_k * dj,
-            strength,
-        )
+        (strength * (1.0 - e) * j.signum(), strength * e * inv_k * dj)
     }
 
     /// The forces at slip `s` (positive driving, [−1, 1]) and lateral slip ratio `s_lat` ≥ 0,
     /// with bulldozing included when the edge disk leads the sideways motion `side` (±1).
     pub fn forces(&self, soil: &Soil, s: f64, s_lat: f64, side: f64) -> SoilForces {
+        let mut out = self.in_plane(soil, s);
+        (out.lateral, out.d_lateral) = self.lateral(soil, s_lat, side);
+        out
+    }
+
+    /// The forces in the wheel's plane at slip `s` (positive driving, [−1, 1]): those of
+    /// [`SoilSection::forces`] but the lateral ones, left 0.
+    pub fn in_plane(&self, soil: &Soil, s: f64) -> SoilForces {
         let r = self.radius;
-        let t1 = self.entry;
-        let inv_ky = 1.0 / soil.shear_modulus_lateral;
         let mut out = SoilForces::default();
         for n in &self.nodes {
             if n.weight == 0.0 {
                 continue;
             }
             let (sin, cos) = (n.sin, n.cos);
-            let (tau, d_tau, strength) = self.shear(soil, n, s);
-            let jy = r * (t1 - n.theta) * s_lat;
-            // No lateral slip (every sample of the ring's rest): e⁰ without the call.
-            let ey = if jy == 0.0 { 1.0 } else { (-jy * inv_ky).exp() };
+            let (tau, d_tau) = self.shear(soil, n, s);
             out.up += n.weight * (n.sigma * cos + tau * sin);
             out.forward += n.weight * (tau * cos - n.sigma * sin);
             out.torque += n.weight * r * tau;
             out.d_forward += n.weight * d_tau * cos;
             out.d_torque += n.weight * r * d_tau;
-            out.lateral += n.weight * strength * (1.0 - ey);
-            out.d_lateral += n.weight * strength * ey * inv_ky * r * (t1 - n.theta);
+        }
+        out
+    }
+
+    /// The lateral force at lateral slip ratio `s_lat` ≥ 0 and its slope in s_lat, N: the side
+    /// shear, and bulldozing when the edge disk leads the sideways motion `side` (±1).
+    pub fn lateral(&self, soil: &Soil, s_lat: f64, side: f64) -> (f64, f64) {
+        let r = self.radius;
+        let t1 = self.entry;
+        let inv_ky = 1.0 / soil.shear_modulus_lateral;
+        let (mut force, mut slope) = (0.0, 0.0);
+        for n in &self.nodes {
+            if n.weight == 0.0 {
+                continue;
+            }
+            let strength = soil.cohesion + n.sigma * self.tan_phi;
+            let jy = r * (t1 - n.theta) * s_lat;
+            // No lateral slip (every sample of the ring's rest): e⁰ without the call.
+            let ey = if jy == 0.0 { 1.0 } else { (-jy * inv_ky).exp() };
+            force += n.weight * strength * (1.0 - ey);
+            slope += n.weight * strength * ey * inv_ky * r * (t1 - n.theta);
         }
         let leads = self.edge.abs() == 2 || f64::from(self.edge) * side > 0.0;
         if leads && self.bulldozing > 0.0 {
@@ -279,10 +295,10 @@ impl SoilSection {
             let arc = t1 - self.normal;
             let jy = r * arc * s_lat;
             let ey = (-jy * inv_ky).exp();
-            out.lateral += self.bulldozing * (1.0 - ey);
-            out.d_lateral += self.bulldozing * ey * inv_ky * r * arc;
+            force += self.bulldozing * (1.0 - ey);
+            slope += self.bulldozing * ey * inv_ky * r * arc;
         }
-        out
+        (force, slope)
     }
 }
 
@@ -811,7 +827,7 @@ fn section(
         reach,
         probe,
         climb: 0.0,
-        start_torque: (0.0, 0.0),
+        start: (0.0, 0.0, 0.0),
     }
 }
 

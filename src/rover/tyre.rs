@@ -202,6 +202,18 @@ impl SectionLaw {
         )
     }
 
+    /// The force magnitudes at slip magnitudes |S_t| and S_α, N, and their slopes in each:
+    /// the tread's law, for the soil model, which puts it in series with the soil's shear.
+    #[inline]
+    pub fn magnitudes(&self, s_long: f64, s_lat: f64) -> ((f64, f64), (f64, f64)) {
+        let Some((long, lat)) = &self.laws else {
+            return ((0.0, 0.0), (0.0, 0.0));
+        };
+        let (ft, slope_t) = long.force(s_long);
+        let (fa, slope_a) = lat.force(s_lat);
+        ((ft, fa), (slope_t, slope_a))
+    }
+
     /// The forces and the magnitudes' slopes in |S_t| and S_α.
     #[inline]
     fn forces_and_slopes(&self, slip: Slip) -> ((f64, f64), (f64, f64)) {

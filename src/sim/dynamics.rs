@@ -45,6 +45,11 @@ pub struct State {
     /// sits this far up from the hub (0 on rigid ground, where the element law carries the
     /// tyre's compliance).
     pub tyre_deflection: [[f64; MAX_DISKS]; 4],
+    /// On soil, how each tyre's slip split between its tread and the soil under each disk at
+    /// the last step: the tread's longitudinal slip (positive driving) and the soil's fraction
+    /// of the lateral slip ratio. The next step starts from it (unused on rigid ground, where
+    /// the tread takes all the slip).
+    pub tread_split: [[[f64; 2]; MAX_DISKS]; 4],
 }
 
 /// What one step measured, for the trial protocol and traces.
@@ -104,6 +109,7 @@ impl State {
             spin: [0.0; 4],
             motor_torque: [0.0; 4],
             tyre_deflection: [[0.0; MAX_DISKS]; 4],
+            tread_split: [[[0.0; 2]; MAX_DISKS]; 4],
         }
     }
 

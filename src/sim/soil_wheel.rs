@@ -6,7 +6,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::dynamics::{Damper, State, StepReport, Wrenches};
 use super::model::RoverModel;
-use crate::rover::{ContactCache, MAX_DISKS, Slip, SoilSection, WheelPose};
+use crate::rover::{ContactCache, MAX_DISKS, SectionLaw, Slip, SoilForces, SoilSection, WheelPose};
 use crate::terrain::{Disk, Ground, Ruts, Soil};
 
 /// The soil's force on the tread ring as the ring rises, from one sample: a Bekker wheel's
@@ -76,6 +76,165 @@ impl Ring {
     }
 }
 
+/// Where the split of the slip between tread and soil is taken as found: the tread's force
+/// and the soil's within this fraction of the section's load (a micronewton a newton, far
+/// below anything the forces show).
+const SPLIT_TOLERANCE: f64 = 1e-4;
+
+/// Evaluations of the split at most. From the spin solve's prediction one or two do; a new
+/// contact, whose split starts from nothing, may bisect the slip's range [−1, 1] for longer.
+const SPLIT_ITERATIONS: usize = 60;
+
+/// The tyre's tread in series with the soil's shear, for one section. The tread's law is the
+/// rigid model's (Gim's, per section, at the section's load), and it carries what the soil's
+/// shear carries, so the slip splits between them: the soil's x where the soil's shear force
+/// share·T(x)/r equals the tread's at s − x, and sideways the soil's y where share·L(y)
+/// equals the tread's at s_lat − y. Soil much stiffer in shear than the tread leaves the
+/// tread's law (the rigid limit); a tread much stiffer than the soil leaves the soil's.
+struct Tread<'a> {
+    sec: &'a SoilSection,
+    soil: &'a Soil,
+    law: SectionLaw,
+    /// What the section's sample is scaled by ([`SoilWheel::step`]).
+    share: f64,
+    radius: f64,
+    /// The section's load as its disk carries it, N.
+    load: f64,
+}
+
+/// The tread's split of a step's slip.
+#[derive(Clone, Copy)]
+struct Split {
+    /// The soil's slip and lateral slip ratio.
+    soil: (f64, f64),
+    /// The soil's shares of a change in the slip and in the lateral slip ratio: the tread's
+    /// slope over the sum of both (springs in series).
+    shares: (f64, f64),
+}
+
+impl Tread<'_> {
+    /// The tread's longitudinal force at tread slip `u` (positive driving), N, and its slope.
+    fn longitudinal(&self, u: f64) -> (f64, f64) {
+        let ((f, _), (slope, _)) = self.law.magnitudes(u.abs(), 0.0);
+        (if u >= 0.0 { f } else { -f }, slope)
+    }
+
+    /// The shear torque resisting the spin at slip `s` (positive driving) and its slope in s
+    /// (N·m, N·m per unit slip), with the split found at s: the soil's x and its share of a
+    /// change in s. From `x`, the slip the section was sampled at (the last step's split),
+    /// whose torque the sample took. The spin's backward-Euler solve linearises about it: the
+    /// split must be found, not guessed, or on soil stiff in shear the spin would feel a
+    /// torque the carrier's force does not match.
+    fn spin_torque(&self, s: f64, x: f64) -> ((f64, f64), (f64, f64)) {
+        let tolerance = SPLIT_TOLERANCE * self.load.max(0.0);
+        let (share, r) = (self.share, self.radius);
+        let (_, t0, d0) = self.sec.start;
+        let mut torque = (t0, d0);
+        let mut sampled = Some(x);
+        let (x, soil_share) = series_root((-1.0, 1.0), x, tolerance, |at| {
+            if sampled.take() != Some(at) {
+                let f = self.sec.in_plane(self.soil, at);
+                torque = (f.torque, f.d_torque);
+            }
+            let (tread, tread_slope) = self.longitudinal(s - at);
+            (
+                share * torque.0 / r - tread,
+                share * torque.1 / r,
+                tread_slope,
+            )
+        });
+        (
+            (share * torque.0, share * torque.1 * soil_share),
+            (x, soil_share),
+        )
+    }
+
+    /// The split at slip `s` and lateral slip ratio `s_lat` ≥ 0 from a guess, and the soil's
+    /// forces there (unscaled, as [`SoilSection::forces`] gives them). The two do not couple:
+    /// each is solved on its own, so that one found at its guess costs no more evaluations.
+    fn split(&self, s: f64, s_lat: f64, side: f64, guess: (f64, f64)) -> (SoilForces, Split) {
+        let tolerance = SPLIT_TOLERANCE * self.load.max(0.0);
+        let (share, r) = (self.share, self.radius);
+        let mut f = SoilForces::default();
+        let (x, long_share) = series_root((-1.0, 1.0), guess.0, tolerance, |x| {
+            f = self.sec.in_plane(self.soil, x);
+            let (tread, tread_slope) = self.longitudinal(s - x);
+            (
+                share * f.torque / r - tread,
+                share * f.d_torque / r,
+                tread_slope,
+            )
+        });
+        let mut side_force = (0.0, 0.0);
+        let (y, lat_share) = series_root((0.0, s_lat), guess.1, tolerance, |y| {
+            side_force = self.sec.lateral(self.soil, y, side);
+            let ((_, tread), (_, tread_slope)) = self.law.magnitudes(0.0, (s_lat - y).max(0.0));
+            (
+                share * side_force.0 - tread,
+                share * side_force.1,
+                tread_slope,
+            )
+        });
+        (f.lateral, f.d_lateral) = side_force;
+        (
+            f,
+            Split {
+                soil: (x, y),
+                shares: (long_share, lat_share),
+            },
+        )
+    }
+}
+
+/// The soil's part of a slip split between soil and tread in series, on `bracket`, from
+/// `start`: `residual` gives the soil's force less the tread's at the soil's part, and the
+/// soil's and the tread's slopes there (the residual increases). Newton kept inside a
+/// bracket that shrinks, until the residual is within `tolerance`; returns the last point
+/// evaluated and the soil's share of a change in the slip there.
+fn series_root(
+    (mut lo, mut hi): (f64, f64),
+    start: f64,
+    tolerance: f64,
+    mut residual: impl FnMut(f64) -> (f64, f64, f64),
+) -> (f64, f64) {
+    let mut x = start.clamp(lo, hi);
+    let (mut g, mut soil, mut tread) = residual(x);
+    for _ in 0..SPLIT_ITERATIONS {
+        if g.abs() <= tolerance {
+            break;
+        }
+        if g > 0.0 {
+            hi = x;
+        } else {
+            lo = x;
+        }
+        let newton = x - g / (soil + tread);
+        let next = if newton >= lo && newton <= hi {
+            newton
+        } else {
+            0.5 * (lo + hi)
+        };
+        // The bracket has closed on x in floating point: nothing nearer to evaluate.
+        #[allow(clippy::float_cmp)]
+        if next == x {
+            break;
+        }
+        x = next;
+        (g, soil, tread) = residual(x);
+    }
+    (x, share_of(tread, soil))
+}
+
+/// The soil's share of a change in slip, for springs in series of slopes `tread` and `soil`
+/// (N per unit slip): the tread's slope over the sum (0 where both slide).
+fn share_of(tread: f64, soil: f64) -> f64 {
+    if tread + soil > 0.0 {
+        tread / (tread + soil)
+    } else {
+        0.0
+    }
+}
+
 /// Samples at most, after the first, to bring the soil's sample near the ring's rest. Each
 /// either raises the sample by at least the sampling margin or halves the bracket below the
 /// height found clear. Four were too few on jagged ground: after a sample that missed the
@@ -119,7 +278,6 @@ struct Sampler<'w, 'a> {
     spring: f64,
     up: Vector3<f64>,
     slip: f64,
-    side: f64,
     climb: f64,
 }
 
@@ -147,8 +305,8 @@ impl Sampler<'_, '_> {
         let (mut plane, mut reach) = (Vector3::zeros(), 0.0_f64);
         for sec in &mut sections[self.from..] {
             sec.climb = self.climb;
-            let f = sec.forces(w.soil, self.slip, 0.0, self.side);
-            sec.start_torque = (f.torque, f.d_torque);
+            let f = sec.in_plane(w.soil, self.slip);
+            sec.start = (f.up, f.torque, f.d_torque);
             plane += sec.up * f.up + sec.forward * f.forward;
             reach = reach.max(sec.reach);
         }
@@ -277,6 +435,9 @@ impl SoilWheel<'_> {
         // as θm is), normalised as the slip is.
         let climb =
             (pose.velocity.dot(&up) / v.abs().max(tread(spin).abs()).max(1e-3)).clamp(-1.0, 1.0);
+        // The soil's part of the slip at the step's start, by disk: the last step's split.
+        let previous = state.tread_split[i];
+        let soil_slip0 = previous.map(|[tread, _]| (slip0 - tread).clamp(-1.0, 1.0));
         sections.clear();
         for d in 0..disks {
             let sampler = Sampler {
@@ -285,8 +446,7 @@ impl SoilWheel<'_> {
                 from: sections.len(),
                 spring: k_d,
                 up,
-                slip: slip0,
-                side,
+                slip: soil_slip0[d],
                 climb,
             };
             // The ring rests on the ground while the hub moves: its deflection is predicted
@@ -309,20 +469,34 @@ impl SoilWheel<'_> {
             state.tyre_deflection[i][d] = rest.deflection;
             lifted[d] = (rest.deflection, rest.sampled);
         }
-        // The shear torque on the spin (resisting forward spin) and its slope in spin, at
-        // the step's starting slip, where the samples took them.
-        let (tau, slope) = {
-            let [d_long, _] = Slip::with_rates(v, v_lat, tread(spin)).1;
-            sections.iter().fold((0.0, 0.0), |(t, slope), sec| {
-                let (torque, d_torque) = sec.start_torque;
+        // Each section's tread, at the section's load as its disk carries it.
+        let treads: Vec<Tread> = sections
+            .iter()
+            .map(|sec| {
                 let share = share[sec.disk];
-                // s = −S_t: ∂s/∂v_w = −∂S_t/∂v_w, and ∂v_w/∂ω = R.
-                (
-                    t - share * torque,
-                    slope + share * d_torque * d_long[2] * model.radius,
-                )
+                let load = share * sec.start.0;
+                Tread {
+                    sec,
+                    soil: self.soil,
+                    law: SectionLaw::new(&model.tyre, load),
+                    share,
+                    radius: model.radius,
+                    load,
+                }
             })
-        };
+            .collect();
+        // The shear torque on the spin (resisting forward spin) and its slope in spin, at
+        // the step's starting slip, split between tread and soil from the last step's split.
+        let [d_long0, _] = Slip::with_rates(v, v_lat, tread(spin)).1;
+        let mut predicted = Vec::with_capacity(treads.len());
+        let (mut tau, mut slope) = (0.0, 0.0);
+        for t in &treads {
+            let ((torque, d_torque), prediction) = t.spin_torque(slip0, soil_slip0[t.sec.disk]);
+            predicted.push(prediction);
+            // s = −S_t: ∂s/∂v_w = −∂S_t/∂v_w, and ∂v_w/∂ω = R.
+            tau -= torque;
+            slope += d_torque * d_long0[2] * model.radius;
+        }
         let motor = state.motor_torque[i];
         let new_spin = spin + dt * (motor + tau) / (model.spin_inertia - dt * slope.min(0.0));
         let v_w = tread(new_spin);
@@ -331,9 +505,24 @@ impl SoilWheel<'_> {
         let mut sinkage: f64 = 0.0;
         // The wheel turns about the hub: the carrier sheds the moments about the hub's axle.
         let centre = pose.centre;
-        for sec in sections.iter() {
-            let f = sec.forces(self.soil, -slip.longitudinal, slip.lateral, side);
-            let share = share[sec.disk];
+        let (s1, s_lat) = (-slip.longitudinal, slip.lateral);
+        for (tr, &(x0, soil_share)) in treads.iter().zip(&predicted) {
+            let (sec, share) = (tr.sec, tr.share);
+            // The split at the new slip, from the spin solve's prediction of it.
+            let guess = (
+                x0 + soil_share * (s1 - slip0),
+                s_lat * previous[sec.disk][1],
+            );
+            let (f, split) = tr.split(s1, s_lat, side, guess);
+            state.tread_split[i][sec.disk] = [
+                s1 - split.soil.0,
+                if s_lat > 0.0 {
+                    split.soil.1 / s_lat
+                } else {
+                    previous[sec.disk][1]
+                },
+            ];
+            let (long_share, lat_share) = split.shares;
             let force =
                 (sec.up * f.up + sec.forward * f.forward - axle * (f.lateral * side)) * share;
             // The carrier takes the force but not its moment about the axle: the shear's
@@ -342,8 +531,8 @@ impl SoilWheel<'_> {
             wrench.torque[self.half] += (sec.point - self.com).cross(&force)
                 - axle * (sec.point - centre).cross(&force).dot(&axle);
             // ∂F_fwd/∂v = −(∂F_fwd/∂s)(∂S_t/∂v); the damper is the force's fall with speed.
-            let c_long = (share * f.d_forward * d_long[0]).max(0.0);
-            let c_lat = (share * f.d_lateral * d_lat[1]).max(0.0);
+            let c_long = (share * f.d_forward * long_share * d_long[0]).max(0.0);
+            let c_lat = (share * f.d_lateral * lat_share * d_lat[1]).max(0.0);
             damping +=
                 sec.forward * sec.forward.transpose() * c_long + axle * axle.transpose() * c_lat;
             // The sample lies below the ring's rest by the difference in deflection; depths
@@ -403,8 +592,139 @@ impl SoilWheel<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rover::{ContactCache, Joint, Preset};
+    use crate::rover::{ContactCache, Joint, Preset, TyreParams};
     use crate::terrain::Heightmap;
+
+    /// The middle disk's section of the D90 wheel with its bottom `depth` m into level `soil`
+    /// and its start forces taken at zero slip, with the share that makes it carry `load` N.
+    fn level_section(soil: &Soil, depth: f64, load: f64) -> (SoilSection, f64) {
+        let (d, p) = Preset::PaperD90.build(Joint::Free);
+        let model = RoverModel::new(&d, &p);
+        let (n, dx) = (201, 0.0025);
+        let map =
+            Heightmap::new(n, n, (dx, dx), (-0.25, -0.25), vec![0.0; n * n]).expect("a valid map");
+        let ground = Ground::new(&map).with_soil(Some(*soil));
+        let ruts = Ruts::new(&ground);
+        let pose = WheelPose {
+            centre: Vector3::new(0.0, 0.0, model.wheel.radius() - depth),
+            axle: Vector3::y(),
+            velocity: Vector3::zeros(),
+            angular_velocity: Vector3::zeros(),
+        };
+        let (mut cache, mut out) = (ContactCache::default(), Vec::new());
+        model
+            .wheel
+            .soil_sections(&ground, soil, &ruts, &pose, 0.0, &mut cache, &mut out);
+        let mut sec = out[model.wheel.disks() / 2];
+        let f = sec.in_plane(soil, 0.0);
+        sec.start = (f.up, f.torque, f.d_torque);
+        (sec, load / f.up)
+    }
+
+    /// The tread in series with the soil's shear is two springs in series: where the soil is
+    /// far stiffer in shear than the tread (the rigid limit's soil under a tread a thousand
+    /// times softer than Table 2's), the tread takes the slip and the section carries the
+    /// tread's force; where the tread is far stiffer (ten thousand times, on gravel), the soil
+    /// takes it and the section carries the soil's force; between, the two forces agree at
+    /// the split, and the soil's share of a change in slip, the tread's slope over the sum, is
+    /// what a finite difference of the split gives, along the track and across it.
+    #[test]
+    fn the_tread_in_series_takes_the_slip_where_it_is_the_softer() {
+        let (d, p) = Preset::PaperD90.build(Joint::Free);
+        let tyre = RoverModel::new(&d, &p).tyre;
+        let scaled = |by: f64| TyreParams {
+            longitudinal_stiffness: by * tyre.longitudinal_stiffness,
+            lateral_stiffness: by * tyre.lateral_stiffness,
+            ..tyre
+        };
+        let (stiff, gravel) = (
+            Soil::rigid_limit(),
+            Soil::preset("gravel").expect("a preset"),
+        );
+        let r = d.wheel_diameter / 2.0;
+        let load = 2.0; // a disk's share of the D90 wheel's 10 N
+        let tread_on = |soil: &Soil, params: &TyreParams, depth: f64| {
+            let (sec, share) = level_section(soil, depth, load);
+            (sec, SectionLaw::new(params, load), share)
+        };
+        let (s, s_lat) = (0.05, 0.04);
+        for (soil, params, depth, tread_takes) in [
+            (&stiff, &scaled(1e-3), 1e-5, true),
+            (&gravel, &scaled(1e4), 1e-3, false),
+        ] {
+            let (sec, law, share) = tread_on(soil, params, depth);
+            let tread = Tread {
+                sec: &sec,
+                soil,
+                law,
+                share,
+                radius: r,
+                load,
+            };
+            let (f, split) = tread.split(s, s_lat, 1.0, (0.0, 0.0));
+            let (x, y) = split.soil;
+            let ((long, lat), _) = tread.law.magnitudes(s - x, s_lat - y);
+            // The two agree at the split.
+            assert!(
+                (share * f.torque / r - long).abs() <= 1e-4 * load,
+                "{soil:?}"
+            );
+            assert!((share * f.lateral - lat).abs() <= 1e-4 * load, "{soil:?}");
+            if tread_takes {
+                assert!(
+                    x.abs() < 0.02 * s && y < 0.02 * s_lat,
+                    "soil's part {x}, {y}"
+                );
+            } else {
+                assert!(
+                    s - x < 0.01 * s && s_lat - y < 0.01 * s_lat,
+                    "tread's {}",
+                    s - x
+                );
+            }
+        }
+        // Between: the tread on gravel whose K is a thirtieth of the preset's, so that the two
+        // are of a stiffness (the preset's leaves the tread a twentieth of the slip), and the
+        // shares against a finite difference.
+        let firm = Soil {
+            shear_modulus: 1e-4,
+            shear_modulus_lateral: 1e-4,
+            ..gravel
+        };
+        let (sec, law, share) = tread_on(&firm, &tyre, 1e-3);
+        let tread = Tread {
+            sec: &sec,
+            soil: &firm,
+            law,
+            share,
+            radius: r,
+            load,
+        };
+        // The split is found to 1e-4 of the load, a few µ of slip: h well above that.
+        let h = 1e-3;
+        let at = |s: f64, s_lat: f64| tread.split(s, s_lat, 1.0, (s, s_lat)).1;
+        let mid = at(s, s_lat);
+        let (up, down) = (at(s + h, s_lat + h), at(s - h, s_lat - h));
+        let (dx, dy) = (
+            (up.soil.0 - down.soil.0) / (2.0 * h),
+            (up.soil.1 - down.soil.1) / (2.0 * h),
+        );
+        assert!(
+            mid.soil.0 > 0.2 * s && s - mid.soil.0 > 0.2 * s,
+            "{:?}",
+            mid.soil
+        );
+        assert!(
+            (dx - mid.shares.0).abs() < 0.02 * mid.shares.0,
+            "{dx} vs {:?}",
+            mid.shares
+        );
+        assert!(
+            (dy - mid.shares.1).abs() < 0.02 * mid.shares.1,
+            "{dy} vs {:?}",
+            mid.shares
+        );
+    }
 
     /// A ring whose up leans 15° uphill on a face rising 3 in 1 across the track: raising it
     /// relieves its depth at 0.19 of the rise (cos 15° − 3 sin 15°), where the power law of
@@ -457,7 +777,6 @@ mod tests {
             spring,
             up,
             slip: 0.0,
-            side: 0.0,
             climb: 0.0,
         };
         let (mut cache, mut sections) = (ContactCache::default(), Vec::new());

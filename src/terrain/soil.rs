@@ -156,24 +156,29 @@ impl Soil {
         PRESETS.iter().find(|p| p.name == name).map(|p| p.soil)
     }
 
-    /// A soil as stiff as the ground the rigid model stands for, to test the rigid limit
-    /// against (`docs/soil.md`): k_φ 1e12 N/m³, elastic (its unloading line is its loading
-    /// line, so it keeps no ruts), Coulomb at the rigid tyre's friction (tan φ = μ = 0.9), no
-    /// cohesion, and a Janosi K of 10 µm. Rough ground needs both limits. On brick-like fBm a
-    /// wheel bears on asperities over arcs of a millimetre or two: a Bekker plate 2 mm wide
+    /// A soil as stiff and as strong as the ground the rigid model stands for, to test the
+    /// rigid limit against (`docs/soil.md`): k_φ 1e12 N/m³, elastic (its unloading line is its
+    /// loading line, so it keeps no ruts), no cohesion, tan φ = 1.2 and a Janosi K of 1 µm.
+    /// Then the tyre's tread, in series with the soil's shear, carries what it does on rigid
+    /// ground: the soil is as strong as the strongest tread friction of Table 2 (μ_y 1.2 of
+    /// the D 90 mm wheel) and stiffer in shear than any tread. (A stronger soil is not a
+    /// nearer limit: the sample's arc, a margin deeper than the ring's rest, mobilises Wong's
+    /// zero-slip shear with both signs along it, and at tan φ 2 its forward part cost 3 of 64
+    /// crossings at σ 8 mm; `docs/soil.md`.) Rough ground needs every limit: on brick-like fBm a wheel
+    /// bears on asperities over arcs of a millimetre or two, where a Bekker plate 2 mm wide
     /// carrying 10 N on a knife-edge sinks √(W/(k b)), 2 mm at k_φ 1e9 and 0.07 mm at 1e12;
     /// and the shear displacement along an arc of length L is about s·L, so a K of 0.3 mm
-    /// (enough on flat ground) leaves the shear half mobilised at the slips the rigid model's
-    /// Gim tyre needs.
+    /// (enough on flat ground) leaves the shear half mobilised at the slips the tread's law
+    /// carries its force at.
     pub fn rigid_limit() -> Soil {
         Soil {
             n: 1.0,
             k_c: 0.0,
             k_phi: 1e12,
             cohesion: 0.0,
-            friction: 0.9_f64.atan(),
-            shear_modulus: 1e-5,
-            shear_modulus_lateral: 1e-5,
+            friction: 1.2_f64.atan(),
+            shear_modulus: 1e-6,
+            shear_modulus_lateral: 1e-6,
             density: 1700.0,
             a0: 0.4,
             a1: 0.15,
