@@ -77,8 +77,8 @@ impl Ring {
 }
 
 /// Where the split of the slip between tread and soil is taken as found: the tread's force
-/// and the soil's within this fraction of the section's load (a micronewton a newton, far
-/// below anything the forces show).
+/// and the soil's within this fraction of the section's load, a hundredth of the quadrature's
+/// error (10⁻⁶ took a third more evaluations, for nothing the forces show).
 const SPLIT_TOLERANCE: f64 = 1e-4;
 
 /// Evaluations of the split at most. From the spin solve's prediction one or two do; a new
