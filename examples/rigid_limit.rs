@@ -11,8 +11,9 @@
 //!
 //! The soil is `Soil::rigid_limit` with k_φ = K_PHI N/m³ (default 1e12), elastic (unloading
 //! line = loading line), c = 0, Janosi K = K_M m (default 1 µm) and tan φ = TAN_PHI (default
-//! 1.2, the D 90 mm tread's larger μ). SECTORS and DISKS set the wheels' rays and disks on both grounds
-//! (default Table 2's 36 and 5). Each stop's cause is printed as the trial protocol names it.
+//! 1.2, the D 90 mm tread's larger μ). SECTORS and DISKS set the wheels' rays and disks on both
+//! grounds (default Table 2's 36 and 5). Each stop's cause is printed as the trial protocol
+//! names it.
 
 use rover_opt::rover::{Joint, Preset};
 use rover_opt::sim::{Outcome, Protocol, RoverModel, run_trial_with_ruts};
