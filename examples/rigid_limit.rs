@@ -3,7 +3,7 @@
 //! and the pressed depths.
 //!
 //! ```text
-//! cargo run --release --example rigid_limit -- SIGMA_M JOINT [SEEDS] [K_PHI] [K_M] [SECTORS] [DISKS] [TAN_PHI]
+//! cargo run --release --example rigid_limit -- SIGMA_M JOINT [SEEDS] [K_PHI] [K_M] [SECTORS] [DISKS] [TAN_PHI] [A0] [A1]
 //! cargo run --release --example rigid_limit -- 0.008 fixed        # Table 1's brick, 16 seeds
 //! cargo run --release --example rigid_limit -- 0.008 fixed 16 1e12 3e-4
 //! cargo run --release --example rigid_limit -- 0.012 fixed 16 1e12 1e-6 36 1   # one disk
@@ -11,9 +11,11 @@
 //!
 //! The soil is `Soil::rigid_limit` with k_φ = K_PHI N/m³ (default 1e12), elastic (unloading
 //! line = loading line), c = 0, Janosi K = K_M m (default 1 µm) and tan φ = TAN_PHI (default
-//! 1.2, the D 90 mm tread's larger μ). SECTORS and DISKS set the wheels' rays and disks on both
-//! grounds (default Table 2's 36 and 5). Each stop's cause is printed as the trial protocol
-//! names it.
+//! 1.2, the D 90 mm tread's larger μ) and Wong–Reece's a0, a1 (default 0.4, 0.15). SECTORS and
+//! DISKS set the wheels' rays and disks on both grounds (default Table 2's 36 and 5). The
+//! environment's `TYRE_STIFFNESS_SCALE` and `TYRE_DAMPING_SCALE` scale the tyre's radial
+//! spring and damper on both grounds. Each stop's cause is printed as the trial protocol names
+//! it.
 
 use rover_opt::rover::{Joint, Preset};
 use rover_opt::sim::{Outcome, Protocol, RoverModel, run_trial_with_ruts};
@@ -29,7 +31,7 @@ fn main() {
     };
     if args.len() < 2 {
         eprintln!(
-            "usage: rigid_limit SIGMA_M free|fixed [SEEDS] [K_PHI] [K_M] [SECTORS] [DISKS] [TAN_PHI]"
+            "usage: rigid_limit SIGMA_M free|fixed [SEEDS] [K_PHI] [K_M] [SECTORS] [DISKS] [TAN_PHI] [A0] [A1]"
         );
         std::process::exit(2);
     }
@@ -47,11 +49,13 @@ fn main() {
         shear_modulus: k,
         shear_modulus_lateral: k,
         friction: number(7, "1.2").atan(),
+        a0: number(8, "0.4"),
+        a1: number(9, "0.15"),
         ..Soil::rigid_limit()
     }
     .validated()
     .expect("a valid soil");
-    let (d, mut p) = Preset::PaperD90.build(joint);
+    let (mut d, mut p) = Preset::PaperD90.build(joint);
     // The wheels' discretisation, on both grounds.
     let count = |i: usize, default: usize| -> usize {
         args.get(i).map_or(default, |text| {
@@ -61,6 +65,16 @@ fn main() {
     };
     p.sectors = count(5, p.sectors);
     p.disks = count(6, p.disks);
+    // The tyre's radial spring and damper scaled on both grounds (the residual of the limit
+    // is the tyre's damper: docs/soil.md).
+    let scale = |name: &str| -> f64 {
+        std::env::var(name).map_or(1.0, |text| {
+            text.parse()
+                .unwrap_or_else(|_| panic!("{name}: {text:?} is not a number"))
+        })
+    };
+    d.radial_stiffness *= scale("TYRE_STIFFNESS_SCALE");
+    p.radial_damping *= scale("TYRE_DAMPING_SCALE");
     let model = RoverModel::new(&d, &p);
     let protocol = Protocol::default();
     let params = FbmParams::new(0.36, sigma, Band::ALL).expect("a valid fBm");

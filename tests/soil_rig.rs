@@ -289,12 +289,22 @@ fn stiff() -> Soil {
 /// The D90 rover with `joint` and `disks` disks a wheel on Table 1's brick (fBm, H 0.36, σ 8
 /// mm), seed by seed: its trial on rigid ground and on the stiff soil of the same terrain.
 fn rigid_and_stiff(joint: Joint, disks: usize, seeds: u64) -> Vec<(TrialOutcome, TrialOutcome)> {
+    rigid_and_stiff_at(0.008, joint, disks, seeds)
+}
+
+/// [`rigid_and_stiff`] on brick-like fBm of σ `sigma` m.
+fn rigid_and_stiff_at(
+    sigma: f64,
+    joint: Joint,
+    disks: usize,
+    seeds: u64,
+) -> Vec<(TrialOutcome, TrialOutcome)> {
     use rover_opt::terrain::{Band, FbmParams, GridSpec, generate};
     let (d, mut p) = Preset::PaperD90.build(joint);
     p.disks = disks;
     let model = RoverModel::new(&d, &p);
     let protocol = Protocol::default();
-    let params = FbmParams::new(0.36, 0.008, Band::ALL).unwrap();
+    let params = FbmParams::new(0.36, sigma, Band::ALL).unwrap();
     let grid = GridSpec::new(256, 256, 1.0, 1.0).unwrap();
     let stiff = stiff();
     (0..seeds)
@@ -358,5 +368,28 @@ fn the_wheels_leave_stiff_soil_as_often_as_rigid_ground_with_one_disk_or_five() 
                 rigid.wheel_lift
             );
         }
+    }
+}
+
+/// On nearly level ground (brick-like fBm of σ 0.5 mm) the wheels of the fixed-joint rover
+/// never leave the stiff soil, as they never leave rigid ground. The tyre's spring and damper
+/// meet the sections' normal force; the shear is the tread's, in series. (With the shear at
+/// the step's starting slip in that force, as before, its direction swung with the sign of
+/// a shear whose K is 1 µm, the damper along it fed the load, and each wheel's load leapt
+/// between nothing and four times its share from step to step: the wheels were off the
+/// ground 0.09–0.17 of the time over seeds 0–15.)
+#[test]
+fn on_nearly_level_stiff_soil_the_wheels_stay_on_the_ground() {
+    let disks = Preset::PaperD90.build(Joint::Fixed).1.disks;
+    for (seed, (rigid, soil)) in rigid_and_stiff_at(0.0005, Joint::Fixed, disks, 2)
+        .iter()
+        .enumerate()
+    {
+        assert!(
+            rigid.wheel_lift < 0.01 && soil.wheel_lift < 0.01,
+            "seed {seed}: off the ground {:.3} of the time on soil, {:.3} rigid",
+            soil.wheel_lift,
+            rigid.wheel_lift
+        );
     }
 }

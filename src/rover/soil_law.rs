@@ -204,9 +204,9 @@ pub struct SoilSection {
     /// The angle of that deepest rim point (of those the section sampled), rad: where the
     /// next sample looks for the arc if no ray finds it.
     pub probe: f64,
-    /// The section's force along `up`, the shear's torque resisting forward spin and that
-    /// torque's slope in s, at the slip θm was placed at (N, N·m, N·m): set by the caller
-    /// from the forces it takes there, for the tread's load and the spin solve.
+    /// The section's normal load (its normal stresses' resultant, N), the shear's torque
+    /// resisting forward spin and that torque's slope in s at the slip θm was placed at
+    /// (N·m, N·m): set by the caller, for the tread's load and the spin solve.
     pub start: (f64, f64, f64),
 }
 
@@ -269,6 +269,18 @@ impl SoilSection {
             out.d_torque += n.weight * r * d_tau;
         }
         out
+    }
+
+    /// The normal stresses' resultant along `up` and `forward`, N: what the tyre's radial
+    /// spring meets. The shear's part is the tread's, in series with it, as on rigid ground
+    /// the spring carries the normal force and the tread's law the tangential one. (Taken
+    /// with the shear at the step's starting slip, the resultant's direction swung with the
+    /// sign of the shear on soil stiff in shear, and the tyre's damper along it with it.)
+    pub fn normal_resultant(&self) -> (f64, f64) {
+        self.nodes.iter().fold((0.0, 0.0), |(up, forward), n| {
+            let load = n.weight * n.sigma;
+            (up + load * n.cos, forward - load * n.sin)
+        })
     }
 
     /// The lateral force at lateral slip ratio `s_lat` ≥ 0 and its slope in s_lat, N: the side
@@ -566,6 +578,74 @@ impl WheelContactModel {
         (cache.bearing, cache.runs) = (bearing_sectors, runs);
     }
 
+    /// Which edge disk `disk` is: +1 the left, −1 the right, 0 inside, 2 both (one disk).
+    fn edge(&self, disk: usize) -> i8 {
+        match (disk == 0, disk + 1 == self.disks) {
+            (true, true) => 2,
+            (true, false) => -1,
+            (false, true) => 1,
+            (false, false) => 0,
+        }
+    }
+
+    /// Replaces the sections from `from` on, sampled with the wheel `rise` m lower along its
+    /// up than `pose`, with those found again with the wheel at `pose` (where the tyre in
+    /// series rests it), θm at slip `slip`: the stresses of the arc the wheel bears on, not
+    /// of the deeper one it was sampled on, whose wider arc over-states the motion resistance
+    /// on firm soil and mobilises shear of both signs along it. Raising the wheel keeps a
+    /// section's deepest rim point inside the arc while it still bears there, and puts the
+    /// sampled ends outside, so each end is found between the two, from the power law's
+    /// estimate: an arc narrows about its deepest point as √(depth) (the law the tyre in
+    /// series rests the wheel by), by λ = √((reach − rise)/reach). A section whose deepest
+    /// point bears no longer is left out; if none bears, the sample is kept (returns false).
+    #[allow(clippy::too_many_arguments)]
+    pub fn raise_soil_sections(
+        &self,
+        ground: &Ground,
+        soil: &Soil,
+        ruts: &Ruts,
+        pose: &WheelPose,
+        slip: f64,
+        rise: f64,
+        (sections, from): (&mut Vec<SoilSection>, usize),
+    ) -> bool {
+        let bearing = Bearing::new(ground, soil, ruts, self);
+        let slice = self.width / self.disks as f64;
+        let end = sections.len();
+        for j in from..end {
+            let sec = sections[j];
+            let offset = (sec.disk as f64 + 0.5) * slice - self.width / 2.0;
+            let rim = Rim {
+                c: pose.centre + pose.axle * offset,
+                f: sec.forward,
+                u: sec.up,
+                r: self.radius,
+            };
+            let p = sec.probe;
+            let g = bearing.below(&rim, p);
+            if g <= 0.0 {
+                continue;
+            }
+            let narrow = if sec.reach > 0.0 {
+                ((sec.reach - rise) / sec.reach).clamp(0.0, 1.0).sqrt()
+            } else {
+                1.0
+            };
+            let exit = bearing.end(&rim, p, g, sec.exit, Some(p - narrow * (p - sec.exit)));
+            let entry = bearing.end(&rim, p, g, sec.entry, Some(p + narrow * (sec.entry - p)));
+            let edge = self.edge(sec.disk);
+            let mut raised = section(&bearing, &rim, sec.disk, slice, (entry, exit), slip, edge);
+            raised.reach = raised.reach.max(g);
+            raised.climb = sec.climb;
+            sections.push(raised);
+        }
+        if sections.len() == end {
+            return false;
+        }
+        sections.drain(from..end);
+        true
+    }
+
     /// The narrow phase of one disk: the sections of its bearing sectors' runs, then of the
     /// arcs found last time (`probes`, angles) that no bearing sector is within a ray's
     /// spacing of, appended to `out`. Each end's search starts from the last sample's end in
@@ -581,12 +661,7 @@ impl WheelContactModel {
     ) {
         let step = std::f64::consts::TAU / self.rays.len() as f64;
         let slice = self.width / self.disks as f64;
-        let edge = match (disk == 0, disk + 1 == self.disks) {
-            (true, true) => 2,
-            (true, false) => -1,
-            (false, true) => 1,
-            (false, false) => 0,
-        };
+        let edge = self.edge(disk);
         // The last sample's end within a ray's spacing behind (exits) or ahead of (entries)
         // the bearing ray at θ.
         let hint_exit = |theta: f64| {

@@ -435,3 +435,86 @@ fn the_sections_quadrature_holds_on_rough_ground() {
         percent(torque_err, torque)
     );
 }
+
+/// A disk sampled below where it rests (the tyre in series samples the soil a margin or two
+/// below the ring's rest, so that so shallow an arc cannot fall between the rays), its
+/// sections found again at the rest, bears as the disk sampled at the rest itself does: on
+/// level gravel, 1 mm deep, rolling in its own rut (so the rear of the arc is on rebounded
+/// soil and narrows faster than the front as the disk rises). The ends agree to 10⁻⁴ rad and
+/// the forces to 0.1% (both are found to the ends' tolerance); the sample's own arc, taken
+/// as it was, is wider by a tenth and more, and its forces are not the rest's.
+#[test]
+fn sections_found_again_at_the_rest_are_the_rests_own() {
+    let (soil, _, level) = level_gravel();
+    let ground = Ground::new(&level).with_soil(Some(soil));
+    let mut ruts = Ruts::new(&ground);
+    let (depth, r) = (0.001, 0.045);
+    // Roll the disk from x = −40 mm to 0 at 1 mm deep, pressing its rut as the rover does.
+    for k in 0..=80 {
+        let x = -0.04 + 0.0005 * f64::from(k);
+        let (out, _) = disk_sections_and_load(&ground, &ruts, x, depth);
+        for s in &out {
+            let disk = crate::terrain::Disk {
+                centre: [x, 0.0, r - depth],
+                radius: r,
+                width: 0.011,
+                axle: [0.0, 1.0, 0.0],
+            };
+            ruts.press(&level, &disk, (r * s.exit.sin(), r * s.entry.sin()));
+        }
+    }
+    let slip = 0.2;
+    let (at_rest, _) = disk_sections_and_load(&ground, &ruts, 0.0, depth);
+    assert_eq!(at_rest.len(), 1, "{at_rest:?}");
+    let rest = &at_rest[0];
+    assert!(
+        rest.exit > -0.8 * rest.entry,
+        "the rear is on rebounded soil: {rest:?}"
+    );
+    let (model, pose) = disk_on_edge(0.0, depth);
+    for rise in [model.soil_sample_margin(), 1.5 * model.soil_sample_margin()] {
+        let (mut sections, _) = disk_sections_and_load(&ground, &ruts, 0.0, depth + rise);
+        let sampled = sections[0];
+        assert!(model.raise_soil_sections(
+            &ground,
+            &soil,
+            &ruts,
+            &pose,
+            0.0,
+            rise,
+            (&mut sections, 0)
+        ));
+        assert_eq!(sections.len(), 1, "{sections:?}");
+        let raised = &sections[0];
+        assert!(
+            (raised.entry - rest.entry).abs() < 1e-4 && (raised.exit - rest.exit).abs() < 1e-4,
+            "rise {rise}: raised ({}, {}), at rest ({}, {})",
+            raised.exit,
+            raised.entry,
+            rest.exit,
+            rest.entry
+        );
+        let (a, b) = (
+            raised.forces(&soil, slip, 0.0, 0.0),
+            rest.forces(&soil, slip, 0.0, 0.0),
+        );
+        for (what, x, y) in [
+            ("up", a.up, b.up),
+            ("forward", a.forward, b.forward),
+            ("torque", a.torque, b.torque),
+        ] {
+            assert!(
+                (x - y).abs() <= 1e-3 * y.abs(),
+                "rise {rise}: {what} {x} raised, {y} at rest"
+            );
+        }
+        assert!(
+            sampled.entry - sampled.exit > 1.1 * (rest.entry - rest.exit),
+            "the sample's arc ({}, {}) against the rest's ({}, {})",
+            sampled.exit,
+            sampled.entry,
+            rest.exit,
+            rest.entry
+        );
+    }
+}

@@ -262,7 +262,7 @@ struct Rest {
     sampled: f64,
     /// The ring's deflection at rest, m.
     deflection: f64,
-    /// The sample's in-plane force, N (zero: no contact).
+    /// The sections' normal force (the load the tyre's spring meets), N (zero: no contact).
     plane: Vector3<f64>,
     /// The soil's stiffness under the ring at rest, N/m.
     stiffness: f64,
@@ -302,12 +302,20 @@ impl Sampler<'_, '_> {
         w.model.wheel.disks_soil_sections(
             w.ground, w.soil, ruts, &ring, self.slip, cache, disks, sections,
         );
+        self.bear(&mut sections[self.from..])
+    }
+
+    /// The disk's sections' normal force, the load the tyre's spring meets (each keeps its
+    /// own, with its shear torque at the step's starting slip, as its start), and how far
+    /// the deepest reaches into the soil.
+    fn bear(&self, sections: &mut [SoilSection]) -> (Vector3<f64>, f64) {
         let (mut plane, mut reach) = (Vector3::zeros(), 0.0_f64);
-        for sec in &mut sections[self.from..] {
+        for sec in sections {
             sec.climb = self.climb;
-            let f = sec.in_plane(w.soil, self.slip);
-            sec.start = (f.up, f.torque, f.d_torque);
-            plane += sec.up * f.up + sec.forward * f.forward;
+            let f = sec.in_plane(self.wheel.soil, self.slip);
+            let (up, forward) = sec.normal_resultant();
+            sec.start = (up.hypot(forward), f.torque, f.d_torque);
+            plane += sec.up * up + sec.forward * forward;
             reach = reach.max(sec.reach);
         }
         if reach > 0.0 {
@@ -384,6 +392,25 @@ impl Sampler<'_, '_> {
         if stale {
             // The last sample found no soil: the sections are to be the last bearing one's.
             plane = self.sample(sampled, ruts, cache, sections).0;
+        }
+        let rise = deflection - sampled;
+        let at_rest = WheelPose {
+            centre: w.pose.centre + self.up * deflection,
+            ..*w.pose
+        };
+        if rise > 0.0
+            && w.model.wheel.raise_soil_sections(
+                w.ground,
+                w.soil,
+                ruts,
+                &at_rest,
+                self.slip,
+                rise,
+                (sections, self.from),
+            )
+        {
+            // The stresses are the rest's: the sections were found again there.
+            (sampled, plane) = (deflection, self.bear(&mut sections[self.from..]).0);
         }
         Rest {
             sampled,

@@ -161,10 +161,8 @@ impl Soil {
     /// loading line, so it keeps no ruts), no cohesion, tan φ = 1.2 and a Janosi K of 1 µm.
     /// Then the tyre's tread, in series with the soil's shear, carries what it does on rigid
     /// ground: the soil is as strong as the strongest tread friction of Table 2 (μ_y 1.2 of
-    /// the D 90 mm wheel) and stiffer in shear than any tread. (A stronger soil is not a
-    /// nearer limit: the sample's arc, a margin deeper than the ring's rest, mobilises Wong's
-    /// zero-slip shear with both signs along it, and at tan φ 2 its forward part cost 3 of 64
-    /// crossings at σ 8 mm; `docs/soil.md`.) Rough ground needs every limit: on brick-like fBm
+    /// the D 90 mm wheel) and stiffer in shear than any tread (`docs/soil.md`, the rigid
+    /// limit). Rough ground needs every limit: on brick-like fBm
     /// a wheel bears on asperities over arcs of a millimetre or two, where a Bekker plate 2 mm
     /// wide carrying 10 N on a knife-edge sinks √(W/(k b)), 2 mm at k_φ 1e9 and 0.07 mm at 1e12;
     /// and the shear displacement along an arc of length L is about s·L, so a K of 0.3 mm
