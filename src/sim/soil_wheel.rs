@@ -283,8 +283,8 @@ struct Sampler<'w, 'a> {
 
 impl Sampler<'_, '_> {
     /// The sections of the ring raised `deflection` m above the hub, into `sections` from
-    /// `from` on (replacing the disk's last sample), with their in-plane force at the step's
-    /// starting slip and how far they reach into the soil.
+    /// `from` on (replacing the disk's last sample), with their normal force and how far they
+    /// reach into the soil.
     fn sample(
         &self,
         deflection: f64,
@@ -305,16 +305,24 @@ impl Sampler<'_, '_> {
         self.bear(&mut sections[self.from..])
     }
 
-    /// The disk's sections' normal force, the load the tyre's spring meets (each keeps its
-    /// own, with its shear torque at the step's starting slip, as its start), and how far
-    /// the deepest reaches into the soil.
+    /// Each section's start: its normal load, and its shear torque at the step's starting
+    /// slip with that torque's slope. Taken once a step, for the sections the step keeps (a
+    /// sample the rest replaces needs only its normal force).
+    fn start(&self, sections: &mut [SoilSection]) {
+        for sec in sections {
+            let f = sec.in_plane(self.wheel.soil, self.slip);
+            let (up, forward) = sec.normal_resultant();
+            sec.start = (up.hypot(forward), f.torque, f.d_torque);
+        }
+    }
+
+    /// The disk's sections' normal force, the load the tyre's spring meets, and how far the
+    /// deepest reaches into the soil.
     fn bear(&self, sections: &mut [SoilSection]) -> (Vector3<f64>, f64) {
         let (mut plane, mut reach) = (Vector3::zeros(), 0.0_f64);
         for sec in sections {
             sec.climb = self.climb;
-            let f = sec.in_plane(self.wheel.soil, self.slip);
             let (up, forward) = sec.normal_resultant();
-            sec.start = (up.hypot(forward), f.torque, f.d_torque);
             plane += sec.up * up + sec.forward * forward;
             reach = reach.max(sec.reach);
         }
@@ -355,6 +363,7 @@ impl Sampler<'_, '_> {
             (plane, reach) = self.sample(0.0, ruts, cache, sections);
         }
         if plane == Vector3::zeros() {
+            self.start(&mut sections[self.from..]);
             return Rest {
                 sampled,
                 deflection: 0.0,
@@ -412,6 +421,7 @@ impl Sampler<'_, '_> {
             // The stresses are the rest's: the sections were found again there.
             (sampled, plane) = (deflection, self.bear(&mut sections[self.from..]).0);
         }
+        self.start(&mut sections[self.from..]);
         Rest {
             sampled,
             deflection,
