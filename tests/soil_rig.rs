@@ -327,9 +327,9 @@ fn rigid_and_stiff_at(
 /// rover on soil stiff and strong in shear crosses where it does on rigid ground, at the same
 /// pace, because the tyre's tread is in series with the soil's shear and the soil then leaves
 /// the tread's law, the rigid model's. The crossing times agree to 8% (over seeds 0–7 the
-/// soil is 2–5% slower; over seeds 0–63, 2% faster to 8% slower, median 3% slower). Without
-/// the tread the wheels gripped this soil at no slip and crossed 15–33% faster, and with the
-/// shear's K at 10 µm 0–9% slower. What is left of the limit (σ 12 mm) is in docs/soil.md.
+/// soil is 3–6% slower; over seeds 0–63, 3–11% slower, median 5%, the tyre's damper at
+/// point contacts being what is left: docs/soil.md). Without the tread the wheels gripped this
+/// soil at no slip and crossed 15–33% faster, and with the shear's K at 10 µm 0–9% slower.
 #[test]
 fn on_very_stiff_soil_the_rover_does_what_it_does_on_rigid_ground() {
     let disks = Preset::PaperD90.build(Joint::Fixed).1.disks;

@@ -258,7 +258,8 @@ pub(super) struct SoilWheel<'a> {
 
 /// The tread ring's rest for a step, and the soil sample its forces come from.
 struct Rest {
-    /// The deflection the soil was sampled at, m (the sections are the sample's).
+    /// The deflection the sections were taken at, m: the rest's once they are found again
+    /// there, else the sample's.
     sampled: f64,
     /// The ring's deflection at rest, m.
     deflection: f64,
@@ -341,7 +342,9 @@ impl Sampler<'_, '_> {
     /// so shallow an arc falls between the sectors' rays); the power law of [`Ring`] carries
     /// the load from the sample up to the rest. A sample far below the rest (the ground fell
     /// away) is taken again nearer it, halving towards the sample while the ring finds no
-    /// soil, so that the stresses are those of the arc the ring bears on.
+    /// soil, so that the power law is not stretched; then the sample's sections are found
+    /// again on the rim at the rest, so that the stresses are those of the arc the ring
+    /// bears on.
     fn rest(
         &self,
         predicted: f64,
