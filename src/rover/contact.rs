@@ -275,6 +275,27 @@ impl WheelContactModel {
         (e, e_r): (Vector3<f64>, Vector3<f64>),
         sector: usize,
     ) -> Option<Element> {
+        let hit = self.ray_hit(ground, pose, centre, (e, e_r))?;
+        let (magnitude, elastic) = self.law.force(hit.h, hit.h_dot);
+        Some(Element {
+            ray: e,
+            magnitude,
+            elastic,
+            point: hit.point,
+            angle: self.angles[sector],
+        })
+    }
+
+    /// Where an element's ray meets the ground, if its rim lies below it: the element's
+    /// geometry (eqs 9–10) and rate of deformation, whatever law then gives its force.
+    #[inline]
+    pub(super) fn ray_hit(
+        &self,
+        ground: &Ground,
+        pose: &WheelPose,
+        centre: Vector3<f64>,
+        (e, e_r): (Vector3<f64>, Vector3<f64>),
+    ) -> Option<RayHit> {
         if e.z > MAX_RAY_RISE {
             // Pointing well above horizontal: ground there would have buried the axle.
             return None;
@@ -307,16 +328,34 @@ impl WheelContactModel {
         } else {
             grazing(length2)
         };
-        let h_dot = r_m * self.inv_radius * n.dot(&v) / along;
-        let (magnitude, elastic) = self.law.force(h, h_dot);
-        Some(Element {
-            ray: e,
-            magnitude,
-            elastic,
+        let closing = n.dot(&v);
+        Some(RayHit {
+            r_m,
+            h,
+            h_dot: r_m * self.inv_radius * closing / along,
             point,
-            angle: self.angles[sector],
+            along,
+            closing,
         })
     }
+}
+
+/// Where an element's ray meets the ground ([`WheelContactModel::ray_hit`]).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct RayHit {
+    /// The axis-to-surface distance along the ray, m.
+    pub(super) r_m: f64,
+    /// The element's deformation (eqs 9–10), m, > 0.
+    pub(super) h: f64,
+    /// Its rate, m/s.
+    pub(super) h_dot: f64,
+    /// The surface point, m (world).
+    pub(super) point: Vector3<f64>,
+    /// ñ·e, the ray against the surface's unnormalised normal (< 0, bounded from grazing).
+    pub(super) along: f64,
+    /// ñ·v, the surface point's velocity against the unnormalised normal, m/s (the rate is
+    /// (R_m/R) ñ·v/(ñ·e)).
+    pub(super) closing: f64,
 }
 
 /// The least |n·e| a ray's rate of deformation is formed with (a grazing ray would make it

@@ -8,6 +8,7 @@ mod ground_law;
 mod mass;
 mod params;
 mod soil_law;
+mod soil_tyre;
 mod surface;
 mod tyre;
 
@@ -19,4 +20,5 @@ pub use params::{
     TyreLaw, WheelModel, keys, set,
 };
 pub use soil_law::{SoilForces, SoilSection, pressure};
+pub use soil_tyre::{DiskTyre, TyreElement, TyreForce};
 pub use tyre::{Rates, SectionLaw, Slip, TyreParams};

@@ -146,7 +146,7 @@ pub fn pressure(soil: &Soil, k: f64, d: f64, z_max: f64) -> f64 {
 
 /// How far above the pressed depth the rebounded surface lies, m: `z_max` less its spring-back.
 #[inline]
-fn rebounded(soil: &Soil, k: f64, z_max: f64) -> f64 {
+pub(super) fn rebounded(soil: &Soil, k: f64, z_max: f64) -> f64 {
     if z_max <= 0.0 {
         0.0
     } else {

@@ -14,9 +14,9 @@ use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 
 use super::body::{ColumnCache, body_contact};
 use super::model::{GRAVITY, Half, RoverModel};
-use super::soil_wheel::SoilWheel;
+use super::soil_wheel::{SoilScratch, SoilWheel};
 use crate::rover::{
-    ContactCache, Joint, MAX_DISKS, Rates, Section, SectionLaw, SoilSection, WheelPose,
+    ContactCache, Joint, MAX_DISKS, Rates, Section, SectionLaw, SoilSection, TyreElement, WheelPose,
 };
 use crate::terrain::{Ground, KeptMax, Ruts};
 
@@ -193,6 +193,11 @@ pub struct Scratch {
     /// Each half's columns that may touch.
     columns: [ColumnCache; 2],
     soil_sections: Vec<SoilSection>,
+    /// On soil, each wheel's contact bounds at its hub, for its tyre's elements (kept apart
+    /// from those at its tread rings, which lie a tyre's deflection higher).
+    tyre_contact: [ContactCache; 4],
+    /// The elements of the disk being stepped on soil.
+    tyre_elements: Vec<TyreElement>,
     /// What the wheels have pressed into soil so far (per trial: one ground).
     ruts: Option<Ruts>,
 }
@@ -262,7 +267,12 @@ pub fn step(
                 state,
                 i,
                 ruts,
-                (&mut scratch.contact[i], &mut scratch.soil_sections),
+                SoilScratch {
+                    cache: &mut scratch.contact[i],
+                    sections: &mut scratch.soil_sections,
+                    tyre_cache: &mut scratch.tyre_contact[i],
+                    elements: &mut scratch.tyre_elements,
+                },
                 (&mut wrench, &mut scratch.dampers, &mut report),
             );
             continue;

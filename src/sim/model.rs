@@ -87,8 +87,6 @@ pub struct RoverModel {
     pub(crate) wheels: [WheelMount; 4],
     pub(crate) wheel: WheelContactModel,
     pub(crate) tyre: TyreParams,
-    /// The tyre's radial stiffness K_v (N/m) and damping (N·s/m), in series with soil.
-    pub(crate) radial: (f64, f64),
     pub(crate) radius: f64,
     /// Spin inertia at the wheel including the motor's reflected rotor inertia, kg·m².
     pub(crate) spin_inertia: f64,
@@ -184,7 +182,6 @@ impl RoverModel {
             wheels,
             wheel,
             tyre: p.wheel.tyre(design),
-            radial: (design.radial_stiffness, p.radial_damping),
             radius: design.wheel_diameter / 2.0,
             spin_inertia: p.wheel.spin_inertia(design) + p.gear_ratio.powi(2) * p.rotor_inertia,
             column_reach: [Half::Rear, Half::Front].map(|half| {

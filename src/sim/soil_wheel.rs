@@ -6,7 +6,10 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::dynamics::{Damper, State, StepReport, Wrenches};
 use super::model::RoverModel;
-use crate::rover::{ContactCache, MAX_DISKS, SectionLaw, Slip, SoilForces, SoilSection, WheelPose};
+use crate::rover::{
+    ContactCache, DiskTyre, MAX_DISKS, SectionLaw, Slip, SoilForces, SoilSection, TyreElement,
+    WheelPose,
+};
 use crate::terrain::{Disk, Ground, Ruts, Soil};
 
 /// The soil's force on the tread ring as the ring rises, from one sample: a Bekker wheel's
@@ -47,20 +50,21 @@ impl Ring {
         }
     }
 
-    /// The deflection at which the tyre's spring `k` carries what the soil does: the root
-    /// of F(δ) − kδ on [0, δ_top), by Newton kept inside a shrinking bracket. F is convex in
-    /// δ for n ≥ ½, so from below the root Newton converges without overshoot.
-    fn settle(&self, k: f64) -> f64 {
+    /// The deflection at which the tyre carries what the soil does: the root of
+    /// F(δ) − T(δ) on [0, δ_top), F falling and the tyre's elastic force T rising with δ, by
+    /// Newton kept inside a shrinking bracket.
+    fn settle(&self, tyre: &DiskTyre) -> f64 {
         let (mut lo, mut hi) = (0.0, self.at + self.reach);
         let mut x = self.at.min(hi);
         for _ in 0..60 {
-            let g = self.force(x) - k * x;
+            let t = tyre.at(x);
+            let g = self.force(x) - t.magnitude;
             if g > 0.0 {
                 lo = x;
             } else {
                 hi = x;
             }
-            let slope = self.stiffness(x) + k;
+            let slope = self.stiffness(x) + t.stiffness;
             let next = x + g / slope;
             let next = if next > lo && next < hi {
                 next
@@ -243,6 +247,15 @@ fn share_of(tread: f64, soil: f64) -> f64 {
 /// quarters of the rests that left a rim point over 1 mm deep).
 const RESAMPLES: usize = 16;
 
+/// What a wheel's step on soil works in: the contact bounds at its tread rings and at its hub,
+/// the sections, and the elements of the disk being stepped.
+pub(super) struct SoilScratch<'s> {
+    pub(super) cache: &'s mut ContactCache,
+    pub(super) sections: &'s mut Vec<SoilSection>,
+    pub(super) tyre_cache: &'s mut ContactCache,
+    pub(super) elements: &'s mut Vec<TyreElement>,
+}
+
 /// A wheel on soil for one step.
 pub(super) struct SoilWheel<'a> {
     pub(super) model: &'a RoverModel,
@@ -267,6 +280,8 @@ struct Rest {
     plane: Vector3<f64>,
     /// The soil's stiffness under the ring at rest, N/m.
     stiffness: f64,
+    /// The tyre's there (its elements bearing on the ring), N/m.
+    tyre_stiffness: f64,
 }
 
 /// Samples the soil under one disk's tread ring at a deflection.
@@ -275,8 +290,8 @@ struct Sampler<'w, 'a> {
     disk: usize,
     /// Where the disk's sections start in the wheel's (those before are other disks').
     from: usize,
-    /// The disk's share of the tyre's radial spring, N/m.
-    spring: f64,
+    /// The disk's tyre: its elements that reach the soil from the hub.
+    tyre: DiskTyre<'w>,
     up: Vector3<f64>,
     slip: f64,
     climb: f64,
@@ -334,8 +349,9 @@ impl Sampler<'_, '_> {
         }
     }
 
-    /// The tyre in series: a rigid tread ring on the radial spring of the rigid-ground
-    /// model, massless, so it rests where K δ = F_soil(δ). A tyre much stiffer than the soil
+    /// The tyre in series: a rigid tread ring, massless, on the rigid-ground model's radial
+    /// elements ([`crate::rover::DiskTyre`]), so it rests where the elements' force T(δ)
+    /// meets the soil's, F_soil(δ). A tyre much stiffer than the soil
     /// leaves the soil's law; soil much stiffer than the tyre leaves the tyre's spring (the
     /// rigid limit). The soil is sampled below the predicted rest, so that the sample finds
     /// the arc however stiff the soil (on stiff soil the ring rests a micrometre deep, and
@@ -353,7 +369,7 @@ impl Sampler<'_, '_> {
         sections: &mut Vec<SoilSection>,
     ) -> Rest {
         let w = self.wheel;
-        let k = self.spring;
+        let tyre = &self.tyre;
         let depth = w.model.wheel.soil_sample_margin();
         let mut sampled = (predicted - depth).max(0.0);
         let (mut plane, mut reach) = self.sample(sampled, ruts, cache, sections);
@@ -372,6 +388,7 @@ impl Sampler<'_, '_> {
                 deflection: 0.0,
                 plane,
                 stiffness: 0.0,
+                tyre_stiffness: 0.0,
             };
         }
         let ring_at = |at: f64, load: f64, reach: f64| Ring {
@@ -381,7 +398,7 @@ impl Sampler<'_, '_> {
             at,
         };
         let mut ring = ring_at(sampled, plane.norm(), reach);
-        let mut deflection = ring.settle(k).min(clear);
+        let mut deflection = ring.settle(tyre).min(clear);
         let mut stale = false;
         for _ in 0..RESAMPLES {
             let mut target = deflection - depth;
@@ -399,7 +416,7 @@ impl Sampler<'_, '_> {
                 (sampled, plane) = (target, moved);
                 ring = ring_at(target, moved.norm(), moved_reach);
             }
-            deflection = ring.settle(k).min(clear);
+            deflection = ring.settle(tyre).min(clear);
         }
         if stale {
             // The last sample found no soil: the sections are to be the last bearing one's.
@@ -430,6 +447,7 @@ impl Sampler<'_, '_> {
             deflection,
             plane,
             stiffness: ring.stiffness(deflection),
+            tyre_stiffness: tyre.at(deflection).stiffness,
         }
     }
 }
@@ -441,10 +459,16 @@ impl SoilWheel<'_> {
         state: &mut State,
         i: usize,
         ruts: &mut Ruts,
-        (cache, sections): (&mut ContactCache, &mut Vec<SoilSection>),
+        scratch: SoilScratch,
         (wrench, dampers, report): (&mut Wrenches, &mut Vec<Damper>, &mut StepReport),
     ) {
         let (model, pose) = (self.model, self.pose);
+        let SoilScratch {
+            cache,
+            sections,
+            tyre_cache,
+            elements,
+        } = scratch;
         let dt = model.params.dt;
         let axle = pose.axle;
         let forward = axle.cross(&Vector3::z()).normalize();
@@ -461,13 +485,9 @@ impl SoilWheel<'_> {
         let spin = state.spin[i];
         let slip0 = -Slip::new(v, v_lat, tread(spin)).longitudinal;
         let up = forward.cross(&axle);
-        // Each disk's tread ring deflects apart, on its share of the tyre's spring and damper
-        // (as the rigid model's disks comply apart): on flat ground the disks deflect alike
-        // and the wheel bears K δ, as one ring would; on an asperity under one disk, that
-        // disk's share bears it.
+        // Each disk's tread ring deflects apart, on its own elements (as the rigid model's
+        // disks comply apart): on an asperity under one disk, that disk's elements bear it.
         let disks = model.wheel.disks();
-        let (k, c) = model.radial;
-        let (k_d, c_d) = (k / disks as f64, c / disks as f64);
         let mut share = [0.0; MAX_DISKS];
         let mut lifted = [(0.0, 0.0); MAX_DISKS];
         let mut tyre = 0.0;
@@ -480,11 +500,20 @@ impl SoilWheel<'_> {
         let soil_slip0 = previous.map(|[tread, _]| (slip0 - tread).clamp(-1.0, 1.0));
         sections.clear();
         for d in 0..disks {
+            model.wheel.soil_tyre_elements(
+                self.ground,
+                self.soil,
+                ruts,
+                pose,
+                tyre_cache,
+                d,
+                elements,
+            );
             let sampler = Sampler {
                 wheel: self,
                 disk: d,
                 from: sections.len(),
-                spring: k_d,
+                tyre: model.wheel.disk_tyre(elements),
                 up,
                 slip: soil_slip0[d],
                 climb,
@@ -497,12 +526,11 @@ impl SoilWheel<'_> {
             let rest = sampler.rest(predicted, ruts, cache, sections);
             let soil_up = rest.plane.norm();
             if soil_up > 0.0 {
-                // The tyre's damper sees the hub's approach to the ground along the force,
-                // the tyre's share of it as springs in series share a displacement (all of
-                // it on rigid ground: the rigid model's c·ṗen).
-                let approach = -pose.velocity.dot(&rest.plane) / soil_up;
-                let series = rest.stiffness / (rest.stiffness + k_d);
-                let carried = (k_d * rest.deflection + c_d * approach * series).max(0.0);
+                // The elements' dampers see the hub's approach to the ground, those bearing
+                // on the ring the tyre's share of it as springs in series share a
+                // displacement (all of it on rigid ground: the rigid model's c ḣ).
+                let series = rest.stiffness / (rest.stiffness + rest.tyre_stiffness);
+                let carried = sampler.tyre.carried(rest.deflection, series);
                 share[d] = carried / soil_up;
                 tyre += carried;
             }
@@ -809,17 +837,27 @@ mod tests {
             carrier_spin: 0.0,
         };
         let disks = model.wheel.disks();
-        let spring = model.radial.0 / disks as f64;
+        let mut elements = Vec::new();
+        let (mut cache, mut tyre_cache) = (ContactCache::default(), ContactCache::default());
+        model.wheel.soil_tyre_elements(
+            &ground,
+            &soil,
+            &ruts,
+            &pose,
+            &mut tyre_cache,
+            disks / 2,
+            &mut elements,
+        );
         let sampler = Sampler {
             wheel: &wheel,
             disk: disks / 2,
             from: 0,
-            spring,
+            tyre: model.wheel.disk_tyre(&elements),
             up,
             slip: 0.0,
             climb: 0.0,
         };
-        let (mut cache, mut sections) = (ContactCache::default(), Vec::new());
+        let mut sections = Vec::new();
         let rest = sampler.rest(0.0, &ruts, &mut cache, &mut sections);
         // The middle disk's line is the hub's; its rim, raised to the rest, against the face.
         let centre = pose.centre + up * rest.deflection;
