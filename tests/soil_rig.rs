@@ -326,10 +326,11 @@ fn rigid_and_stiff_at(
 /// The rigid limit on rough ground: on Table 1's brick (fBm, H 0.36, σ 8 mm), the fixed-joint
 /// rover on soil stiff and strong in shear crosses where it does on rigid ground, at the same
 /// pace, because the tyre's tread is in series with the soil's shear and the soil then leaves
-/// the tread's law, the rigid model's. The crossing times agree to 8% (over seeds 0–7 the
-/// soil is 3–6% slower; over seeds 0–63, 3–11% slower, median 5%, the tyre's damper at
-/// point contacts being what is left: docs/soil.md). Without the tread the wheels gripped this
-/// soil at no slip and crossed 15–33% faster, and with the shear's K at 10 µm 0–9% slower.
+/// the tread's law, the rigid model's, and the tyre's radial elements bear on the soil's
+/// surface as on rigid ground. The crossing times agree to 4%: over seeds 0–7 within 1.7%,
+/// over seeds 0–63 0.95–1.07, median 1.00 (docs/soil.md). With the tread ring on the disk's
+/// whole share of K_v and c, as until 2026-12-23, seeds 0–7 were 3–6% slower and this bound
+/// failed; without the tread the wheels gripped this soil at no slip and crossed 15–33% faster.
 #[test]
 fn on_very_stiff_soil_the_rover_does_what_it_does_on_rigid_ground() {
     let disks = Preset::PaperD90.build(Joint::Fixed).1.disks;
@@ -339,7 +340,7 @@ fn on_very_stiff_soil_the_rover_does_what_it_does_on_rigid_ground() {
             "seed {seed}: {rigid:?} vs {soil:?}"
         );
         assert!(
-            (soil.time / rigid.time - 1.0).abs() < 0.08,
+            (soil.time / rigid.time - 1.0).abs() < 0.04,
             "seed {seed}: {} s on soil, {} s rigid",
             soil.time,
             rigid.time
@@ -350,8 +351,8 @@ fn on_very_stiff_soil_the_rover_does_what_it_does_on_rigid_ground() {
 /// The same limit in how the tyre meets rough ground: on very stiff soil the share of
 /// wheel-time off the ground (a measure of how the tyre's compliance and damping meet the
 /// asperities, averaged over the run) agrees with the rigid model's, with one disk a wheel
-/// and with five. Each disk's tread ring deflects apart on its share of the tyre's spring, as
-/// the rigid model's disks comply apart. (One ring across the width, as before, bore an
+/// and with five. Each disk's tread ring deflects apart on its own elements, as the rigid
+/// model's disks comply apart. (One ring across the width, as before, bore an
 /// asperity under one disk with the whole tyre's stiffness: with five disks the wheels were
 /// off the ground 0.36–0.37 of the time on soil against 0.12–0.23 rigid, seeds 0–3, and this
 /// test failed; docs/soil.md.) Over seeds 0–3 at σ 8 mm the shares differ by at most 0.05
