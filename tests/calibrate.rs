@@ -141,6 +141,23 @@ fn one_parameter_is_recovered_with_an_interval_that_covers_it() {
                 );
             }
         }
+        // The fit is at least as good as every point run on all the observed cells (the
+        // search's, the profiles' and the leave-one-out refits'), the coarse grid's among them.
+        let evaluated = memo.evaluated(&[0, 1, 2]);
+        assert!(evaluated.len() > 9, "{} points run", evaluated.len());
+        for theta in &evaluated {
+            let s = memo.successes(&[0, 1, 2], theta).unwrap();
+            let l: f64 = (0..3)
+                .map(|i| {
+                    let [k, n] = problem.observed[i].unwrap();
+                    ln_predictive(k, n, s[i], 30)
+                })
+                .sum();
+            assert!(
+                l <= c.fit.log_likelihood + 1e-12,
+                "{theta:?}: {l} above the fit"
+            );
+        }
         // The fit is at least as good as every point of the coarse grid.
         for g in 0..9 {
             let x = 0.4 + 2.0 * g as f64 / 8.0;

@@ -65,6 +65,24 @@ impl<S: CellSimulator> Memo<S> {
         self.done.len()
     }
 
+    /// Every θ at which all of `cells` have been run, in ascending order of θ's bits (so that
+    /// what is made of them does not depend on the map's order).
+    pub fn evaluated(&self, cells: &[usize]) -> Vec<Vec<f64>> {
+        let Some(&first) = cells.first() else {
+            return Vec::new();
+        };
+        let mut thetas: Vec<&Vec<u64>> = (self.done.keys())
+            .filter(|(_, c)| *c == first)
+            .map(|(bits, _)| bits)
+            .filter(|bits| (cells.iter()).all(|c| self.done.contains_key(&((*bits).clone(), *c))))
+            .collect();
+        thetas.sort();
+        thetas.dedup();
+        (thetas.into_iter())
+            .map(|bits| bits.iter().map(|b| f64::from_bits(*b)).collect())
+            .collect()
+    }
+
     /// Successes of `cells` at `theta`, running only those not run before (in one batch).
     pub fn successes(&mut self, cells: &[usize], theta: &[f64]) -> Result<Vec<u64>, S::Error> {
         let bits: Vec<u64> = theta.iter().map(|t| t.to_bits()).collect();
@@ -400,6 +418,29 @@ pub fn profile<S: CellSimulator>(
     Ok(Profile { points, ci, open })
 }
 
+/// Rounds of moving the fit to a higher point run and profiling again, at most.
+const MAX_REFITS: usize = 4;
+
+/// The point run on every one of `cells` with the highest log-likelihood (ties: the first in
+/// [`Memo::evaluated`]'s order), if any was.
+fn best_run<S: CellSimulator>(
+    memo: &mut Memo<S>,
+    problem: &Problem,
+    cells: &[usize],
+) -> Result<Option<Optimum>, S::Error> {
+    let mut best: Option<Optimum> = None;
+    for theta in memo.evaluated(cells) {
+        let l = log_likelihood(memo, problem, cells, &theta)?;
+        if best.as_ref().is_none_or(|b| l > b.log_likelihood) {
+            best = Some(Optimum {
+                theta,
+                log_likelihood: l,
+            });
+        }
+    }
+    Ok(best)
+}
+
 /// Fits every observed cell, profiles each parameter, tests the fit, predicts every cell
 /// (held-back ones included) and refits without each observed cell to predict it.
 pub fn calibrate<S: CellSimulator>(
@@ -410,11 +451,39 @@ pub fn calibrate<S: CellSimulator>(
         .filter(|c| problem.observed[*c].is_some())
         .collect();
     memo.sim.phase("calibrate: grid and refinement");
-    let fit = maximise(memo, problem, &observed, &[])?;
+    let mut fit = maximise(memo, problem, &observed, &[])?;
+    let mut loo = vec![None; problem.observed.len()];
+    let mut loo_theta = vec![None; problem.observed.len()];
+    if observed.len() > 1 {
+        memo.sim.phase("calibrate: leave-one-out refits");
+        for &c in &observed {
+            let rest: Vec<usize> = observed.iter().copied().filter(|o| *o != c).collect();
+            let refit = maximise(memo, problem, &rest, &[])?;
+            loo[c] = Some(memo.successes(&[c], &refit.theta)?[0]);
+            loo_theta[c] = Some(refit.theta);
+        }
+    }
     memo.sim.phase("calibrate: profile intervals");
-    let profiles = (0..problem.ranges.len())
-        .map(|j| profile(memo, problem, &observed, &fit, j))
-        .collect::<Result<Vec<_>, _>>()?;
+    // The likelihood is a step function of θ with steps of simulation noise, so the search's
+    // optimum depends on its path: a point the leave-one-out refits or a profile ran on every
+    // observed cell may lie higher. The fit is the best point run, and the profiles are
+    // taken again from it until none lies higher (each round runs only a profile's new
+    // points; the rounds are bounded, as a profile that kept finding higher points would be
+    // searching the grid).
+    let mut profiles;
+    let mut rounds = 0;
+    loop {
+        profiles = (0..problem.ranges.len())
+            .map(|j| profile(memo, problem, &observed, &fit, j))
+            .collect::<Result<Vec<_>, _>>()?;
+        rounds += 1;
+        match best_run(memo, problem, &observed)? {
+            Some(best) if rounds < MAX_REFITS && best.log_likelihood > fit.log_likelihood => {
+                fit = best;
+            }
+            _ => break,
+        }
+    }
     let every: Vec<usize> = (0..problem.observed.len()).collect();
     let predicted = memo.successes(&every, &fit.theta)?;
     let m = memo.inner().trials();
@@ -429,17 +498,6 @@ pub fn calibrate<S: CellSimulator>(
     let deviance = deviance(&counts, &p);
     let dof = observed.len() as i64 - problem.ranges.len() as i64;
     let p_value = (dof > 0).then(|| chi2_sf(deviance, dof as f64));
-    let mut loo = vec![None; problem.observed.len()];
-    let mut loo_theta = vec![None; problem.observed.len()];
-    if observed.len() > 1 {
-        memo.sim.phase("calibrate: leave-one-out refits");
-        for &c in &observed {
-            let rest: Vec<usize> = observed.iter().copied().filter(|o| *o != c).collect();
-            let refit = maximise(memo, problem, &rest, &[])?;
-            loo[c] = Some(memo.successes(&[c], &refit.theta)?[0]);
-            loo_theta[c] = Some(refit.theta);
-        }
-    }
     Ok(Calibration {
         fit,
         profiles,
