@@ -352,7 +352,7 @@ impl Sampler<'_, '_> {
     /// The tyre in series: a rigid tread ring, massless, on the rigid-ground model's radial
     /// elements ([`crate::rover::DiskTyre`]), so it rests where the elements' force T(δ)
     /// meets the soil's, F_soil(δ). A tyre much stiffer than the soil
-    /// leaves the soil's law; soil much stiffer than the tyre leaves the tyre's spring (the
+    /// leaves the soil's law; soil much stiffer than the tyre leaves the tyre's elements (the
     /// rigid limit). The soil is sampled below the predicted rest, so that the sample finds
     /// the arc however stiff the soil (on stiff soil the ring rests a micrometre deep, and
     /// so shallow an arc falls between the sectors' rays); the power law of [`Ring`] carries
