@@ -789,6 +789,15 @@ fn section(
     edge: i8,
 ) -> SoilSection {
     let soil = bearing.soil;
+    // A run across the top of the wheel (a wheel lying on its side, whose top rays point
+    // sideways, not up) has its front's angle past π, which (−π, π] writes as below −π: the
+    // arc runs on from the exit through π, so its entry is taken a turn on. (Left as it was,
+    // the ends stood reversed and θm's clamp panicked: mars_mission, 2026-12-23.)
+    let entry = if entry < exit {
+        entry + std::f64::consts::TAU
+    } else {
+        entry
+    };
     // Wong–Reece place θm a fraction (a0 + a1 s) of the way from the bottom of the wheel to
     // the entry, on level ground, where the bottom is the ground's normal. On a slope the
     // ground's normal is tilted: θm is measured from it, or a contact wholly behind the

@@ -518,3 +518,55 @@ fn sections_found_again_at_the_rest_are_the_rests_own() {
         );
     }
 }
+
+/// A wheel lying on its side (its axle 80° from the horizontal, as a rover's that has rolled
+/// over) against a face rising 1 in 1 towards its top: its top rays point sideways, not up, so
+/// the rim bears across θ = π, where the angles wrap, and nowhere near its bottom. The arc
+/// runs from its exit up to its entry, taken a turn on rather than reversed (reversed, θm's
+/// clamp panicked in mars_mission).
+#[test]
+fn a_wheel_lying_on_its_side_has_arcs_that_run_forward_across_its_top() {
+    let model = WheelContactModel::new(0.09, 0.055, 5, 36, 3000.0, 200.0, 10.0);
+    let (n, dx, origin) = (161, 0.0025, (-0.2, -0.2));
+    let z = (0..n * n)
+        .map(|k| -(origin.1 + (k / n) as f64 * dx))
+        .collect();
+    let map = crate::terrain::Heightmap::new(n, n, (dx, dx), origin, z).expect("a valid map");
+    let soil = Soil::preset("gravel").expect("a preset");
+    let ground = Ground::new(&map).with_soil(Some(soil));
+    let ruts = Ruts::new(&ground);
+    let lean = 80f64.to_radians();
+    let axle = Vector3::new(0.0, lean.cos(), lean.sin());
+    let (_, up) = wheel_plane(axle);
+    // The top of the rim (θ = π, along +up: towards −y and a little up) 5 mm into the face.
+    let r = model.radius;
+    let top = up * r;
+    let pose = WheelPose {
+        centre: Vector3::new(0.0, 0.0, -top.y - top.z - 0.005),
+        axle,
+        velocity: Vector3::zeros(),
+        angular_velocity: Vector3::zeros(),
+    };
+    let mut out = Vec::new();
+    model.soil_sections(
+        &ground,
+        &soil,
+        &ruts,
+        &pose,
+        0.0,
+        &mut ContactCache::default(),
+        &mut out,
+    );
+    assert!(!out.is_empty(), "the rim's top bears");
+    for sec in &out {
+        assert!(sec.exit <= sec.entry, "{} > {}", sec.exit, sec.entry);
+        assert!(sec.peak >= sec.exit && sec.peak <= sec.entry, "{sec:?}");
+        let pi = std::f64::consts::PI;
+        assert!(
+            sec.exit < pi && sec.entry > pi,
+            "{} to {}",
+            sec.exit,
+            sec.entry
+        );
+    }
+}
