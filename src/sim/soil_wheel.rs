@@ -529,7 +529,13 @@ impl SoilWheel<'_> {
                 // The elements' dampers see the hub's approach to the ground, those bearing
                 // on the ring the tyre's share of it as springs in series share a
                 // displacement (all of it on rigid ground: the rigid model's c ḣ).
-                let series = rest.stiffness / (rest.stiffness + rest.tyre_stiffness);
+                let both = rest.stiffness + rest.tyre_stiffness;
+                // Neither stiff (a ring that rests where the soil lets go): the tyre's own.
+                let series = if both > 0.0 {
+                    rest.stiffness / both
+                } else {
+                    1.0
+                };
                 let carried = sampler.tyre.carried(rest.deflection, series);
                 share[d] = carried / soil_up;
                 tyre += carried;
