@@ -147,6 +147,14 @@ impl WheelContactModel {
         self.disks
     }
 
+    /// How far disk `disk`'s mid-plane lies along the axle from the wheel's, m (disk 0 at
+    /// −width/2 + slice/2).
+    #[inline]
+    pub fn disk_offset(&self, disk: usize) -> f64 {
+        let slice = self.width / self.disks as f64;
+        (disk as f64 + 0.5) * slice - self.width / 2.0
+    }
+
     /// How deep a flat surface must cut the rim for the cut to hold a sector's ray, m:
     /// r(1 − cos Δθ) for sectors Δθ apart. A shallower contact may fall between two rays.
     pub fn sector_sag(&self) -> f64 {
@@ -198,30 +206,18 @@ impl WheelContactModel {
     ) {
         out.clear();
         let (forward, up) = wheel_plane(pose.axle);
-        let r = self.radius;
         let m = self.rays.len();
         let mut elements = std::mem::take(&mut cache.elements);
         cache.bind(ground, self.disks);
         for disk in 0..self.disks {
-            let Some((centre, top)) = cache.disk_centre(ground, self, pose, (forward, up), disk)
+            let Some((centre, rays)) = cache.disk_rays(ground, self, pose, (forward, up), disk)
             else {
                 continue;
             };
             elements.clear();
-            let (candidates, moved) =
-                cache.candidates(ground, disk, [centre, forward, up], top, self);
-            for c in candidates {
-                if c.clear_after(moved) {
-                    continue; // however its rim point moved
-                }
-                let (cos, sin) = self.rays[c.sector];
-                let e = -up * cos + forward * sin;
-                let e_r = e * r;
-                if c.clear(centre + e_r) {
-                    continue;
-                }
-                if let Some(el) = self.element(ground, pose, centre, (e, e_r), c.sector) {
-                    elements.push((c.sector, el));
+            for ray in rays {
+                if let Some(el) = self.element(ground, pose, centre, (ray.e, ray.e_r), ray.sector) {
+                    elements.push((ray.sector, el));
                 }
             }
             Self::gather(&elements, m, disk, out);

@@ -79,6 +79,18 @@ impl Candidate {
     }
 }
 
+/// A disk's ray that the broad phase leaves in ([`ContactCache::disk_rays`]).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Ray {
+    pub(super) sector: usize,
+    /// cos θ and sin θ of its angle θ from straight down in the wheel's plane.
+    pub(super) cos: f64,
+    pub(super) sin: f64,
+    /// Its unit direction from the disk's centre (world), and that times the radius.
+    pub(super) e: Vector3<f64>,
+    pub(super) e_r: Vector3<f64>,
+}
+
 /// How far (m) a disk footprint may move beyond the one its bound was taken over.
 const BOUND_SLACK: f64 = 0.004;
 /// How far (m, in x, y and z) a rim point may move from where its bound was taken.
@@ -105,9 +117,7 @@ impl ContactCache {
         disk: usize,
     ) -> Option<(Vector3<f64>, f64)> {
         let r = model.radius();
-        let slice = model.width / model.disks as f64;
-        let offset = (disk as f64 + 0.5) * slice - model.width / 2.0;
-        let centre = pose.centre + pose.axle * offset;
+        let centre = pose.centre + pose.axle * model.disk_offset(disk);
         let reach_x = r * (forward.x.abs() + up.x.abs()) + RIM_SLACK;
         let reach_y = r * (forward.y.abs() + up.y.abs()) + RIM_SLACK;
         let top = self.top(
@@ -117,6 +127,38 @@ impl ContactCache {
             (centre.y - reach_y, centre.y + reach_y),
         );
         (centre.z - r < top).then_some((centre, top))
+    }
+
+    /// The centre of disk `disk` and its rays that may touch the ground: the broad phase
+    /// whole ([`ContactCache::disk_centre`], [`ContactCache::candidates`], then each
+    /// candidate's own bound, as moved since it was taken). `None` when the disk clears.
+    pub(super) fn disk_rays<'c>(
+        &'c mut self,
+        ground: &Ground,
+        model: &'c WheelContactModel,
+        pose: &super::WheelPose,
+        (forward, up): (Vector3<f64>, Vector3<f64>),
+        disk: usize,
+    ) -> Option<(Vector3<f64>, impl Iterator<Item = Ray> + 'c)> {
+        let (centre, top) = self.disk_centre(ground, model, pose, (forward, up), disk)?;
+        let (candidates, moved) = self.candidates(ground, disk, [centre, forward, up], top, model);
+        let r = model.radius();
+        let rays = candidates.iter().filter_map(move |c| {
+            if c.clear_after(moved) {
+                return None; // however its rim point moved
+            }
+            let (cos, sin) = model.rays[c.sector];
+            let e = -up * cos + forward * sin;
+            let e_r = e * r;
+            (!c.clear(centre + e_r)).then_some(Ray {
+                sector: c.sector,
+                cos,
+                sin,
+                e,
+                e_r,
+            })
+        });
+        Some((centre, rays))
     }
 
     /// Where disk `disk`'s last bearing soil sample found its arcs, rad (see `DiskCache`).

@@ -538,7 +538,7 @@ impl WheelContactModel {
         let mut bearing_sectors = std::mem::take(&mut cache.bearing);
         let mut runs = std::mem::take(&mut cache.runs);
         for disk in disks {
-            let Some((centre, top)) = cache.disk_centre(ground, self, pose, (forward, up), disk)
+            let Some((centre, rays)) = cache.disk_rays(ground, self, pose, (forward, up), disk)
             else {
                 continue;
             };
@@ -549,20 +549,10 @@ impl WheelContactModel {
                 r,
             };
             bearing_sectors.clear();
-            let (candidates, moved) =
-                cache.candidates(ground, disk, [centre, forward, up], top, self);
-            for c in candidates {
-                if c.clear_after(moved) {
-                    continue;
-                }
-                let (cos, sin) = self.rays[c.sector];
-                let e = -up * cos + forward * sin;
-                if e.z > MAX_RAY_RISE || c.clear(centre + e * r) {
-                    continue;
-                }
-                let g = bearing.below_at(&(centre + e * r));
+            for ray in rays.filter(|ray| ray.e.z <= MAX_RAY_RISE) {
+                let g = bearing.below_at(&(centre + ray.e_r));
                 if g > 0.0 {
-                    bearing_sectors.push((c.sector, g));
+                    bearing_sectors.push((ray.sector, g));
                 }
             }
             let first = out.len();
@@ -614,9 +604,8 @@ impl WheelContactModel {
         let end = sections.len();
         for j in from..end {
             let sec = sections[j];
-            let offset = (sec.disk as f64 + 0.5) * slice - self.width / 2.0;
             let rim = Rim {
-                c: pose.centre + pose.axle * offset,
+                c: pose.centre + pose.axle * self.disk_offset(sec.disk),
                 f: sec.forward,
                 u: sec.up,
                 r: self.radius,

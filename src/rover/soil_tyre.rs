@@ -73,17 +73,26 @@ impl DiskTyre<'_> {
         )
     }
 
+    /// An element's deformation with the ring raised `deflection` (the rigid model's,
+    /// (R² − t²)/(2R), from the nearer of the ring and the surface along its ray), and the
+    /// ring's distance t along the ray with its rate, or `None` where the element is free.
+    #[inline]
+    fn deformation(&self, e: &TyreElement, deflection: f64) -> Option<(f64, (f64, f64))> {
+        let r = self.radius;
+        let ring = self.ring_distance(e, deflection);
+        let distance = ring.0.max(e.to_surface);
+        let h = (r * r - distance * distance) / (2.0 * r);
+        (h > 0.0).then_some((h, ring))
+    }
+
     /// The elastic force at `deflection`, m ≥ 0: the elements' springs along their rays.
     pub fn at(&self, deflection: f64) -> TyreForce {
         let r = self.radius;
         let (mut force, mut slope) = (Vector3::zeros(), Vector3::zeros());
         for e in self.elements {
-            let (ring, d_ring) = self.ring_distance(e, deflection);
-            let distance = ring.max(e.to_surface);
-            let h = (r * r - distance * distance) / (2.0 * r);
-            if h <= 0.0 {
+            let Some((h, (ring, d_ring))) = self.deformation(e, deflection) else {
                 continue;
-            }
+            };
             force -= e.ray * (self.stiffness * h);
             if ring > e.to_surface {
                 // dh/dδ = −(t/R) dt/dδ.
@@ -106,15 +115,11 @@ impl DiskTyre<'_> {
     /// bearing on the ring at the tyre's `series` share of it (springs in series share a
     /// displacement), each element pushing only (the rigid model's law).
     pub fn carried(&self, deflection: f64, series: f64) -> f64 {
-        let r = self.radius;
         let mut force = Vector3::zeros();
         for e in self.elements {
-            let (ring, _) = self.ring_distance(e, deflection);
-            let distance = ring.max(e.to_surface);
-            let h = (r * r - distance * distance) / (2.0 * r);
-            if h <= 0.0 {
+            let Some((h, (ring, _))) = self.deformation(e, deflection) else {
                 continue;
-            }
+            };
             let rate = if ring > e.to_surface {
                 e.rate * series
             } else {
@@ -148,23 +153,14 @@ impl WheelContactModel {
         let r = self.radius;
         let k = soil.modulus(self.width);
         cache.bind(ground, self.disks);
-        let Some((centre, top)) = cache.disk_centre(ground, self, pose, (forward, up), disk) else {
+        let Some((centre, rays)) = cache.disk_rays(ground, self, pose, (forward, up), disk) else {
             return;
         };
-        let (candidates, moved) = cache.candidates(ground, disk, [centre, forward, up], top, self);
-        for c in candidates {
-            if c.clear_after(moved) {
-                continue;
-            }
-            let (cos, sin) = self.rays[c.sector];
-            let e = -up * cos + forward * sin;
-            let e_r = e * r;
-            if c.clear(centre + e_r) {
-                continue;
-            }
-            let Some(hit) = self.ray_hit(ground, pose, centre, (e, e_r)) else {
+        for ray in rays {
+            let Some(hit) = self.ray_hit(ground, pose, centre, (ray.e, ray.e_r)) else {
                 continue;
             };
+            let (e, cos, sin) = (ray.e, ray.cos, ray.sin);
             let pressed = rebounded(soil, k, ruts.depth(hit.point.x, hit.point.y));
             let to_surface = hit.r_m - pressed / hit.along;
             if to_surface >= r {

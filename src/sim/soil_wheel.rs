@@ -646,7 +646,7 @@ impl SoilWheel<'_> {
         let slice = wheel.width() / wheel.disks() as f64;
         let r = wheel.radius();
         for sec in sections {
-            let offset = (sec.disk as f64 + 0.5) * slice - wheel.width() / 2.0;
+            let offset = wheel.disk_offset(sec.disk);
             let c = self.pose.centre + up * lifted[sec.disk].0 + axle * offset;
             let disk = Disk {
                 centre: [c.x, c.y, c.z],
