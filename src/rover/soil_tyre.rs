@@ -16,7 +16,11 @@
 //!   ridge as on the flat (the rigid limit, by construction);
 //! - on a rim enveloping an asperity few elements bear, so the tyre is softer and less damped
 //!   there than on the flat, as the rigid model's is (a rigid ring on the disk's whole spring
-//!   and damper was stiffer and damped the asperities' blows at the full rate).
+//!   and damper was stiffer and damped the asperities' blows at the full rate);
+//! - an element bearing on the surface away from every arc the ring bears on (a ring that can
+//!   only rise along the wheel's up, leaning on a face ahead, above elements bearing on the
+//!   ground below it) bears where it is, as the rigid model's contact sections
+//!   ([`DiskTyre::surface_sections`]), not along the ring's arcs (`sim/soil_wheel.rs`).
 
 use nalgebra::Vector3;
 
@@ -119,15 +123,17 @@ impl DiskTyre<'_> {
         out: &mut Vec<Section>,
     ) {
         let r = self.radius;
+        let law = NormalLaw::Elastic {
+            stiffness: self.stiffness,
+            damping: self.damping,
+        };
         let mut elements = std::mem::take(&mut scratch.elements);
         elements.clear();
         elements.extend(self.elements.iter().filter_map(|e| {
             let h = (r * r - e.to_surface * e.to_surface) / (2.0 * r);
             (h > 0.0).then(|| {
-                let elastic = self.stiffness * h;
-                let magnitude = (elastic + self.damping * e.rate).max(0.0);
-                let element = Element::new(e.ray, (magnitude, elastic), e.point, e.angle);
-                (e.sector, element)
+                let force = law.force(h, e.rate);
+                (e.sector, Element::new(e.ray, force, e.point, e.angle))
             })
         }));
         WheelContactModel::gather(&elements, m, disk, out);
