@@ -142,11 +142,6 @@ impl WheelContactModel {
         self.width
     }
 
-    /// Sectors around each disk's rim.
-    pub fn sectors(&self) -> usize {
-        self.rays.len()
-    }
-
     /// Disks across the width.
     pub fn disks(&self) -> usize {
         self.disks
@@ -381,25 +376,6 @@ pub(super) struct Element {
     point: Vector3<f64>,
     /// Its sector's ray angle, rad.
     angle: f64,
-}
-
-impl Element {
-    /// An element pushing along −`ray` with `magnitude` N (`elastic` N of it the spring's) at
-    /// `point`, its ray at `angle` rad.
-    pub(super) fn new(
-        ray: Vector3<f64>,
-        (magnitude, elastic): (f64, f64),
-        point: Vector3<f64>,
-        angle: f64,
-    ) -> Self {
-        Self {
-            ray,
-            magnitude,
-            elastic,
-            point,
-            angle,
-        }
-    }
 }
 
 /// A run of contiguous elements being gathered into a section.

@@ -16,15 +16,11 @@
 //!   ridge as on the flat (the rigid limit, by construction);
 //! - on a rim enveloping an asperity few elements bear, so the tyre is softer and less damped
 //!   there than on the flat, as the rigid model's is (a rigid ring on the disk's whole spring
-//!   and damper was stiffer and damped the asperities' blows at the full rate);
-//! - an element bearing on the surface away from every arc the ring bears on (a ring that can
-//!   only rise along the wheel's up, leaning on a face ahead, above elements bearing on the
-//!   ground below it) bears where it is, as the rigid model's contact sections
-//!   ([`DiskTyre::surface_sections`]), not along the ring's arcs (`sim/soil_wheel.rs`).
+//!   and damper was stiffer and damped the asperities' blows at the full rate).
 
 use nalgebra::Vector3;
 
-use super::contact::{Element, Section, WheelContactModel, WheelPose};
+use super::contact::{WheelContactModel, WheelPose};
 use super::cull::{ContactCache, wheel_plane};
 use super::ground_law::NormalLaw;
 use super::soil_law::rebounded;
@@ -33,13 +29,8 @@ use crate::terrain::{Ground, Ruts, Soil};
 /// One radial element of a disk that reaches the soil's surface from the hub.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TyreElement {
-    /// Its sector, and its ray's angle from straight down, rad.
-    sector: usize,
-    angle: f64,
     /// Its ray from the hub, unit (world).
     ray: Vector3<f64>,
-    /// Where it meets the soil's surface as pressed, m (world).
-    point: Vector3<f64>,
     /// cos θ and sin² θ of its angle θ from straight down in the wheel's plane.
     cos: f64,
     sin2: f64,
@@ -94,52 +85,6 @@ impl DiskTyre<'_> {
         (h > 0.0).then_some((h, ring))
     }
 
-    /// The same tyre on `elements` (a part of its own).
-    pub fn on<'b>(&self, elements: &'b [TyreElement]) -> DiskTyre<'b> {
-        DiskTyre {
-            elements,
-            radius: self.radius,
-            stiffness: self.stiffness,
-            damping: self.damping,
-        }
-    }
-
-    /// Whether element `e` bears on the ring raised `deflection` (the ring lies below the
-    /// soil's surface on its ray), not on the surface.
-    #[inline]
-    pub fn on_ring(&self, e: &TyreElement, deflection: f64) -> bool {
-        self.ring_distance(e, deflection).0 > e.to_surface
-    }
-
-    /// The elements bearing on the soil's surface, as the rigid model's contact sections
-    /// there (each run of contiguous sectors one section, its force the elements' springs and
-    /// dampers at their rates against the surface), appended to `out`; `m` sectors a disk,
-    /// `scratch` the gathering's.
-    pub fn surface_sections(
-        &self,
-        disk: usize,
-        m: usize,
-        scratch: &mut ContactCache,
-        out: &mut Vec<Section>,
-    ) {
-        let r = self.radius;
-        let law = NormalLaw::Elastic {
-            stiffness: self.stiffness,
-            damping: self.damping,
-        };
-        let mut elements = std::mem::take(&mut scratch.elements);
-        elements.clear();
-        elements.extend(self.elements.iter().filter_map(|e| {
-            let h = (r * r - e.to_surface * e.to_surface) / (2.0 * r);
-            (h > 0.0).then(|| {
-                let force = law.force(h, e.rate);
-                (e.sector, Element::new(e.ray, force, e.point, e.angle))
-            })
-        }));
-        WheelContactModel::gather(&elements, m, disk, out);
-        scratch.elements = elements; // keep the allocation
-    }
-
     /// The elastic force at `deflection`, m ≥ 0: the elements' springs along their rays.
     pub fn at(&self, deflection: f64) -> TyreForce {
         let r = self.radius;
@@ -187,13 +132,6 @@ impl DiskTyre<'_> {
     }
 }
 
-impl TyreElement {
-    /// Its ray's angle from straight down, rad.
-    pub fn angle(&self) -> f64 {
-        self.angle
-    }
-}
-
 impl WheelContactModel {
     /// The elements of disk `disk` that reach the soil's surface from the hub at `pose`,
     /// into `out` (cleared first): the rigid model's geometry on the original ground, each
@@ -229,10 +167,7 @@ impl WheelContactModel {
                 continue;
             }
             out.push(TyreElement {
-                sector: ray.sector,
-                angle: self.angles[ray.sector],
                 ray: e,
-                point: centre + e * to_surface,
                 cos,
                 sin2: sin * sin,
                 to_surface,

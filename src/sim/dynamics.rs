@@ -16,8 +16,7 @@ use super::body::{ColumnCache, body_contact};
 use super::model::{GRAVITY, Half, RoverModel};
 use super::soil_wheel::{SoilScratch, SoilWheel};
 use crate::rover::{
-    ContactCache, Joint, MAX_DISKS, Rates, Section, SectionLaw, SoilSection, TyreElement,
-    TyreParams, WheelPose,
+    ContactCache, Joint, MAX_DISKS, Rates, Section, SectionLaw, SoilSection, TyreElement, WheelPose,
 };
 use crate::terrain::{Ground, KeptMax, Ruts};
 
@@ -153,7 +152,7 @@ pub(super) struct Damper {
 
 /// A contact section with the tyre's frame and the centre's velocity in it.
 #[derive(Debug, Clone, Copy)]
-pub(super) struct FramedSection {
+struct FramedSection {
     /// The tyre law at the section's normal force.
     law: SectionLaw,
     /// Longitudinal and lateral tangents.
@@ -167,69 +166,17 @@ pub(super) struct FramedSection {
     /// The sign of `v_lat` (0 when it is 0): the lateral force opposes it.
     side: f64,
     /// The section's normal force vector, N, and its point, m.
-    pub(super) force: Vector3<f64>,
-    pub(super) point: Vector3<f64>,
+    force: Vector3<f64>,
+    point: Vector3<f64>,
 }
 
 impl FramedSection {
-    /// The section `s` of a wheel at `pose` in its tyre's frame, with the law of `tyre` at
-    /// its normal force (`None` for a normal along the axle).
-    pub(super) fn new(s: &Section, pose: &WheelPose, tyre: &TyreParams) -> Option<Self> {
-        let (axle, n) = (pose.axle, s.normal);
-        let t_long = axle.cross(&n).try_normalize(1e-12)?;
-        let t_lat = n.cross(&t_long);
-        let v_lat = pose.velocity.dot(&t_lat);
-        Some(FramedSection {
-            law: SectionLaw::new(tyre, s.force.dot(&n)),
-            t_long,
-            t_lat,
-            arm: s.point - pose.centre,
-            v: pose.velocity.dot(&t_long),
-            v_lat,
-            side: if v_lat > 0.0 {
-                1.0
-            } else if v_lat < 0.0 {
-                -1.0
-            } else {
-                0.0
-            },
-            force: s.force,
-            point: s.point,
-        })
-    }
-
     /// The tyre's tangential force at tread speed `v_w` (m/s) — longitudinal plus lateral,
     /// the lateral opposing the sideways motion — and its partial derivatives in the speeds
     /// (v, |v_lat|, v_w) along the section's tangents, N·s/m.
     fn tangential(&self, v_w: f64) -> (Vector3<f64>, [Rates; 2]) {
         let ((ft, fa), rates) = self.law.response(self.v, self.v_lat, v_w);
         (self.t_long * ft - self.t_lat * (fa * self.side), rates)
-    }
-
-    /// The tread's torque about `axle` at tread speed `v_w`, N·m, and its slope in v_w.
-    #[inline]
-    pub(super) fn spin_torque(&self, v_w: f64, axle: Vector3<f64>) -> (f64, f64) {
-        let (tangential, [d_ft, d_fa]) = self.tangential(v_w);
-        let d_tangential = self.t_long * d_ft[2] - self.t_lat * (d_fa[2] * self.side);
-        (
-            self.arm.cross(&tangential).dot(&axle),
-            self.arm.cross(&d_tangential).dot(&axle),
-        )
-    }
-
-    /// The contact's force at tread speed `v_w` (normal and tread), N, and its implicit
-    /// damper, N·s/m: the forces' slopes in the centre's velocity (the longitudinal force
-    /// falls as v rises, the lateral one grows with |v_lat|).
-    #[inline]
-    pub(super) fn force_and_damping(&self, v_w: f64) -> (Vector3<f64>, Matrix3<f64>) {
-        let (tangential, [d_ft, d_fa]) = self.tangential(v_w);
-        let c_long = (-d_ft[0]).max(0.0);
-        let c_lat = d_fa[1].max(0.0);
-        (
-            self.force + tangential,
-            self.t_long * self.t_long.transpose() * c_long
-                + self.t_lat * self.t_lat.transpose() * c_lat,
-        )
     }
 }
 
@@ -249,10 +196,8 @@ pub struct Scratch {
     /// On soil, each wheel's contact bounds at its hub, for its tyre's elements (kept apart
     /// from those at its tread rings, which lie a tyre's deflection higher).
     tyre_contact: [ContactCache; 4],
-    /// The elements of the disk being stepped on soil, and those of them that bear on the
-    /// soil's surface away from the ring's arcs.
+    /// The elements of the disk being stepped on soil.
     tyre_elements: Vec<TyreElement>,
-    tyre_detached: Vec<TyreElement>,
     /// What the wheels have pressed into soil so far (per trial: one ground).
     ruts: Option<Ruts>,
 }
@@ -327,8 +272,6 @@ pub fn step(
                     sections: &mut scratch.soil_sections,
                     tyre_cache: &mut scratch.tyre_contact[i],
                     elements: &mut scratch.tyre_elements,
-                    detached: &mut scratch.tyre_detached,
-                    surface: (&mut scratch.sections, &mut scratch.patches),
                 },
                 (&mut wrench, &mut scratch.dampers, &mut report),
             );
@@ -345,12 +288,29 @@ pub fn step(
         // The sections' geometry is fixed while the spin is solved: compute it once.
         let patches = &mut scratch.patches;
         patches.clear();
-        patches.extend(
-            scratch
-                .sections
-                .iter()
-                .filter_map(|s| FramedSection::new(s, &pose, &model.tyre)),
-        );
+        patches.extend(scratch.sections.iter().filter_map(|s| {
+            let n = s.normal;
+            let t_long = axle.cross(&n).try_normalize(1e-12)?;
+            let t_lat = n.cross(&t_long);
+            let v_lat = pose.velocity.dot(&t_lat);
+            Some(FramedSection {
+                law: SectionLaw::new(&model.tyre, s.force.dot(&n)),
+                t_long,
+                t_lat,
+                arm: s.point - centre,
+                v: pose.velocity.dot(&t_long),
+                v_lat,
+                side: if v_lat > 0.0 {
+                    1.0
+                } else if v_lat < 0.0 {
+                    -1.0
+                } else {
+                    0.0
+                },
+                force: s.force,
+                point: s.point,
+            })
+        }));
         let patches = &scratch.patches;
         // v_w = Rω (eq 12): the tread band moves at the unloaded radius; the rubber compresses
         // radially, not along the tread.
@@ -359,8 +319,12 @@ pub fn step(
         let torque_at = |spin: f64| -> (f64, f64) {
             let v_w = tread(spin);
             patches.iter().fold((0.0, 0.0), |(torque, slope), p| {
-                let (t, d_t) = p.spin_torque(v_w, axle);
-                (torque + t, slope + d_t * model.radius)
+                let (tangential, [d_ft, d_fa]) = p.tangential(v_w);
+                let d_tangential = p.t_long * d_ft[2] - p.t_lat * (d_fa[2] * p.side);
+                (
+                    torque + p.arm.cross(&tangential).dot(&axle),
+                    slope + p.arm.cross(&d_tangential).dot(&axle) * model.radius,
+                )
             })
         };
         let spin = state.spin[i];
@@ -374,13 +338,19 @@ pub fn step(
         let mut damping = Matrix3::zeros();
         let v_w = tread(new_spin);
         for p in patches {
-            let (force, c) = p.force_and_damping(v_w);
+            let (tangential, [d_ft, d_fa]) = p.tangential(v_w);
+            let force = p.force + tangential;
             // The carrier takes the contact force but not its moment about the axle, which
             // turns the wheel; the motor's reaction (below) closes the balance.
             wrench.force[k] += force;
             wrench.torque[k] +=
                 (p.point - com).cross(&force) - axle * (p.point - centre).cross(&force).dot(&axle);
-            damping += c;
+            // The forces' slopes in the centre's velocity, for the implicit dampers: the
+            // longitudinal force falls as v rises, the lateral one grows with |v_lat|.
+            let c_long = (-d_ft[0]).max(0.0);
+            let c_lat = d_fa[1].max(0.0);
+            damping +=
+                p.t_long * p.t_long.transpose() * c_long + p.t_lat * p.t_lat.transpose() * c_lat;
         }
         if !patches.is_empty() {
             scratch.dampers.push(Damper {

@@ -4,11 +4,11 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::dynamics::{Damper, FramedSection, State, StepReport, Wrenches};
+use super::dynamics::{Damper, State, StepReport, Wrenches};
 use super::model::RoverModel;
 use crate::rover::{
-    ContactCache, DiskTyre, MAX_DISKS, Section, SectionLaw, Slip, SoilForces, SoilSection,
-    TyreElement, TyreParams, WheelPose,
+    ContactCache, DiskTyre, MAX_DISKS, SectionLaw, Slip, SoilForces, SoilSection, TyreElement,
+    WheelPose,
 };
 use crate::terrain::{Disk, Ground, Ruts, Soil};
 
@@ -254,10 +254,6 @@ pub(super) struct SoilScratch<'s> {
     pub(super) sections: &'s mut Vec<SoilSection>,
     pub(super) tyre_cache: &'s mut ContactCache,
     pub(super) elements: &'s mut Vec<TyreElement>,
-    /// The elements bearing on the surface away from the ring's arcs.
-    pub(super) detached: &'s mut Vec<TyreElement>,
-    /// Their rigid-ground sections, and those in the tread's frame.
-    pub(super) surface: (&'s mut Vec<Section>, &'s mut Vec<FramedSection>),
 }
 
 /// A wheel on soil for one step.
@@ -286,19 +282,6 @@ struct Rest {
     stiffness: f64,
     /// The tyre's there (its elements bearing on the ring), N/m.
     tyre_stiffness: f64,
-}
-
-impl Rest {
-    /// A ring that bears on no soil, the soil sampled at `sampled`.
-    fn clear(sampled: f64) -> Self {
-        Rest {
-            sampled,
-            deflection: 0.0,
-            plane: Vector3::zeros(),
-            stiffness: 0.0,
-            tyre_stiffness: 0.0,
-        }
-    }
 }
 
 /// Samples the soil under one disk's tread ring at a deflection.
@@ -400,7 +383,13 @@ impl Sampler<'_, '_> {
         }
         if plane == Vector3::zeros() {
             self.start(&mut sections[self.from..]);
-            return Rest::clear(sampled);
+            return Rest {
+                sampled,
+                deflection: 0.0,
+                plane,
+                stiffness: 0.0,
+                tyre_stiffness: 0.0,
+            };
         }
         let ring_at = |at: f64, load: f64, reach: f64| Ring {
             load,
@@ -479,8 +468,6 @@ impl SoilWheel<'_> {
             sections,
             tyre_cache,
             elements,
-            detached,
-            surface: (surface, patches),
         } = scratch;
         let dt = model.params.dt;
         let axle = pose.axle;
@@ -512,8 +499,6 @@ impl SoilWheel<'_> {
         let previous = state.tread_split[i];
         let soil_slip0 = previous.map(|[tread, _]| (slip0 - tread).clamp(-1.0, 1.0));
         sections.clear();
-        surface.clear();
-        let spacing = std::f64::consts::TAU / model.wheel.sectors() as f64;
         for d in 0..disks {
             model.wheel.soil_tyre_elements(
                 self.ground,
@@ -524,12 +509,11 @@ impl SoilWheel<'_> {
                 d,
                 elements,
             );
-            let law = model.wheel.disk_tyre(&[]);
-            let base = Sampler {
+            let sampler = Sampler {
                 wheel: self,
                 disk: d,
                 from: sections.len(),
-                tyre: law,
+                tyre: model.wheel.disk_tyre(elements),
                 up,
                 slip: soil_slip0[d],
                 climb,
@@ -539,53 +523,7 @@ impl SoilWheel<'_> {
             // (Predicted from the hub it would be lifted off the ground with the hub, and the
             // load would chatter.)
             let predicted = (state.tyre_deflection[i][d] - pose.velocity.dot(&up) * dt).max(0.0);
-            let from = base.from;
-            let first = Sampler {
-                tyre: law.on(elements),
-                ..base
-            };
-            let mut rest = first.rest(predicted, ruts, cache, sections);
-            // An element that bears on the soil's surface, not on the ring, away from every
-            // arc the ring bears on (by more than a ray's spacing), bears where it is, as on
-            // rigid ground: the ring's arcs are elsewhere (a ring that can only rise along the
-            // wheel's up, leaning on a face ahead, while the elements bear on the ground
-            // below it), and its load along them would push the wheel off that face. The
-            // ring rests again on the elements left; with none left it leaves the soil.
-            let arcs = &sections[from..];
-            let near_arc = |a: f64| {
-                arcs.iter()
-                    .any(|s| a >= s.exit - spacing && a <= s.entry + spacing)
-            };
-            detached.clear();
-            let mut kept = 0;
-            for k in 0..elements.len() {
-                let e = elements[k];
-                if law.on_ring(&e, rest.deflection) || near_arc(e.angle()) {
-                    elements[kept] = e;
-                    kept += 1;
-                } else {
-                    detached.push(e);
-                }
-            }
-            elements.truncate(kept);
-            if !detached.is_empty() {
-                let m = model.wheel.sectors();
-                law.on(detached).surface_sections(d, m, tyre_cache, surface);
-                sections.truncate(from);
-                rest = if elements.is_empty() {
-                    Rest::clear(0.0)
-                } else {
-                    let again = Sampler {
-                        tyre: law.on(elements),
-                        ..base
-                    };
-                    again.rest(predicted, ruts, cache, sections)
-                };
-            }
-            let sampler = Sampler {
-                tyre: law.on(elements),
-                ..base
-            };
+            let rest = sampler.rest(predicted, ruts, cache, sections);
             let soil_up = rest.plane.norm();
             if soil_up > 0.0 {
                 // The elements' dampers see the hub's approach to the ground, those bearing
@@ -633,27 +571,6 @@ impl SoilWheel<'_> {
             tau -= torque;
             slope += d_torque * d_long0[2] * model.radius;
         }
-        // The elements bearing on the surface away from the ring: the rigid model's sections
-        // and its tread's law there, with no more friction than the soil's (the soil's
-        // cohesion left out), in the same spin solve.
-        let tan_phi = self.soil.friction.tan();
-        let tyre_on_surface = TyreParams {
-            mu_x: model.tyre.mu_x.min(tan_phi),
-            mu_y: model.tyre.mu_y.min(tan_phi),
-            ..model.tyre
-        };
-        patches.clear();
-        patches.extend(
-            surface
-                .iter()
-                .filter_map(|s| FramedSection::new(s, pose, &tyre_on_surface)),
-        );
-        let v_w0 = tread(spin);
-        for p in patches.iter() {
-            let (torque, d_torque) = p.spin_torque(v_w0, axle);
-            tau += torque;
-            slope += d_torque * model.radius;
-        }
         let motor = state.motor_torque[i];
         let new_spin = spin + dt * (motor + tau) / (model.spin_inertia - dt * slope.min(0.0));
         let v_w = tread(new_spin);
@@ -699,15 +616,7 @@ impl SoilWheel<'_> {
             let vertical = sec.sinkage - (deflection - sampled);
             sinkage = sinkage.max(vertical * sec.normal.cos());
         }
-        for p in patches.iter() {
-            let (force, c) = p.force_and_damping(v_w);
-            wrench.force[self.half] += force;
-            wrench.torque[self.half] += (p.point - self.com).cross(&force)
-                - axle * (p.point - centre).cross(&force).dot(&axle);
-            damping += c;
-            tyre += p.force.norm();
-        }
-        if !sections.is_empty() || !patches.is_empty() {
+        if !sections.is_empty() {
             dampers.push(Damper {
                 half: self.half,
                 point: centre,
@@ -758,7 +667,6 @@ impl SoilWheel<'_> {
 mod tests {
     use super::*;
     use crate::rover::{ContactCache, Joint, Preset, TyreParams};
-    use crate::sim::dynamics::{StepReport, Wrenches};
     use crate::terrain::Heightmap;
 
     /// The middle disk's section of the D90 wheel with its bottom `depth` m into level `soil`
@@ -889,94 +797,6 @@ mod tests {
             (dy - mid.shares.1).abs() < 0.02 * mid.shares.1,
             "{dy} vs {:?}",
             mid.shares
-        );
-    }
-
-    /// The wheel's force from one step on `ground` (soil) at `pose`, at rest with no spin.
-    fn stepped_force(model: &RoverModel, ground: &Ground, pose: &WheelPose) -> Vector3<f64> {
-        let soil = ground.soil().expect("soil");
-        let wheel = SoilWheel {
-            model,
-            ground,
-            soil,
-            pose,
-            half: 0,
-            com: pose.centre,
-            carrier_spin: 0.0,
-        };
-        let mut state = State::at_rest(pose.centre, 0.0);
-        let mut ruts = Ruts::new(ground);
-        let (mut cache, mut tyre_cache) = (ContactCache::default(), ContactCache::default());
-        let (mut sections, mut elements, mut detached) = (Vec::new(), Vec::new(), Vec::new());
-        let (mut surface, mut patches) = (Vec::new(), Vec::new());
-        let mut wrench = Wrenches::default();
-        let mut report = StepReport::default();
-        wheel.step(
-            &mut state,
-            0,
-            &mut ruts,
-            SoilScratch {
-                cache: &mut cache,
-                sections: &mut sections,
-                tyre_cache: &mut tyre_cache,
-                elements: &mut elements,
-                detached: &mut detached,
-                surface: (&mut surface, &mut patches),
-            },
-            (&mut wrench, &mut Vec::new(), &mut report),
-        );
-        wrench.force[0]
-    }
-
-    /// A wheel on level ground with a steep face cutting its front (σ 12 mm brick-like fBm
-    /// stalled the rigid-limit rover against such faces): the ring, which can only rise along
-    /// the wheel's up, clears the bottom to lean on the face, while the elements below bear
-    /// on the level ground. On soil as stiff as the rigid ground, nearly frictionless (so that
-    /// the forces are the normal ones), the wheel is pushed as the rigid model pushes it: up
-    /// by the level ground and back by the face. (With the elements' load carried along the
-    /// ring's arc on the face, it was pushed back three times as hard as up, 32° off.)
-    #[test]
-    fn elements_bearing_below_a_ring_on_a_face_bear_where_they_are() {
-        let (d, p) = Preset::PaperD90.build(Joint::Fixed);
-        let model = RoverModel::new(&d, &p);
-        let r = model.wheel.radius();
-        // Level until x = 0.03 m, then rising 3 in 1 (a 72° face) to a plateau 60 mm up.
-        let (n, dx, origin) = (241, 0.001, (-0.12, -0.12));
-        let z = (0..n * n)
-            .map(|k| {
-                let x = origin.0 + (k % n) as f64 * dx;
-                (3.0 * (x - 0.03)).clamp(0.0, 0.06)
-            })
-            .collect();
-        let map = Heightmap::new(n, n, (dx, dx), origin, z).expect("a valid map");
-        let soil = Soil {
-            friction: 0.01_f64.atan(),
-            ..Soil::rigid_limit()
-        };
-        // The hub 3 mm lower than the rim resting on the level ground.
-        let pose = WheelPose {
-            centre: Vector3::new(0.0, 0.0, r - 0.003),
-            axle: Vector3::y(),
-            velocity: Vector3::zeros(),
-            angular_velocity: Vector3::zeros(),
-        };
-        let rigid_ground = Ground::new(&map);
-        let mut rigid = Vec::new();
-        let mut cache = ContactCache::default();
-        model
-            .wheel
-            .sections(&rigid_ground, &pose, &mut cache, &mut rigid);
-        let expected: Vector3<f64> = rigid.iter().map(|s| s.force).sum();
-        // Both contacts bear: the face pushes back, the level ground up.
-        assert!(
-            expected.z > 0.0 && expected.x < -0.2 * expected.z,
-            "{expected:?}"
-        );
-        let on_soil = stepped_force(&model, &Ground::new(&map).with_soil(Some(soil)), &pose);
-        let angle = on_soil.angle(&expected).to_degrees();
-        assert!(
-            angle < 3.0 && (on_soil.norm() / expected.norm() - 1.0).abs() < 0.05,
-            "soil {on_soil:?} against rigid {expected:?}: {angle:.1}° apart"
         );
     }
 
