@@ -20,5 +20,5 @@ pub use params::{
     TyreLaw, WheelModel, keys, set,
 };
 pub use soil_law::{SoilForces, SoilSection, pressure};
-pub use soil_tyre::{DiskTyre, TyreElement, TyreForce};
+pub use soil_tyre::{Carried, DiskTyre, TyreElement, TyreForce};
 pub use tyre::{Rates, SectionLaw, Slip, TyreParams};

@@ -16,7 +16,13 @@
 //!   ridge as on the flat (the rigid limit, by construction);
 //! - on a rim enveloping an asperity few elements bear, so the tyre is softer and less damped
 //!   there than on the flat, as the rigid model's is (a rigid ring on the disk's whole spring
-//!   and damper was stiffer and damped the asperities' blows at the full rate).
+//!   and damper was stiffer and damped the asperities' blows at the full rate);
+//! - the load bears where the elements carry it ([`Carried::turn`]): the ring's part along the
+//!   soil's force under the ring, the surface's part along its elements' own rays. (Carried
+//!   wholly along the ring's arcs, the load of elements bearing on the ground below a ring
+//!   that leaned on a face ahead pushed the wheel back off the face, and on ground rough at
+//!   the scale of the rays the arcs' wandering normal cost the rover energy that rigid ground
+//!   does not: docs/soil.md.)
 
 use nalgebra::Vector3;
 
@@ -38,6 +44,36 @@ pub struct TyreElement {
     to_surface: f64,
     /// The element's rate of deformation against that surface, m/s (the rigid model's ḣ).
     rate: f64,
+}
+
+/// The force the tyre carries at rest ([`DiskTyre::carried`]), N (world): that of the
+/// elements bearing on the ring, and that of those bearing on the soil's surface.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Carried {
+    /// See the type.
+    pub on_ring: Vector3<f64>,
+    /// See the type.
+    pub on_surface: Vector3<f64>,
+}
+
+impl Carried {
+    /// The load's magnitude, N.
+    pub fn magnitude(&self) -> f64 {
+        (self.on_ring + self.on_surface).norm()
+    }
+
+    /// The angle, rad about `axle`, that turns the soil's normal force `soil` (the ring's
+    /// sections' resultant) to where this load bears: the ring's part along the soil's force,
+    /// the surface's part along its elements' own rays, as the rigid model's elements bear.
+    pub fn turn(&self, soil: Vector3<f64>, axle: Vector3<f64>) -> f64 {
+        let norm = soil.norm();
+        if norm == 0.0 || self.on_surface == Vector3::zeros() {
+            return 0.0;
+        }
+        let to = soil * (self.on_ring.norm() / norm) + self.on_surface;
+        let (from, to) = (soil - axle * soil.dot(&axle), to - axle * to.dot(&axle));
+        from.cross(&to).dot(&axle).atan2(from.dot(&to))
+    }
 }
 
 /// The elements of one disk and their law, for the ring's rest.
@@ -114,21 +150,22 @@ impl DiskTyre<'_> {
     /// dampers, each element's damper at its rate against the surface, that of an element
     /// bearing on the ring at the tyre's `series` share of it (springs in series share a
     /// displacement), each element pushing only (the rigid model's law).
-    pub fn carried(&self, deflection: f64, series: f64) -> f64 {
-        let mut force = Vector3::zeros();
+    pub fn carried(&self, deflection: f64, series: f64) -> Carried {
+        let (mut on_ring, mut on_surface) = (Vector3::zeros(), Vector3::zeros());
         for e in self.elements {
             let Some((h, (ring, _))) = self.deformation(e, deflection) else {
                 continue;
             };
-            let rate = if ring > e.to_surface {
-                e.rate * series
+            if ring > e.to_surface {
+                on_ring -= e.ray * (self.stiffness * h + self.damping * e.rate * series).max(0.0);
             } else {
-                e.rate
-            };
-            let f = (self.stiffness * h + self.damping * rate).max(0.0);
-            force -= e.ray * f;
+                on_surface -= e.ray * (self.stiffness * h + self.damping * e.rate).max(0.0);
+            }
         }
-        force.norm()
+        Carried {
+            on_ring,
+            on_surface,
+        }
     }
 }
 
@@ -196,6 +233,45 @@ mod tests {
     use crate::rover::contact::tests::{W4, plane, pose};
     use crate::terrain::Heightmap;
 
+    /// The load's turn about the axle (y) from the soil's force: none with no surface part;
+    /// the surface part's own direction with no ring part; between them, the angle of their
+    /// sum (ring part 30 N along the soil's force tilted 10° back, surface part 30 N straight
+    /// up: the sum bisects them, 5° forward of the soil's force); the axle's components left out.
+    #[test]
+    fn the_load_turns_to_where_its_elements_bear() {
+        let axle = Vector3::y();
+        let at = |deg: f64, n: f64| {
+            let a = deg.to_radians();
+            Vector3::new(-a.sin(), 0.0, a.cos()) * n // tilted back by `deg` (about +y: x→ −)
+        };
+        let soil = at(10.0, 100.0) + Vector3::new(0.0, 7.0, 0.0);
+        let only_ring = Carried {
+            on_ring: at(0.0, 30.0),
+            on_surface: Vector3::zeros(),
+        };
+        assert_relative_eq!(only_ring.turn(soil, axle), 0.0);
+        let only_surface = Carried {
+            on_ring: Vector3::zeros(),
+            on_surface: at(-25.0, 30.0),
+        };
+        // From 10° back to 25° forward: 35° about +y (which turns up towards +x).
+        assert_relative_eq!(
+            only_surface.turn(soil, axle),
+            35.0_f64.to_radians(),
+            epsilon = 1e-12
+        );
+        let both = Carried {
+            on_ring: at(0.0, 30.0),
+            on_surface: at(0.0, 30.0),
+        };
+        assert_relative_eq!(
+            both.turn(at(10.0, 100.0), axle),
+            5.0_f64.to_radians(),
+            epsilon = 1e-12
+        );
+        assert_relative_eq!(both.magnitude(), 60.0, max_relative = 1e-12);
+    }
+
     /// The wheel of the contact tests: 90 mm, 5 disks of 72 sectors, K 3000 N/m, c 200 N·s/m.
     fn wheel() -> WheelContactModel {
         WheelContactModel::new(0.09, 0.055, 5, 72, 3000.0, 200.0, W4)
@@ -227,7 +303,7 @@ mod tests {
             let f = tyre.at(deflection);
             elastic.magnitude += f.magnitude;
             elastic.stiffness += f.stiffness;
-            carried += tyre.carried(deflection, series);
+            carried += tyre.carried(deflection, series).magnitude();
         }
         let mut sections = Vec::new();
         let rigid_ground = Ground::new(map);

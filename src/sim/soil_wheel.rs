@@ -2,7 +2,7 @@
 //! backward-Euler spin update on their shear torque, the forces on the carrier, the implicit
 //! dampers from their slip slopes, and the ruts the wheel leaves.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
 
 use super::dynamics::{Damper, State, StepReport, Wrenches};
 use super::model::RoverModel;
@@ -489,6 +489,8 @@ impl SoilWheel<'_> {
         // disks comply apart): on an asperity under one disk, that disk's elements bear it.
         let disks = model.wheel.disks();
         let mut share = [0.0; MAX_DISKS];
+        // The angle about the axle from each disk's soil force to where its load bears.
+        let mut turn = [0.0; MAX_DISKS];
         let mut lifted = [(0.0, 0.0); MAX_DISKS];
         let mut tyre = 0.0;
         // The hub's rise over the tread speed, for the shear's kinematics (fixed for the step,
@@ -537,8 +539,9 @@ impl SoilWheel<'_> {
                     1.0
                 };
                 let carried = sampler.tyre.carried(rest.deflection, series);
-                share[d] = carried / soil_up;
-                tyre += carried;
+                share[d] = carried.magnitude() / soil_up;
+                tyre += carried.magnitude();
+                turn[d] = carried.turn(rest.plane, axle);
             }
             state.tyre_deflection[i][d] = rest.deflection;
             lifted[d] = (rest.deflection, rest.sampled);
@@ -597,8 +600,14 @@ impl SoilWheel<'_> {
                 },
             ];
             let (long_share, lat_share) = split.shares;
-            let force =
-                (sec.up * f.up + sec.forward * f.forward - axle * (f.lateral * side)) * share;
+            // The load bears where the tyre's elements carry it (`Carried::turn`).
+            let (up_s, forward_s) = if turn[sec.disk] != 0.0 {
+                let r = Rotation3::from_axis_angle(&Unit::new_unchecked(axle), turn[sec.disk]);
+                (r * sec.up, r * sec.forward)
+            } else {
+                (sec.up, sec.forward)
+            };
+            let force = (up_s * f.up + forward_s * f.forward - axle * (f.lateral * side)) * share;
             // The carrier takes the force but not its moment about the axle: the shear's
             // torque turns the wheel (above), the motor's reaction closes the balance.
             wrench.force[self.half] += force;
@@ -607,8 +616,7 @@ impl SoilWheel<'_> {
             // ∂F_fwd/∂v = −(∂F_fwd/∂s)(∂S_t/∂v); the damper is the force's fall with speed.
             let c_long = (share * f.d_forward * long_share * d_long[0]).max(0.0);
             let c_lat = (share * f.d_lateral * lat_share * d_lat[1]).max(0.0);
-            damping +=
-                sec.forward * sec.forward.transpose() * c_long + axle * axle.transpose() * c_lat;
+            damping += forward_s * forward_s.transpose() * c_long + axle * axle.transpose() * c_lat;
             // The sample lies below the ring's rest by the difference in deflection; depths
             // are vertical, sinkage is along the ground's normal (on a face of α, a vertical
             // depth is 1/cos α of the rim's sinkage into it).
@@ -667,6 +675,7 @@ impl SoilWheel<'_> {
 mod tests {
     use super::*;
     use crate::rover::{ContactCache, Joint, Preset, TyreParams};
+    use crate::sim::dynamics::{StepReport, Wrenches};
     use crate::terrain::Heightmap;
 
     /// The middle disk's section of the D90 wheel with its bottom `depth` m into level `soil`
@@ -797,6 +806,92 @@ mod tests {
             (dy - mid.shares.1).abs() < 0.02 * mid.shares.1,
             "{dy} vs {:?}",
             mid.shares
+        );
+    }
+
+    /// The wheel's force from one step on `ground` (soil) at `pose`, at rest with no spin.
+    fn stepped_force(model: &RoverModel, ground: &Ground, pose: &WheelPose) -> Vector3<f64> {
+        let soil = ground.soil().expect("soil");
+        let wheel = SoilWheel {
+            model,
+            ground,
+            soil,
+            pose,
+            half: 0,
+            com: pose.centre,
+            carrier_spin: 0.0,
+        };
+        let mut state = State::at_rest(pose.centre, 0.0);
+        let mut ruts = Ruts::new(ground);
+        let (mut cache, mut tyre_cache) = (ContactCache::default(), ContactCache::default());
+        let (mut sections, mut elements) = (Vec::new(), Vec::new());
+        let mut wrench = Wrenches::default();
+        let mut report = StepReport::default();
+        wheel.step(
+            &mut state,
+            0,
+            &mut ruts,
+            SoilScratch {
+                cache: &mut cache,
+                sections: &mut sections,
+                tyre_cache: &mut tyre_cache,
+                elements: &mut elements,
+            },
+            (&mut wrench, &mut Vec::new(), &mut report),
+        );
+        wrench.force[0]
+    }
+
+    /// A wheel on level ground with a steep face cutting its front (σ 12 mm brick-like fBm
+    /// stalled the rigid-limit rover against such faces): the ring, which can only rise along
+    /// the wheel's up, clears the bottom to lean on the face, while most elements bear on the
+    /// level ground below it. On soil as stiff as the rigid ground, nearly frictionless (so
+    /// that the forces are the normal ones), the wheel is pushed as the rigid model pushes it:
+    /// up by the level ground and back by the face. (With the load of the elements bearing on
+    /// the level ground carried along the ring's arc on the face, it was pushed back three
+    /// times as hard as up, 32° off.)
+    #[test]
+    fn the_load_of_elements_bearing_below_a_ring_on_a_face_bears_where_they_are() {
+        let (d, p) = Preset::PaperD90.build(Joint::Fixed);
+        let model = RoverModel::new(&d, &p);
+        let r = model.wheel.radius();
+        // Level until x = 0.03 m, then rising 3 in 1 (a 72° face) to a plateau 60 mm up.
+        let (n, dx, origin) = (241, 0.001, (-0.12, -0.12));
+        let z = (0..n * n)
+            .map(|k| {
+                let x = origin.0 + (k % n) as f64 * dx;
+                (3.0 * (x - 0.03)).clamp(0.0, 0.06)
+            })
+            .collect();
+        let map = Heightmap::new(n, n, (dx, dx), origin, z).expect("a valid map");
+        let soil = Soil {
+            friction: 0.01_f64.atan(),
+            ..Soil::rigid_limit()
+        };
+        // The hub 3 mm lower than the rim resting on the level ground.
+        let pose = WheelPose {
+            centre: Vector3::new(0.0, 0.0, r - 0.003),
+            axle: Vector3::y(),
+            velocity: Vector3::zeros(),
+            angular_velocity: Vector3::zeros(),
+        };
+        let rigid_ground = Ground::new(&map);
+        let mut rigid = Vec::new();
+        let mut cache = ContactCache::default();
+        model
+            .wheel
+            .sections(&rigid_ground, &pose, &mut cache, &mut rigid);
+        let expected: Vector3<f64> = rigid.iter().map(|s| s.force).sum();
+        // Both contacts bear: the face pushes back, the level ground up.
+        assert!(
+            expected.z > 0.0 && expected.x < -0.2 * expected.z,
+            "{expected:?}"
+        );
+        let on_soil = stepped_force(&model, &Ground::new(&map).with_soil(Some(soil)), &pose);
+        let angle = on_soil.angle(&expected).to_degrees();
+        assert!(
+            angle < 3.0 && (on_soil.norm() / expected.norm() - 1.0).abs() < 0.05,
+            "soil {on_soil:?} against rigid {expected:?}: {angle:.1}° apart"
         );
     }
 
