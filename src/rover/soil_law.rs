@@ -144,6 +144,21 @@ pub fn pressure(soil: &Soil, k: f64, d: f64, z_max: f64) -> f64 {
     }
 }
 
+/// The pressure's rate of change with the rim point's depth, Pa/m: the virgin line's slope
+/// k n dⁿ⁻¹, or the unloading/reloading line's k_u where it bears, 0 where nothing does.
+#[inline]
+fn pressure_slope(soil: &Soil, k: f64, d: f64, z_max: f64) -> f64 {
+    if d <= 0.0 {
+        0.0
+    } else if d >= z_max {
+        soil.n * k * pow_n(d, soil.n) / d
+    } else if k * pow_n(z_max, soil.n) > soil.unload_modulus * (z_max - d) {
+        soil.unload_modulus
+    } else {
+        0.0
+    }
+}
+
 /// How far above the pressed depth the rebounded surface lies, m: `z_max` less its spring-back.
 #[inline]
 pub(super) fn rebounded(soil: &Soil, k: f64, z_max: f64) -> f64 {
@@ -208,6 +223,9 @@ pub struct SoilSection {
     /// resisting forward spin and that torque's slope in s at the slip θm was placed at
     /// (N·m, N·m): set by the caller, for the tread's load and the spin solve.
     pub start: (f64, f64, f64),
+    /// The normal stresses' resultant's rate of change with the rim's depth, along `up` and
+    /// `forward` (N/m): each node's pressure slope, for an arc whose rim sinks as a whole.
+    sinking: (f64, f64),
 }
 
 /// A section's forces at a slip, in the wheel plane's frame, and their slopes.
@@ -281,6 +299,13 @@ impl SoilSection {
             let load = n.weight * n.sigma;
             (up + load * n.cos, forward - load * n.sin)
         })
+    }
+
+    /// The normal resultant's rate of change as the rim sinks into the soil, along `up` and
+    /// `forward`, N/m ([`SoilSection::normal_resultant`]'s derivative in the rim's depth,
+    /// the arc's ends held: the pressure is nil at both).
+    pub fn sinking(&self) -> (f64, f64) {
+        self.sinking
     }
 
     /// The lateral force at lateral slip ratio `s_lat` ≥ 0 and its slope in s_lat, N: the side
@@ -568,6 +593,155 @@ impl WheelContactModel {
         (cache.bearing, cache.runs) = (bearing_sectors, runs);
     }
 
+    /// The sections of disk `disk` with its tread ring at `pose`, found from the rays of the
+    /// ring `margin` m lower along its up (so that no arc the ring bears on at `pose` falls
+    /// between the rays: [`WheelContactModel::soil_sample_margin`]), into `out` (appended).
+    /// Each run of rays bearing below is found again at `pose` from a point bearing there
+    /// (the last sample's deepest point within the run's reach, else the run's deepest ray)
+    /// and its ends between that point and the rays beyond the run; so a step that samples
+    /// where the ring rests finds and integrates each arc once, where sampling below and
+    /// raising the sections to the rest did both twice. A run none of whose rays, nor the
+    /// last sample's deepest point within its reach, bears at `pose` is an arc the ring
+    /// clears there. Returns false, with `out` as it was, where runs were found below and
+    /// none bears at `pose` (the ring clears them all, or bears on arcs too shallow for
+    /// those points to find: the caller then samples below).
+    #[allow(clippy::too_many_arguments)]
+    pub fn lifted_soil_sections(
+        &self,
+        ground: &Ground,
+        soil: &Soil,
+        ruts: &Ruts,
+        pose: &WheelPose,
+        margin: f64,
+        slip: f64,
+        cache: &mut ContactCache,
+        disk: usize,
+        out: &mut Vec<SoilSection>,
+    ) -> bool {
+        let (forward, up) = wheel_plane(pose.axle);
+        let bearing = Bearing::new(ground, soil, ruts, self);
+        cache.bind(ground, self.disks);
+        let deep = WheelPose {
+            centre: pose.centre - up * margin,
+            ..*pose
+        };
+        let mut bearing_sectors = std::mem::take(&mut cache.bearing);
+        let mut runs = std::mem::take(&mut cache.runs);
+        bearing_sectors.clear();
+        if let Some((centre, rays)) = cache.disk_rays(ground, self, &deep, (forward, up), disk) {
+            for ray in rays.filter(|ray| ray.e.z <= MAX_RAY_RISE) {
+                let g = bearing.below_at(&(centre + ray.e_r));
+                if g > 0.0 {
+                    bearing_sectors.push((ray.sector, g));
+                }
+            }
+        }
+        runs_of(&bearing_sectors, self.rays.len(), &mut runs);
+        let rim = Rim {
+            c: pose.centre + pose.axle * self.disk_offset(disk),
+            f: forward,
+            u: up,
+            r: self.radius,
+        };
+        let first = out.len();
+        let found = self.lifted_disk_sections(&bearing, &rim, disk, slip, &runs, cache, out);
+        if found {
+            if out.len() > first {
+                let arcs = out[first..].iter().map(|s| (s.probe, (s.exit, s.entry)));
+                cache.set_probes(disk, arcs);
+            }
+        } else {
+            out.truncate(first);
+        }
+        (cache.bearing, cache.runs) = (bearing_sectors, runs);
+        found
+    }
+
+    /// The narrow phase of [`WheelContactModel::lifted_soil_sections`]: false where runs
+    /// were found and none has a point found bearing on `rim`.
+    #[allow(clippy::too_many_arguments)]
+    fn lifted_disk_sections(
+        &self,
+        bearing: &Bearing,
+        rim: &Rim,
+        disk: usize,
+        slip: f64,
+        runs: &[Run],
+        cache: &ContactCache,
+        out: &mut Vec<SoilSection>,
+    ) -> bool {
+        let step = std::f64::consts::TAU / self.rays.len() as f64;
+        let slice = self.width / self.disks as f64;
+        let edge = self.edge(disk);
+        let (probes, ends) = (cache.probes(disk), cache.ends(disk));
+        let first = out.len();
+        let mut missed = false;
+        for run in runs {
+            let (lo, hi) = (
+                self.angles[run.rear.0] - step,
+                self.angles[run.front.0] + step,
+            );
+            if hi <= lo {
+                return false; // a run across the top of the wheel: sampled below instead
+            }
+            let inside = |t: &f64| *t > lo && *t < hi;
+            let last = probes.iter().copied().find(inside);
+            // The run's rays, rear to front (a run through straight down wraps past m − 1).
+            let m = self.rays.len();
+            let count = (run.front.0 + m - run.rear.0) % m + 1;
+            let rays = (0..count).map(|k| self.angles[(run.rear.0 + k) % m]);
+            let Some((p, g)) = last
+                .into_iter()
+                .chain(std::iter::once(self.angles[run.deepest_at]))
+                .chain(rays)
+                .filter(|&p| rim.direction(p).z <= MAX_RAY_RISE)
+                .map(|p| (p, bearing.below(rim, p)))
+                .find(|&(_, g)| g > 0.0)
+            else {
+                missed = true;
+                continue;
+            };
+            let hint_exit = ends.iter().map(|e| e.0).find(|&e| e > lo && e < p);
+            let hint_entry = ends.iter().map(|e| e.1).find(|&e| e > p && e < hi);
+            let exit = bearing.end(rim, p, g, lo, hint_exit);
+            let entry = bearing.end(rim, p, g, hi, hint_entry);
+            let mut sec = section(bearing, rim, disk, slice, (entry, exit), slip, edge);
+            sec.reach = sec.reach.max(g);
+            out.push(sec);
+        }
+        // An arc the rays below did not find, where the last sample found one.
+        let runs_found = out.len();
+        for &probe in probes {
+            let known = |s: &SoilSection| probe >= s.exit - step && probe <= s.entry + step;
+            if out[first..runs_found].iter().any(known)
+                || out[runs_found..]
+                    .iter()
+                    .any(|s| probe >= s.exit && probe <= s.entry)
+                || rim.direction(probe).z > MAX_RAY_RISE
+            {
+                continue;
+            }
+            let g = bearing.below(rim, probe);
+            if g <= 0.0 {
+                continue;
+            }
+            let hint_exit = ends
+                .iter()
+                .map(|e| e.0)
+                .find(|&e| e > probe - step && e < probe);
+            let hint_entry = ends
+                .iter()
+                .map(|e| e.1)
+                .find(|&e| e > probe && e < probe + step);
+            let exit = bearing.end(rim, probe, g, probe - step, hint_exit);
+            let entry = bearing.end(rim, probe, g, probe + step, hint_entry);
+            let mut sec = section(bearing, rim, disk, slice, (entry, exit), slip, edge);
+            sec.reach = sec.reach.max(g);
+            out.push(sec);
+        }
+        !(missed && out.len() == first)
+    }
+
     /// Which edge disk `disk` is: +1 the left, −1 the right, 0 inside, 2 both (one disk).
     fn edge(&self, disk: usize) -> i8 {
         match (disk == 0, disk + 1 == self.disks) {
@@ -711,6 +885,8 @@ pub(super) struct Run {
     rear: (usize, f64),
     front: (usize, f64),
     deepest: f64,
+    /// The sector of the deepest.
+    deepest_at: usize,
 }
 
 /// Runs of contiguous sectors (mod `m`) in ascending sector order, each ordered rear to front
@@ -721,12 +897,15 @@ fn runs_of(sectors: &[(usize, f64)], m: usize, out: &mut Vec<Run>) {
         match out.last_mut() {
             Some(run) if run.front.0 + 1 == j => {
                 run.front = (j, g);
-                run.deepest = run.deepest.max(g);
+                if g > run.deepest {
+                    (run.deepest, run.deepest_at) = (g, j);
+                }
             }
             _ => out.push(Run {
                 rear: (j, g),
                 front: (j, g),
                 deepest: g.max(0.0),
+                deepest_at: j,
             }),
         }
     }
@@ -735,10 +914,16 @@ fn runs_of(sectors: &[(usize, f64)], m: usize, out: &mut Vec<Run>) {
     if out.len() > 1 && out[0].rear.0 == 0 && out.last().is_some_and(|r| r.front.0 == m - 1) {
         let tail = out.pop().expect("two runs");
         let head = out[0];
+        let (deepest, deepest_at) = if tail.deepest > head.deepest {
+            (tail.deepest, tail.deepest_at)
+        } else {
+            (head.deepest, head.deepest_at)
+        };
         out[0] = Run {
             rear: tail.rear,
             front: head.front,
-            deepest: tail.deepest.max(head.deepest),
+            deepest,
+            deepest_at,
         };
     }
 }
@@ -801,6 +986,7 @@ fn section(
     let mut sinkage: f64 = 0.0;
     let (mut weighted, mut total) = (Vector3::zeros(), 0.0);
     let mut bulldozing = 0.0;
+    let mut sinking = (0.0, 0.0);
     // Where a point bears (the same slack as its stress's): d > the rebounded surface.
     let reach_at = |p: &Vector3<f64>| {
         let (d, pressed) = bearing.depths(p);
@@ -825,6 +1011,7 @@ fn section(
         let (d, pressed) = bearing.depths(&p);
         let z_max = (pressed - bearing.slack).max(0.0);
         let sigma = pressure(soil, bearing.k, d, z_max);
+        let slope = pressure_slope(soil, bearing.k, d, z_max);
         sinkage = sinkage.max(d);
         nodes[i] = Node {
             theta,
@@ -842,11 +1029,19 @@ fn section(
         // loads it for the first time, and bears at least the virgin line's pressure.
         let (d_b, pressed_b) = bearing.depths(&back_p);
         let z_b = (pressed_b - bearing.slack).max(0.0);
-        let sigma_b = if d_b - bearing.margin > z_b {
-            sigma.max(pressure(soil, bearing.k, d_b, z_b))
+        let (sigma_b, slope_b) = if d_b - bearing.margin > z_b {
+            let virgin = pressure(soil, bearing.k, d_b, z_b);
+            if virgin > sigma {
+                (virgin, pressure_slope(soil, bearing.k, d_b, z_b))
+            } else {
+                (sigma, slope)
+            }
         } else {
-            sigma
+            (sigma, slope)
         };
+        let (w_f, w_b) = (area * front * w, area * rear * w);
+        sinking.0 += w_f * slope * cos + w_b * slope_b * back_cos;
+        sinking.1 -= w_f * slope * sin + w_b * slope_b * back_sin;
         sinkage = sinkage.max(d_b);
         nodes[GAUSS.len() + i] = Node {
             theta: back,
@@ -901,6 +1096,7 @@ fn section(
         probe,
         climb: 0.0,
         start: (0.0, 0.0, 0.0),
+        sinking,
     }
 }
 
