@@ -12,6 +12,75 @@ use crate::rover::{
 };
 use crate::terrain::{Disk, Ground, Ruts, Soil};
 
+/// The soil's force on the tread ring as the ring rises, modelled from one sample: a Bekker
+/// wheel's load grows as zⁿ⁺¹ᐟ² with the depth z it reaches below the soil (pressure zⁿ over
+/// a chord that grows as √z), so F(δ) = F₀ ((δ_top − δ)/z₀)^(n+½), where the sample at
+/// deflection `at` carried `load` and reached `reach` = z₀ below the soil, and δ_top = `at` +
+/// z₀ is where the ring would leave it. A virgin-soil law: it steps the rest's search where no
+/// measured slope can ([`Sampler::rest`]), and the search samples the soil law where it leads.
+struct Ring {
+    load: f64,
+    reach: f64,
+    exponent: f64,
+    at: f64,
+}
+
+impl Ring {
+    fn remaining(&self, deflection: f64) -> f64 {
+        (self.at + self.reach - deflection).max(0.0)
+    }
+
+    fn force(&self, deflection: f64) -> f64 {
+        let u = self.remaining(deflection) / self.reach;
+        // n = 1 (most presets): u^1.5 without a general power.
+        let power = if self.exponent.to_bits() == 1.5f64.to_bits() {
+            u * u.sqrt()
+        } else {
+            u.powf(self.exponent)
+        };
+        self.load * power
+    }
+
+    /// −dF/dδ, N/m.
+    fn stiffness(&self, deflection: f64) -> f64 {
+        let u = self.remaining(deflection);
+        if u > 0.0 {
+            self.exponent * self.force(deflection) / u
+        } else {
+            0.0
+        }
+    }
+
+    /// The deflection at which the tyre carries what this model of the soil does: the root
+    /// of F(δ) − T(δ) on [0, δ_top), F falling and the tyre's elastic force T rising with δ,
+    /// by Newton kept inside a shrinking bracket.
+    fn settle(&self, tyre: &DiskTyre) -> f64 {
+        let (mut lo, mut hi) = (0.0, self.at + self.reach);
+        let mut x = self.at.min(hi);
+        for _ in 0..60 {
+            let t = tyre.at(x);
+            let g = self.force(x) - t.magnitude;
+            if g > 0.0 {
+                lo = x;
+            } else {
+                hi = x;
+            }
+            let slope = self.stiffness(x) + t.stiffness;
+            let next = x + g / slope;
+            let next = if next > lo && next < hi {
+                next
+            } else {
+                0.5 * (lo + hi)
+            };
+            if (next - x).abs() <= 1e-12 * (1.0 + hi) {
+                return next;
+            }
+            x = next;
+        }
+        x
+    }
+}
+
 /// Where the split of the slip between tread and soil is taken as found: the tread's force
 /// and the soil's within this fraction of the section's load, a hundredth of the quadrature's
 /// error (10⁻⁶ took a third more evaluations, for nothing the forces show).
@@ -175,7 +244,7 @@ fn share_of(tread: f64, soil: f64) -> f64 {
 /// fraction of the tyre's, or the ring within this fraction of the arcs' reach into the soil
 /// of where the loads would agree (on soil much stiffer than the tyre the first is a
 /// fraction of a micrometre; a ring the tyre does not load rises until the soil's vanishes).
-const REST_TOLERANCE: f64 = 0.05;
+const REST_TOLERANCE: f64 = 0.01;
 
 /// Samples of the soil at most for a ring's rest. From the last step's rest one or two do; a
 /// new contact may bisect for longer.
@@ -205,6 +274,9 @@ pub(super) struct SoilWheel<'a> {
 
 /// The tread ring's rest for a step, and the soil sample its forces come from.
 struct Rest {
+    /// The deflection the sections were taken at, m (within the search's tolerance of the
+    /// rest).
+    sampled: f64,
     /// The ring's deflection at rest, m.
     deflection: f64,
     /// The sections' normal force (the load the tyre's spring meets), N (zero: no contact).
@@ -346,6 +418,7 @@ impl Sampler<'_, '_> {
     ) -> Rest {
         let tyre = &self.tyre;
         let none = Rest {
+            sampled: 0.0,
             deflection: 0.0,
             plane: Vector3::zeros(),
             stiffness: 0.0,
@@ -361,8 +434,9 @@ impl Sampler<'_, '_> {
         // samples once there is one.
         let kept = cache.soil_stiffness(self.disk);
         let mut secant = 0.0;
-        // The tolerance on the ring's place, from the last sample that bore.
-        let mut near = 0.0;
+        // The tolerance on the ring's place, from the last sample that bore, and the rest that
+        // sample points to.
+        let (mut near, mut target) = (0.0, 0.0);
         for _ in 0..REST_SAMPLES {
             let next = match self.sample(x, ruts, cache, sections) {
                 Some(sample) => {
@@ -387,7 +461,21 @@ impl Sampler<'_, '_> {
                     } else {
                         hi = x;
                     }
-                    let newton = x + g / slope;
+                    // Without a measured slope, the step is to the rest of the sample's
+                    // power law: on soil much stiffer than the tyre it lands within a small
+                    // part of the sample's reach of the rest, where bisecting from the hub's
+                    // rim would take twenty samples.
+                    let newton = if measured {
+                        x + g / slope
+                    } else {
+                        Ring {
+                            load: sample.load,
+                            reach: sample.reach,
+                            exponent: self.wheel.soil.n + 0.5,
+                            at: x,
+                        }
+                        .settle(tyre)
+                    };
                     // Found: the loads agree, or the ring lies within the tolerance's share
                     // of the arcs' reach of where they would (or of the bracket's other end,
                     // where the soil's load jumps as an arc comes or goes).
@@ -396,6 +484,15 @@ impl Sampler<'_, '_> {
                         || (measured && slope > 0.0 && (newton - x).abs() <= near)
                         || hi - lo <= near;
                     last = Some((x, sample));
+                    // The rest the last sample points to: the sample's own where the loads
+                    // agree, else its Newton step's (within the bracket), so that stopping
+                    // short of the rest does not leave the ring a fraction of the tolerance
+                    // deep every step (pressing ruts that deepen step by step).
+                    target = if measured && newton > lo && newton < hi {
+                        newton
+                    } else {
+                        x
+                    };
                     if done {
                         break;
                     }
@@ -441,7 +538,8 @@ impl Sampler<'_, '_> {
         }
         self.start(&mut sections[self.from..]);
         Rest {
-            deflection: at,
+            sampled: at,
+            deflection: target,
             plane: sample.plane,
             stiffness: if secant > 0.0 {
                 secant
@@ -450,7 +548,7 @@ impl Sampler<'_, '_> {
             } else {
                 sample.stiffness
             },
-            tyre_stiffness: tyre.at(at).stiffness,
+            tyre_stiffness: tyre.at(target).stiffness,
         }
     }
 }
@@ -507,7 +605,7 @@ impl SoilWheel<'_> {
         let mut share = [0.0; MAX_DISKS];
         // The angle about the axle from each disk's soil force to where its load bears.
         let mut turn = [0.0; MAX_DISKS];
-        let mut lifted = [0.0; MAX_DISKS];
+        let mut lifted = [(0.0, 0.0); MAX_DISKS];
         let mut tyre = 0.0;
         // The hub's rise over the tread speed, for the shear's kinematics (fixed for the step,
         // as θm is), normalised as the slip is.
@@ -560,7 +658,7 @@ impl SoilWheel<'_> {
                 turn[d] = carried.turn(rest.plane, axle);
             }
             state.tyre_deflection[i][d] = rest.deflection;
-            lifted[d] = rest.deflection;
+            lifted[d] = (rest.deflection, rest.sampled);
         }
         // Each section's tread, at the section's load as its disk carries it.
         let treads: Vec<Tread> = sections
@@ -633,9 +731,12 @@ impl SoilWheel<'_> {
             let c_long = (share * f.d_forward * long_share * d_long[0]).max(0.0);
             let c_lat = (share * f.d_lateral * lat_share * d_lat[1]).max(0.0);
             damping += forward_s * forward_s.transpose() * c_long + axle * axle.transpose() * c_lat;
-            // Depths are vertical, sinkage is along the ground's normal (on a face of α, a
-            // vertical depth is 1/cos α of the rim's sinkage into it).
-            sinkage = sinkage.max(sec.sinkage * sec.normal.cos());
+            // The sample lies below the ring's rest by the difference in deflection; depths
+            // are vertical, sinkage is along the ground's normal (on a face of α, a vertical
+            // depth is 1/cos α of the rim's sinkage into it).
+            let (deflection, sampled) = lifted[sec.disk];
+            let vertical = sec.sinkage - (deflection - sampled) * up.z;
+            sinkage = sinkage.max(vertical * sec.normal.cos());
         }
         if !sections.is_empty() {
             dampers.push(Damper {
@@ -654,15 +755,21 @@ impl SoilWheel<'_> {
     }
 
     /// Presses each section's arc into the ruts, from its disk's ring at rest (`lifted`: each
-    /// disk's deflection along `up`).
-    fn press(&self, ruts: &mut Ruts, sections: &[SoilSection], up: Vector3<f64>, lifted: &[f64]) {
+    /// disk's deflection along `up`, and where it was sampled).
+    fn press(
+        &self,
+        ruts: &mut Ruts,
+        sections: &[SoilSection],
+        up: Vector3<f64>,
+        lifted: &[(f64, f64)],
+    ) {
         let wheel = &self.model.wheel;
         let axle = self.pose.axle;
         let slice = wheel.width() / wheel.disks() as f64;
         let r = wheel.radius();
         for sec in sections {
             let offset = wheel.disk_offset(sec.disk);
-            let c = self.pose.centre + up * lifted[sec.disk] + axle * offset;
+            let c = self.pose.centre + up * lifted[sec.disk].0 + axle * offset;
             let disk = Disk {
                 centre: [c.x, c.y, c.z],
                 radius: r,
