@@ -431,6 +431,35 @@ impl Bearing<'_> {
         d - rebounded(self.soil, self.k, z_max)
     }
 
+    /// The rim's deepest point below the soil over (lo, hi), by golden section, stopping at
+    /// the first point that bears: its angle and depth, or `None` where none does (to
+    /// (hi − lo)·0.618¹⁶, 10⁻⁴ rad of a run's reach: a fifth of the arc of a 45 mm rim a
+    /// micrometre deep, assuming one arc in the reach).
+    fn deepest(&self, rim: &Rim, lo: f64, hi: f64) -> Option<(f64, f64)> {
+        const SHRINK: f64 = 0.618_033_988_749_894_8; // (√5 − 1)/2
+        let (mut a, mut b) = (lo, hi);
+        let (mut c, mut d) = (b - SHRINK * (b - a), a + SHRINK * (b - a));
+        let (mut gc, mut gd) = (self.below(rim, c), self.below(rim, d));
+        for _ in 0..16 {
+            if gc > 0.0 {
+                return Some((c, gc));
+            }
+            if gd > 0.0 {
+                return Some((d, gd));
+            }
+            if gc > gd {
+                (b, d, gd) = (d, c, gc);
+                c = b - SHRINK * (b - a);
+                gc = self.below(rim, c);
+            } else {
+                (a, c, gc) = (c, d, gd);
+                d = a + SHRINK * (b - a);
+                gd = self.below(rim, d);
+            }
+        }
+        [(c, gc), (d, gd)].into_iter().find(|&(_, g)| g > 0.0)
+    }
+
     /// The end of a bearing arc between `inside` (bearing, value `g_in`) and `outside`:
     /// false position (Illinois), safeguarded by bisection. Where the soil's surface falls
     /// away steeply (a face of an asperity), `below` is far from linear in θ, and Illinois
@@ -600,11 +629,11 @@ impl WheelContactModel {
     /// (the last sample's deepest point within the run's reach, else the run's deepest ray)
     /// and its ends between that point and the rays beyond the run; so a step that samples
     /// where the ring rests finds and integrates each arc once, where sampling below and
-    /// raising the sections to the rest did both twice. A run none of whose rays, nor the
-    /// last sample's deepest point within its reach, bears at `pose` is an arc the ring
-    /// clears there. Returns false, with `out` as it was, where runs were found below and
-    /// none bears at `pose` (the ring clears them all, or bears on arcs too shallow for
-    /// those points to find: the caller then samples below).
+    /// raising the sections to the rest did both twice. Where none of the run's rays, nor
+    /// the last sample's deepest point within its reach, bears at `pose`, the rim's deepest
+    /// point over that reach is searched for ([`Bearing::deepest`]); if it bears not, the ring
+    /// clears the arc there. Returns false, with `out` as it was, for a run across the top
+    /// of the wheel (a wheel lying on its side: the caller then samples below).
     #[allow(clippy::too_many_arguments)]
     pub fn lifted_soil_sections(
         &self,
@@ -657,8 +686,8 @@ impl WheelContactModel {
         found
     }
 
-    /// The narrow phase of [`WheelContactModel::lifted_soil_sections`]: false where runs
-    /// were found and none has a point found bearing on `rim`.
+    /// The narrow phase of [`WheelContactModel::lifted_soil_sections`]: false for a run
+    /// across the top of the wheel (a wheel on its side), which is sampled below instead.
     #[allow(clippy::too_many_arguments)]
     fn lifted_disk_sections(
         &self,
@@ -675,7 +704,6 @@ impl WheelContactModel {
         let edge = self.edge(disk);
         let (probes, ends) = (cache.probes(disk), cache.ends(disk));
         let first = out.len();
-        let mut missed = false;
         for run in runs {
             let (lo, hi) = (
                 self.angles[run.rear.0] - step,
@@ -690,15 +718,17 @@ impl WheelContactModel {
             let m = self.rays.len();
             let count = (run.front.0 + m - run.rear.0) % m + 1;
             let rays = (0..count).map(|k| self.angles[(run.rear.0 + k) % m]);
-            let Some((p, g)) = last
+            let quick = last
                 .into_iter()
                 .chain(std::iter::once(self.angles[run.deepest_at]))
                 .chain(rays)
                 .filter(|&p| rim.direction(p).z <= MAX_RAY_RISE)
                 .map(|p| (p, bearing.below(rim, p)))
-                .find(|&(_, g)| g > 0.0)
-            else {
-                missed = true;
+                .find(|&(_, g)| g > 0.0);
+            // None of those bears: the arc, if the ring bears on it, is narrower than their
+            // spacing (on stiff soil a micrometre deep); the rim's deepest point over the
+            // run's reach says whether it does.
+            let Some((p, g)) = quick.or_else(|| bearing.deepest(rim, lo, hi)) else {
                 continue;
             };
             let hint_exit = ends.iter().map(|e| e.0).find(|&e| e > lo && e < p);
@@ -739,7 +769,7 @@ impl WheelContactModel {
             sec.reach = sec.reach.max(g);
             out.push(sec);
         }
-        !(missed && out.len() == first)
+        true
     }
 
     /// Which edge disk `disk` is: +1 the left, −1 the right, 0 inside, 2 both (one disk).
