@@ -47,9 +47,6 @@ struct DiskCache {
     /// Soil only: the (exit, entry) angles of those arcs, rad, where the next sample's search
     /// for an end in the same bracket starts.
     ends: Vec<(f64, f64)>,
-    /// Soil only: the soil's stiffness under the disk's tread ring at its last rest, N/m,
-    /// where the next rest's search takes its first step from (0: none yet).
-    stiffness: f64,
 }
 
 /// A sector that may touch, and what bounds its gap to the ground while the disk stays near
@@ -172,18 +169,6 @@ impl ContactCache {
     /// The (exit, entry) angles of the arcs of disk `disk`'s last bearing sample, rad.
     pub(super) fn ends(&self, disk: usize) -> &[(f64, f64)] {
         self.disks.get(disk).map_or(&[], |d| &d.ends)
-    }
-
-    /// The soil's stiffness under disk `disk`'s tread ring at its last rest, N/m (0: none).
-    pub(crate) fn soil_stiffness(&self, disk: usize) -> f64 {
-        self.disks.get(disk).map_or(0.0, |d| d.stiffness)
-    }
-
-    /// Keeps the soil's stiffness under disk `disk`'s tread ring at its rest.
-    pub(crate) fn set_soil_stiffness(&mut self, disk: usize, stiffness: f64) {
-        if let Some(d) = self.disks.get_mut(disk) {
-            d.stiffness = stiffness;
-        }
     }
 
     /// Keeps the deepest angles and the (exit, entry) angles of the arcs disk `disk` bears
