@@ -47,9 +47,6 @@ struct DiskCache {
     /// Soil only: the (exit, entry) angles of those arcs, rad, where the next sample's search
     /// for an end in the same bracket starts.
     ends: Vec<(f64, f64)>,
-    /// Soil only: the soil's stiffness under the disk's tread ring at its last rest, N/m,
-    /// where the next rest's search takes its first step from (0: none yet).
-    stiffness: f64,
 }
 
 /// A sector that may touch, and what bounds its gap to the ground while the disk stays near
@@ -174,18 +171,6 @@ impl ContactCache {
         self.disks.get(disk).map_or(&[], |d| &d.ends)
     }
 
-    /// The soil's stiffness under disk `disk`'s tread ring at its last rest, N/m (0: none).
-    pub(crate) fn soil_stiffness(&self, disk: usize) -> f64 {
-        self.disks.get(disk).map_or(0.0, |d| d.stiffness)
-    }
-
-    /// Keeps the soil's stiffness under disk `disk`'s tread ring at its rest.
-    pub(crate) fn set_soil_stiffness(&mut self, disk: usize, stiffness: f64) {
-        if let Some(d) = self.disks.get_mut(disk) {
-            d.stiffness = stiffness;
-        }
-    }
-
     /// Keeps the deepest angles and the (exit, entry) angles of the arcs disk `disk` bears
     /// on, for the next sample to look at.
     pub(super) fn set_probes(
@@ -199,29 +184,6 @@ impl ContactCache {
         for (probe, ends) in arcs {
             d.probes.push(probe);
             d.ends.push(ends);
-        }
-    }
-
-    /// Adds arcs (deepest angle, (exit, entry)) to those disk `disk`'s samples look for, but
-    /// for those whose deepest angle lies within 10⁻³ rad of one already kept.
-    pub(super) fn add_probes(
-        &mut self,
-        disk: usize,
-        arcs: impl Iterator<Item = (f64, (f64, f64))>,
-    ) {
-        let d = &mut self.disks[disk];
-        for (probe, ends) in arcs {
-            if d.probes.iter().all(|&p| (p - probe).abs() > 1e-3) {
-                d.probes.push(probe);
-                d.ends.push(ends);
-            }
-        }
-    }
-
-    /// Makes room for `disks` (on the ground last bound).
-    pub(super) fn bind_disks(&mut self, disks: usize) {
-        if self.disks.len() < disks {
-            self.disks.resize(disks, DiskCache::default());
         }
     }
 

@@ -144,21 +144,6 @@ pub fn pressure(soil: &Soil, k: f64, d: f64, z_max: f64) -> f64 {
     }
 }
 
-/// The pressure's rate of change with the rim point's depth, Pa/m: the virgin line's slope
-/// k n dⁿ⁻¹, or the unloading/reloading line's k_u where it bears, 0 where nothing does.
-#[inline]
-fn pressure_slope(soil: &Soil, k: f64, d: f64, z_max: f64) -> f64 {
-    if d <= 0.0 {
-        0.0
-    } else if d >= z_max {
-        soil.n * k * pow_n(d, soil.n) / d
-    } else if k * pow_n(z_max, soil.n) > soil.unload_modulus * (z_max - d) {
-        soil.unload_modulus
-    } else {
-        0.0
-    }
-}
-
 /// How far above the pressed depth the rebounded surface lies, m: `z_max` less its spring-back.
 #[inline]
 pub(super) fn rebounded(soil: &Soil, k: f64, z_max: f64) -> f64 {
@@ -223,9 +208,6 @@ pub struct SoilSection {
     /// resisting forward spin and that torque's slope in s at the slip θm was placed at
     /// (N·m, N·m): set by the caller, for the tread's load and the spin solve.
     pub start: (f64, f64, f64),
-    /// The normal stresses' resultant's rate of change with the rim's depth, along `up` and
-    /// `forward` (N/m): each node's pressure slope, for an arc whose rim sinks as a whole.
-    sinking: (f64, f64),
 }
 
 /// A section's forces at a slip, in the wheel plane's frame, and their slopes.
@@ -299,13 +281,6 @@ impl SoilSection {
             let load = n.weight * n.sigma;
             (up + load * n.cos, forward - load * n.sin)
         })
-    }
-
-    /// The normal resultant's rate of change as the rim sinks into the soil, along `up` and
-    /// `forward`, N/m ([`SoilSection::normal_resultant`]'s derivative in the rim's depth,
-    /// the arc's ends held: the pressure is nil at both).
-    pub fn sinking(&self) -> (f64, f64) {
-        self.sinking
     }
 
     /// The lateral force at lateral slip ratio `s_lat` ≥ 0 and its slope in s_lat, N: the side
@@ -429,35 +404,6 @@ impl Bearing<'_> {
     fn below_at(&self, p: &Vector3<f64>) -> f64 {
         let (d, z_max) = self.depths(p);
         d - rebounded(self.soil, self.k, z_max)
-    }
-
-    /// The rim's deepest point below the soil over (lo, hi), by golden section, stopping at
-    /// the first point that bears: its angle and depth, or `None` where none does (to
-    /// (hi − lo)·0.618¹⁶, 10⁻⁴ rad of a run's reach: a fifth of the arc of a 45 mm rim a
-    /// micrometre deep, assuming one arc in the reach).
-    fn deepest(&self, rim: &Rim, lo: f64, hi: f64) -> Option<(f64, f64)> {
-        const SHRINK: f64 = 0.618_033_988_749_894_8; // (√5 − 1)/2
-        let (mut a, mut b) = (lo, hi);
-        let (mut c, mut d) = (b - SHRINK * (b - a), a + SHRINK * (b - a));
-        let (mut gc, mut gd) = (self.below(rim, c), self.below(rim, d));
-        for _ in 0..16 {
-            if gc > 0.0 {
-                return Some((c, gc));
-            }
-            if gd > 0.0 {
-                return Some((d, gd));
-            }
-            if gc > gd {
-                (b, d, gd) = (d, c, gc);
-                c = b - SHRINK * (b - a);
-                gc = self.below(rim, c);
-            } else {
-                (a, c, gc) = (c, d, gd);
-                d = a + SHRINK * (b - a);
-                gd = self.below(rim, d);
-            }
-        }
-        [(c, gc), (d, gd)].into_iter().find(|&(_, g)| g > 0.0)
     }
 
     /// The end of a bearing arc between `inside` (bearing, value `g_in`) and `outside`:
@@ -622,166 +568,6 @@ impl WheelContactModel {
         (cache.bearing, cache.runs) = (bearing_sectors, runs);
     }
 
-    /// The sections of disk `disk` with its tread ring at `pose`, found from the rays of the
-    /// ring `margin` m lower along its up (so that no arc the ring bears on at `pose` falls
-    /// between the rays: [`WheelContactModel::soil_sample_margin`]), into `out` (appended).
-    /// Each run of rays bearing below is found again at `pose` from a point bearing there
-    /// (the last sample's deepest point within the run's reach, else the run's deepest ray)
-    /// and its ends between that point and the rays beyond the run; so a step that samples
-    /// where the ring rests finds and integrates each arc once, where sampling below and
-    /// raising the sections to the rest did both twice. Where none of the run's rays, nor
-    /// the last sample's deepest point within its reach, bears at `pose`, the rim's deepest
-    /// point over that reach is searched for ([`Bearing::deepest`]); if it bears not, the ring
-    /// clears the arc there. Returns false, with `out` as it was, for a run across the top
-    /// of the wheel (a wheel lying on its side: the caller then samples below).
-    #[allow(clippy::too_many_arguments)]
-    pub fn lifted_soil_sections(
-        &self,
-        ground: &Ground,
-        soil: &Soil,
-        ruts: &Ruts,
-        pose: &WheelPose,
-        margin: f64,
-        slip: f64,
-        cache: &mut ContactCache,
-        disk: usize,
-        out: &mut Vec<SoilSection>,
-    ) -> bool {
-        let (forward, up) = wheel_plane(pose.axle);
-        let bearing = Bearing::new(ground, soil, ruts, self);
-        cache.bind(ground, self.disks);
-        let deep = WheelPose {
-            centre: pose.centre - up * margin,
-            ..*pose
-        };
-        let mut bearing_sectors = std::mem::take(&mut cache.bearing);
-        let mut runs = std::mem::take(&mut cache.runs);
-        bearing_sectors.clear();
-        if let Some((centre, rays)) = cache.disk_rays(ground, self, &deep, (forward, up), disk) {
-            for ray in rays.filter(|ray| ray.e.z <= MAX_RAY_RISE) {
-                let g = bearing.below_at(&(centre + ray.e_r));
-                if g > 0.0 {
-                    bearing_sectors.push((ray.sector, g));
-                }
-            }
-        }
-        runs_of(&bearing_sectors, self.rays.len(), &mut runs);
-        let rim = Rim {
-            c: pose.centre + pose.axle * self.disk_offset(disk),
-            f: forward,
-            u: up,
-            r: self.radius,
-        };
-        let first = out.len();
-        let found = self.lifted_disk_sections(&bearing, &rim, disk, slip, &runs, cache, out);
-        if found {
-            // Looked for by the step's later samples too: an arc once found is not lost
-            // between samples a micrometre apart.
-            let arcs = out[first..].iter().map(|s| (s.probe, (s.exit, s.entry)));
-            cache.add_probes(disk, arcs);
-        } else {
-            out.truncate(first);
-        }
-        (cache.bearing, cache.runs) = (bearing_sectors, runs);
-        found
-    }
-
-    /// The narrow phase of [`WheelContactModel::lifted_soil_sections`]: false for a run
-    /// across the top of the wheel (a wheel on its side), which is sampled below instead.
-    #[allow(clippy::too_many_arguments)]
-    fn lifted_disk_sections(
-        &self,
-        bearing: &Bearing,
-        rim: &Rim,
-        disk: usize,
-        slip: f64,
-        runs: &[Run],
-        cache: &ContactCache,
-        out: &mut Vec<SoilSection>,
-    ) -> bool {
-        let step = std::f64::consts::TAU / self.rays.len() as f64;
-        let slice = self.width / self.disks as f64;
-        let edge = self.edge(disk);
-        let (probes, ends) = (cache.probes(disk), cache.ends(disk));
-        let first = out.len();
-        for run in runs {
-            let (lo, hi) = (
-                self.angles[run.rear.0] - step,
-                self.angles[run.front.0] + step,
-            );
-            if hi <= lo {
-                return false; // a run across the top of the wheel: sampled below instead
-            }
-            let inside = |t: &f64| *t > lo && *t < hi;
-            let last = probes.iter().copied().filter(inside);
-            // The run's rays, rear to front (a run through straight down wraps past m − 1).
-            let m = self.rays.len();
-            let count = (run.front.0 + m - run.rear.0) % m + 1;
-            let rays = (0..count).map(|k| self.angles[(run.rear.0 + k) % m]);
-            let quick = last
-                .chain(std::iter::once(self.angles[run.deepest_at]))
-                .chain(rays)
-                .filter(|&p| rim.direction(p).z <= MAX_RAY_RISE)
-                .map(|p| (p, bearing.below(rim, p)))
-                .find(|&(_, g)| g > 0.0);
-            // None of those bears: the arc, if the ring bears on it, is narrower than their
-            // spacing (on stiff soil a micrometre deep); the rim's deepest point over the
-            // run's reach says whether it does.
-            let Some((p, g)) = quick.or_else(|| bearing.deepest(rim, lo, hi)) else {
-                continue;
-            };
-            let hint_exit = ends.iter().map(|e| e.0).find(|&e| e > lo && e < p);
-            let hint_entry = ends.iter().map(|e| e.1).find(|&e| e > p && e < hi);
-            let exit = bearing.end(rim, p, g, lo, hint_exit);
-            let entry = bearing.end(rim, p, g, hi, hint_entry);
-            let mut sec = section(bearing, rim, disk, slice, (entry, exit), slip, edge);
-            sec.reach = sec.reach.max(g);
-            out.push(sec);
-        }
-        // An arc the rays below did not find, where the last sample found one.
-        let runs_found = out.len();
-        for &probe in probes {
-            let known = |s: &SoilSection| probe >= s.exit - step && probe <= s.entry + step;
-            if out[first..runs_found].iter().any(known)
-                || out[runs_found..]
-                    .iter()
-                    .any(|s| probe >= s.exit && probe <= s.entry)
-                || rim.direction(probe).z > MAX_RAY_RISE
-            {
-                continue;
-            }
-            let g = bearing.below(rim, probe);
-            if g <= 0.0 {
-                continue;
-            }
-            let hint_exit = ends
-                .iter()
-                .map(|e| e.0)
-                .find(|&e| e > probe - step && e < probe);
-            let hint_entry = ends
-                .iter()
-                .map(|e| e.1)
-                .find(|&e| e > probe && e < probe + step);
-            let exit = bearing.end(rim, probe, g, probe - step, hint_exit);
-            let entry = bearing.end(rim, probe, g, probe + step, hint_entry);
-            let mut sec = section(bearing, rim, disk, slice, (entry, exit), slip, edge);
-            sec.reach = sec.reach.max(g);
-            out.push(sec);
-        }
-        true
-    }
-
-    /// Keeps the arcs of `sections` (disk `disk`'s, at its rest) for the disk's next step to
-    /// look for ([`WheelContactModel::lifted_soil_sections`] leaves the last step's in place,
-    /// so that each of a step's samples looks where the same ones were).
-    pub fn keep_soil_arcs(&self, cache: &mut ContactCache, disk: usize, sections: &[SoilSection]) {
-        if !sections.is_empty() {
-            cache.bind_disks(self.disks);
-            let arcs = sections.iter().map(|s| (s.probe, (s.exit, s.entry)));
-            cache.set_probes(disk, arcs);
-        }
-    }
-
     /// Which edge disk `disk` is: +1 the left, −1 the right, 0 inside, 2 both (one disk).
     fn edge(&self, disk: usize) -> i8 {
         match (disk == 0, disk + 1 == self.disks) {
@@ -925,8 +711,6 @@ pub(super) struct Run {
     rear: (usize, f64),
     front: (usize, f64),
     deepest: f64,
-    /// The sector of the deepest.
-    deepest_at: usize,
 }
 
 /// Runs of contiguous sectors (mod `m`) in ascending sector order, each ordered rear to front
@@ -937,15 +721,12 @@ fn runs_of(sectors: &[(usize, f64)], m: usize, out: &mut Vec<Run>) {
         match out.last_mut() {
             Some(run) if run.front.0 + 1 == j => {
                 run.front = (j, g);
-                if g > run.deepest {
-                    (run.deepest, run.deepest_at) = (g, j);
-                }
+                run.deepest = run.deepest.max(g);
             }
             _ => out.push(Run {
                 rear: (j, g),
                 front: (j, g),
                 deepest: g.max(0.0),
-                deepest_at: j,
             }),
         }
     }
@@ -954,16 +735,10 @@ fn runs_of(sectors: &[(usize, f64)], m: usize, out: &mut Vec<Run>) {
     if out.len() > 1 && out[0].rear.0 == 0 && out.last().is_some_and(|r| r.front.0 == m - 1) {
         let tail = out.pop().expect("two runs");
         let head = out[0];
-        let (deepest, deepest_at) = if tail.deepest > head.deepest {
-            (tail.deepest, tail.deepest_at)
-        } else {
-            (head.deepest, head.deepest_at)
-        };
         out[0] = Run {
             rear: tail.rear,
             front: head.front,
-            deepest,
-            deepest_at,
+            deepest: tail.deepest.max(head.deepest),
         };
     }
 }
@@ -1026,7 +801,6 @@ fn section(
     let mut sinkage: f64 = 0.0;
     let (mut weighted, mut total) = (Vector3::zeros(), 0.0);
     let mut bulldozing = 0.0;
-    let mut sinking = (0.0, 0.0);
     // Where a point bears (the same slack as its stress's): d > the rebounded surface.
     let reach_at = |p: &Vector3<f64>| {
         let (d, pressed) = bearing.depths(p);
@@ -1051,7 +825,6 @@ fn section(
         let (d, pressed) = bearing.depths(&p);
         let z_max = (pressed - bearing.slack).max(0.0);
         let sigma = pressure(soil, bearing.k, d, z_max);
-        let slope = pressure_slope(soil, bearing.k, d, z_max);
         sinkage = sinkage.max(d);
         nodes[i] = Node {
             theta,
@@ -1069,19 +842,11 @@ fn section(
         // loads it for the first time, and bears at least the virgin line's pressure.
         let (d_b, pressed_b) = bearing.depths(&back_p);
         let z_b = (pressed_b - bearing.slack).max(0.0);
-        let (sigma_b, slope_b) = if d_b - bearing.margin > z_b {
-            let virgin = pressure(soil, bearing.k, d_b, z_b);
-            if virgin > sigma {
-                (virgin, pressure_slope(soil, bearing.k, d_b, z_b))
-            } else {
-                (sigma, slope)
-            }
+        let sigma_b = if d_b - bearing.margin > z_b {
+            sigma.max(pressure(soil, bearing.k, d_b, z_b))
         } else {
-            (sigma, slope)
+            sigma
         };
-        let (w_f, w_b) = (area * front * w, area * rear * w);
-        sinking.0 += w_f * slope * cos + w_b * slope_b * back_cos;
-        sinking.1 -= w_f * slope * sin + w_b * slope_b * back_sin;
         sinkage = sinkage.max(d_b);
         nodes[GAUSS.len() + i] = Node {
             theta: back,
@@ -1136,7 +901,6 @@ fn section(
         probe,
         climb: 0.0,
         start: (0.0, 0.0, 0.0),
-        sinking,
     }
 }
 

@@ -12,12 +12,11 @@ use crate::rover::{
 };
 use crate::terrain::{Disk, Ground, Ruts, Soil};
 
-/// The soil's force on the tread ring as the ring rises, modelled from one sample: a Bekker
-/// wheel's load grows as zⁿ⁺¹ᐟ² with the depth z it reaches below the soil (pressure zⁿ over
-/// a chord that grows as √z), so F(δ) = F₀ ((δ_top − δ)/z₀)^(n+½), where the sample at
-/// deflection `at` carried `load` and reached `reach` = z₀ below the soil, and δ_top = `at` +
-/// z₀ is where the ring would leave it. A virgin-soil law: it steps the rest's search where no
-/// measured slope can ([`Sampler::rest`]), and the search samples the soil law where it leads.
+/// The soil's force on the tread ring as the ring rises, from one sample: a Bekker wheel's
+/// load grows as zⁿ⁺¹ᐟ² with the depth z it reaches below the soil (pressure zⁿ over a chord
+/// that grows as √z), so F(δ) = F₀ ((δ_top − δ)/z₀)^(n+½), where the sample at deflection
+/// `at` carried `load` and reached `reach` = z₀ below the soil, and δ_top = `at` + z₀ is
+/// where the ring would leave it.
 struct Ring {
     load: f64,
     reach: f64,
@@ -51,9 +50,9 @@ impl Ring {
         }
     }
 
-    /// The deflection at which the tyre carries what this model of the soil does: the root
-    /// of F(δ) − T(δ) on [0, δ_top), F falling and the tyre's elastic force T rising with δ,
-    /// by Newton kept inside a shrinking bracket.
+    /// The deflection at which the tyre carries what the soil does: the root of
+    /// F(δ) − T(δ) on [0, δ_top), F falling and the tyre's elastic force T rising with δ, by
+    /// Newton kept inside a shrinking bracket.
     fn settle(&self, tyre: &DiskTyre) -> f64 {
         let (mut lo, mut hi) = (0.0, self.at + self.reach);
         let mut x = self.at.min(hi);
@@ -240,15 +239,13 @@ fn share_of(tread: f64, soil: f64) -> f64 {
     }
 }
 
-/// Where the ring's rest is taken as found: the soil's load under the ring within this
-/// fraction of the tyre's, or the ring within this fraction of the arcs' reach into the soil
-/// of where the loads would agree (on soil much stiffer than the tyre the first is a
-/// fraction of a micrometre; a ring the tyre does not load rises until the soil's vanishes).
-const REST_TOLERANCE: f64 = 0.01;
-
-/// Samples of the soil at most for a ring's rest. From the last step's rest one or two do; a
-/// new contact may bisect for longer.
-const REST_SAMPLES: usize = 24;
+/// Samples at most, after the first, to bring the soil's sample near the ring's rest. Each
+/// either raises the sample by at least the sampling margin or halves the bracket below the
+/// height found clear. Four were too few on jagged ground: after a sample that missed the
+/// soil, the one at the hub could end millimetres below the rest, and the rest was then the
+/// power law's extrapolation over that distance (σ 12 mm brick-like fBm on stiff soil: three
+/// quarters of the rests that left a rim point over 1 mm deep).
+const RESAMPLES: usize = 16;
 
 /// What a wheel's step on soil works in: the contact bounds at its tread rings and at its hub,
 /// the sections, and the elements of the disk being stepped.
@@ -274,8 +271,8 @@ pub(super) struct SoilWheel<'a> {
 
 /// The tread ring's rest for a step, and the soil sample its forces come from.
 struct Rest {
-    /// The deflection the sections were taken at, m (within the search's tolerance of the
-    /// rest).
+    /// The deflection the sections were taken at, m: the rest's once they are found again
+    /// there, else the sample's.
     sampled: f64,
     /// The ring's deflection at rest, m.
     deflection: f64,
@@ -302,64 +299,31 @@ struct Sampler<'w, 'a> {
 
 impl Sampler<'_, '_> {
     /// The sections of the ring raised `deflection` m above the hub, into `sections` from
-    /// `from` on (replacing the disk's last sample), with their normal force, how far they
-    /// reach into the soil and the soil's stiffness under the ring; `None` (the disk's
-    /// sections cleared) where the ring bears on no soil there. The arcs are found from rays
-    /// cast the sampling margin below the ring
-    /// ([`crate::rover::WheelContactModel::lifted_soil_sections`]), so that none the ring
-    /// bears on falls between them; where one of those runs of rays has no point found
-    /// bearing at the ring, the disk is sampled below in full and its sections found again
-    /// at the ring ([`crate::rover::WheelContactModel::raise_soil_sections`]).
+    /// `from` on (replacing the disk's last sample), with their normal force and how far they
+    /// reach into the soil.
     fn sample(
         &self,
         deflection: f64,
         ruts: &Ruts,
         cache: &mut ContactCache,
         sections: &mut Vec<SoilSection>,
-    ) -> Option<Sample> {
+    ) -> (Vector3<f64>, f64) {
         let w = self.wheel;
-        let wheel = &w.model.wheel;
         let ring = WheelPose {
             centre: w.pose.centre + self.up * deflection,
             ..*w.pose
         };
-        let margin = wheel.soil_sample_margin();
+        let disks = self.disk..self.disk + 1;
         sections.truncate(self.from);
-        let found = wheel.lifted_soil_sections(
-            w.ground, w.soil, ruts, &ring, margin, self.slip, cache, self.disk, sections,
+        w.model.wheel.disks_soil_sections(
+            w.ground, w.soil, ruts, &ring, self.slip, cache, disks, sections,
         );
-        if !found {
-            let below = WheelPose {
-                centre: ring.centre - self.up * margin,
-                ..ring
-            };
-            let disks = self.disk..self.disk + 1;
-            wheel.disks_soil_sections(
-                w.ground, w.soil, ruts, &below, self.slip, cache, disks, sections,
-            );
-            let raised = sections.len() > self.from
-                && wheel.raise_soil_sections(
-                    w.ground,
-                    w.soil,
-                    ruts,
-                    &ring,
-                    self.slip,
-                    margin,
-                    (sections, self.from),
-                );
-            if !raised {
-                sections.truncate(self.from);
-            }
-        }
-        let sample = self.bear(&mut sections[self.from..]);
-        if sample.is_none() {
-            sections.truncate(self.from);
-        }
-        sample
+        self.bear(&mut sections[self.from..])
     }
 
     /// Each section's start: its normal load, and its shear torque at the step's starting
-    /// slip with that torque's slope. Taken once a step, for the sections the step keeps.
+    /// slip with that torque's slope. Taken once a step, for the sections the step keeps (a
+    /// sample the rest replaces needs only its normal force).
     fn start(&self, sections: &mut [SoilSection]) {
         for sec in sections {
             let f = sec.in_plane(self.wheel.soil, self.slip);
@@ -368,47 +332,35 @@ impl Sampler<'_, '_> {
         }
     }
 
-    /// The disk's sections' normal force (the load the tyre's spring meets), how far the
-    /// deepest reaches into the soil, and that force's fall as the ring rises.
-    fn bear(&self, sections: &mut [SoilSection]) -> Option<Sample> {
-        let (mut plane, mut sinking, mut reach) = (Vector3::zeros(), Vector3::zeros(), 0.0_f64);
+    /// The disk's sections' normal force, the load the tyre's spring meets, and how far the
+    /// deepest reaches into the soil.
+    fn bear(&self, sections: &mut [SoilSection]) -> (Vector3<f64>, f64) {
+        let (mut plane, mut reach) = (Vector3::zeros(), 0.0_f64);
         for sec in sections {
             sec.climb = self.climb;
             let (up, forward) = sec.normal_resultant();
             plane += sec.up * up + sec.forward * forward;
-            let (up, forward) = sec.sinking();
-            sinking += sec.up * up + sec.forward * forward;
             reach = reach.max(sec.reach);
         }
-        let load = plane.norm();
-        // Raising the ring along up lessens each rim point's depth below the ground by up's
-        // vertical part.
-        let stiffness = if load > 0.0 {
-            (plane.dot(&sinking) / load * self.up.z).max(0.0)
+        if reach > 0.0 {
+            (plane, reach)
         } else {
-            0.0
-        };
-        (reach > 0.0 && load > 0.0).then_some(Sample {
-            plane,
-            load,
-            reach,
-            stiffness,
-        })
+            (Vector3::zeros(), 0.0)
+        }
     }
 
     /// The tyre in series: a rigid tread ring, massless, on the rigid-ground model's radial
-    /// elements ([`crate::rover::DiskTyre`]), resting where the elements' force T(δ) meets
-    /// the soil's under the ring, F(δ), each F a sample of the soil law with the ring at δ
-    /// (its arcs, their stresses on the soil as the ruts leave it). F falls and T rises with
-    /// δ, so the rest is the root of F − T, found by Newton on the two stiffnesses (the
-    /// soil's from its pressure slopes: the virgin line's where the ring presses on, the
-    /// unloading line's where it rises in its own rut), kept inside a bracket that shrinks,
-    /// from the rest predicted from the last step's. A tyre much stiffer than the soil
+    /// elements ([`crate::rover::DiskTyre`]), so it rests where the elements' force T(δ)
+    /// meets the soil's, F_soil(δ). A tyre much stiffer than the soil
     /// leaves the soil's law; soil much stiffer than the tyre leaves the tyre's elements (the
-    /// rigid limit). (Before, a power law F ∝ (δ_top − δ)^(n+½) fitted to one sample below
-    /// the rest carried F up to it: a virgin-soil law, where the ring at rest lies mostly on
-    /// soil it pressed the step before, and the sections found at its rest carried 0.35 to
-    /// 3.5 times the tyre's load, docs/soil.md.)
+    /// rigid limit). The soil is sampled below the predicted rest, so that the sample finds
+    /// the arc however stiff the soil (on stiff soil the ring rests a micrometre deep, and
+    /// so shallow an arc falls between the sectors' rays); the power law of [`Ring`] carries
+    /// the load from the sample up to the rest. A sample far below the rest (the ground fell
+    /// away) is taken again nearer it, halving towards the sample while the ring finds no
+    /// soil, so that the power law is not stretched; then the sample's sections are found
+    /// again on the rim at the rest, so that the stresses are those of the arc the ring
+    /// bears on.
     fn rest(
         &self,
         predicted: f64,
@@ -416,156 +368,88 @@ impl Sampler<'_, '_> {
         cache: &mut ContactCache,
         sections: &mut Vec<SoilSection>,
     ) -> Rest {
+        let w = self.wheel;
         let tyre = &self.tyre;
-        let none = Rest {
-            sampled: 0.0,
-            deflection: 0.0,
-            plane: Vector3::zeros(),
-            stiffness: 0.0,
-            tyre_stiffness: 0.0,
-        };
-        // The rest lies in [lo, hi]: the soil pushes the ring harder than the tyre at lo, and
-        // less (or not at all) at hi (unbounded until a sample finds so).
-        let (mut lo, mut hi) = (0.0, f64::INFINITY);
-        let mut x = predicted.max(0.0);
-        // The last sample that bore, at its deflection.
-        let mut last: Option<(f64, Sample)> = None;
-        // The soil's stiffness at the last step's rest, and the secant between this step's
-        // samples once there is one.
-        let kept = cache.soil_stiffness(self.disk);
-        let mut secant = 0.0;
-        // The tolerance on the ring's place, from the last sample that bore, and the rest that
-        // sample points to.
-        let (mut near, mut target) = (0.0, 0.0);
-        for _ in 0..REST_SAMPLES {
-            let next = match self.sample(x, ruts, cache, sections) {
-                Some(sample) => {
-                    let t = tyre.at(x);
-                    let g = sample.load - t.magnitude;
-                    // The soil's stiffness: the secant from the last sample that bore once
-                    // there is one, else the last step's, else the pressure slopes'. These
-                    // leave out how the arc's ends and θm move with the ring, and take its
-                    // rise as all relief of depth (on a face across the track it is a
-                    // fraction), so they only step the search; a measured slope may stop it.
-                    let (soil, measured) = match &last {
-                        Some((at, before)) if (x - at).abs() > 0.0 => {
-                            secant = ((before.load - sample.load) / (x - at)).max(0.0);
-                            (secant, true)
-                        }
-                        _ if kept > 0.0 => (kept, true),
-                        _ => (sample.stiffness, false),
-                    };
-                    let slope = soil + t.stiffness;
-                    if g > 0.0 {
-                        lo = x;
-                    } else {
-                        hi = x;
-                    }
-                    // Without a measured slope, the step is to the rest of the sample's
-                    // power law: on soil much stiffer than the tyre it lands within a small
-                    // part of the sample's reach of the rest, where bisecting from the hub's
-                    // rim would take twenty samples.
-                    let newton = if measured {
-                        x + g / slope
-                    } else {
-                        Ring {
-                            load: sample.load,
-                            reach: sample.reach,
-                            exponent: self.wheel.soil.n + 0.5,
-                            at: x,
-                        }
-                        .settle(tyre)
-                    };
-                    // Found: the loads agree, or the ring lies within the tolerance's share
-                    // of the arcs' reach of where they would (or of the bracket's other end,
-                    // where the soil's load jumps as an arc comes or goes).
-                    near = REST_TOLERANCE * sample.reach;
-                    let done = g.abs() <= REST_TOLERANCE * t.magnitude
-                        || (measured && slope > 0.0 && (newton - x).abs() <= near)
-                        || hi - lo <= near;
-                    last = Some((x, sample));
-                    // The rest the last sample points to: the sample's own where the loads
-                    // agree, else its Newton step's (within the bracket), so that stopping
-                    // short of the rest does not leave the ring a fraction of the tolerance
-                    // deep every step (pressing ruts that deepen step by step).
-                    target = if measured && newton > lo && newton < hi {
-                        newton
-                    } else {
-                        x
-                    };
-                    if done {
-                        break;
-                    }
-                    if slope > 0.0 && newton > lo && newton < hi {
-                        newton
-                    } else if hi.is_finite() {
-                        0.5 * (lo + hi)
-                    } else {
-                        // Raised by its reach the ring clears level soil; on a face across
-                        // the track it may take several.
-                        x + sample.reach
-                    }
-                }
-                None if x == 0.0 => break, // the ring at the hub's rim bears on nothing
-                None => {
-                    hi = x;
-                    if hi - lo <= near {
-                        break;
-                    }
-                    // Below the last sample that bore, or at the hub's rim.
-                    if last.is_some() { 0.5 * (lo + hi) } else { 0.0 }
-                }
+        let depth = w.model.wheel.soil_sample_margin();
+        let mut sampled = (predicted - depth).max(0.0);
+        let (mut plane, mut reach) = self.sample(sampled, ruts, cache, sections);
+        // Where the ring was found clear of the soil: its rest lies below.
+        let mut clear = f64::INFINITY;
+        if plane == Vector3::zeros() && sampled > 0.0 {
+            // The ground fell away under the ring: it extends to the hub's own position.
+            clear = sampled;
+            sampled = 0.0;
+            (plane, reach) = self.sample(0.0, ruts, cache, sections);
+        }
+        if plane == Vector3::zeros() {
+            self.start(&mut sections[self.from..]);
+            return Rest {
+                sampled,
+                deflection: 0.0,
+                plane,
+                stiffness: 0.0,
+                tyre_stiffness: 0.0,
             };
-            // The bracket has closed on x in floating point: nothing nearer to sample.
-            #[allow(clippy::float_cmp)]
-            if next == x {
+        }
+        let ring_at = |at: f64, load: f64, reach: f64| Ring {
+            load,
+            reach,
+            exponent: w.soil.n + 0.5,
+            at,
+        };
+        let mut ring = ring_at(sampled, plane.norm(), reach);
+        let mut deflection = ring.settle(tyre).min(clear);
+        let mut stale = false;
+        for _ in 0..RESAMPLES {
+            let mut target = deflection - depth;
+            if target >= clear - depth {
+                target = 0.5 * (sampled + clear);
+            }
+            if target < sampled + depth {
                 break;
             }
-            x = next;
+            let (moved, moved_reach) = self.sample(target, ruts, cache, sections);
+            stale = moved == Vector3::zeros();
+            if stale {
+                clear = target;
+            } else {
+                (sampled, plane) = (target, moved);
+                ring = ring_at(target, moved.norm(), moved_reach);
+            }
+            deflection = ring.settle(tyre).min(clear);
         }
-        let Some((at, sample)) = last else {
-            sections.truncate(self.from);
-            return none;
+        if stale {
+            // The last sample found no soil: the sections are to be the last bearing one's.
+            plane = self.sample(sampled, ruts, cache, sections).0;
+        }
+        let rise = deflection - sampled;
+        let at_rest = WheelPose {
+            centre: w.pose.centre + self.up * deflection,
+            ..*w.pose
         };
-        #[allow(clippy::float_cmp)]
-        if at != x {
-            // The last sample bore nothing: the sections are to be the last bearing one's.
-            let again = self.sample(at, ruts, cache, sections);
-            debug_assert!(again.is_some());
+        if rise > 0.0
+            && w.model.wheel.raise_soil_sections(
+                w.ground,
+                w.soil,
+                ruts,
+                &at_rest,
+                self.slip,
+                rise,
+                (sections, self.from),
+            )
+        {
+            // The stresses are the rest's: the sections were found again there.
+            (sampled, plane) = (deflection, self.bear(&mut sections[self.from..]).0);
         }
-        if secant > 0.0 {
-            cache.set_soil_stiffness(self.disk, secant);
-        }
-        let wheel = &self.wheel.model.wheel;
-        wheel.keep_soil_arcs(cache, self.disk, &sections[self.from..]);
         self.start(&mut sections[self.from..]);
         Rest {
-            sampled: at,
-            deflection: target,
-            plane: sample.plane,
-            stiffness: if secant > 0.0 {
-                secant
-            } else if kept > 0.0 {
-                kept
-            } else {
-                sample.stiffness
-            },
-            tyre_stiffness: tyre.at(target).stiffness,
+            sampled,
+            deflection,
+            plane,
+            stiffness: ring.stiffness(deflection),
+            tyre_stiffness: tyre.at(deflection).stiffness,
         }
     }
-}
-
-/// A sample of the soil under a disk's tread ring ([`Sampler::sample`]).
-#[derive(Clone, Copy)]
-struct Sample {
-    /// The sections' normal force, N (world).
-    plane: Vector3<f64>,
-    /// Its magnitude, N.
-    load: f64,
-    /// How far the deepest arc reaches into the soil, m.
-    reach: f64,
-    /// The load's fall as the ring rises, N/m.
-    stiffness: f64,
 }
 
 impl SoilWheel<'_> {
@@ -627,12 +511,6 @@ impl SoilWheel<'_> {
                 d,
                 elements,
             );
-            if elements.is_empty() {
-                // No element reaches the ground: the disk carries nothing.
-                state.tyre_deflection[i][d] = 0.0;
-                lifted[d] = (0.0, 0.0);
-                continue;
-            }
             let sampler = Sampler {
                 wheel: self,
                 disk: d,
@@ -743,7 +621,7 @@ impl SoilWheel<'_> {
             // are vertical, sinkage is along the ground's normal (on a face of α, a vertical
             // depth is 1/cos α of the rim's sinkage into it).
             let (deflection, sampled) = lifted[sec.disk];
-            let vertical = sec.sinkage - (deflection - sampled) * up.z;
+            let vertical = sec.sinkage - (deflection - sampled);
             sinkage = sinkage.max(vertical * sec.normal.cos());
         }
         if !sections.is_empty() {
