@@ -126,42 +126,46 @@ fn no_brick_or_gravel_terrain_makes_the_state_non_finite() {
 }
 
 /// The step the flagship study takes on soil (`[rover.set] dt` in `studies/mars_gravel.toml`,
-/// three of the presets' 0.5 ms) is converged on its own ground (H, σ and soil read from the
-/// file), roughened by the first factor of its robustness sweep (× 1.25), where the D60 rover
-/// fails about one trial in five, so that a change in outcomes can show. Against a third of
-/// that step, over the same 16 terrains and starts for each joint, the success counts agree
-/// within their noise, the median crossing time within 1% and the median energy a metre and
-/// the mean sinkage within 2%. The integrator is first order: the 0.25 ms step moved time and
-/// energy by 0.1–0.3% from 0.5 ms's (sinkage by up to 0.8%), so three times 0.5 ms should move
-/// them by about four times that (measured 2026-12-24 at 1.5 ms on the study's ground, 24 seeds
-/// of each of four designs: time −0.1…−0.3%, energy −0.3…−1.2%, sinkage +0.2…−0.7%;
-/// docs/soil.md, "Speed").
+/// three of the presets' 0.5 ms) is converged on its own ground (the study as loaded: its
+/// terrain, soil, protocol and rover overrides), roughened by the first factor of its
+/// robustness sweep (× 1.25), where the D60 rover fails about one trial in five, so that a
+/// change in outcomes can show. Against a third of that step, over the same 16 terrains and
+/// starts for each joint, the success counts agree within their noise, the median crossing
+/// time within 1% and the median energy a metre and the mean sinkage within 2%. The integrator
+/// is first order: the 0.25 ms step moved time and energy by 0.1–0.3% from 0.5 ms's (sinkage
+/// by up to 0.8%), so three times 0.5 ms should move them by about four times that (measured
+/// 2026-12-24 at 1.5 ms on the study's ground, 24 seeds of each of four designs: time
+/// −0.1…−0.3%, energy −0.3…−1.2%, sinkage +0.2…−0.7%; docs/soil.md, "Speed"). At a 3 ms step
+/// this test fails (the fixed joint's crossings).
 #[test]
 fn on_soil_the_flagship_studys_step_gives_the_crossings_time_and_energy_of_a_third_of_it() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/studies/mars_gravel.toml");
-    let study: toml::Table = toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
-    let dt = study["rover"]["set"]["dt"].as_float().unwrap();
-    let ground = &study["terrain"][0];
-    let param = |k: &str| ground[k].as_float().unwrap();
-    let rougher = study["robustness"]["factors"][1].as_float().unwrap();
-    let (hurst, sigma) = (param("hurst"), rougher * param("sigma"));
-    let soil = rover_opt::terrain::Soil::preset(ground["soil"].as_str().unwrap()).unwrap();
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/mars_gravel.toml");
+    let study = rover_opt::study::load(&path).unwrap();
+    let ground = &study.terrains[study.robustness.terrain];
+    let rougher = study.robustness.factors[1];
+    let fbm = FbmParams::new(
+        ground.params.hurst,
+        rougher * ground.params.sigma,
+        ground.params.band,
+    )
+    .unwrap();
+    let dt = study.rover.build_with(Preset::PaperD60, Joint::Free).1.dt;
     assert!(
         dt > 0.0005,
         "the study takes the presets' step: nothing to check"
     );
     let runs = |joint: Joint, step: f64| -> Vec<rover_opt::sim::TrialOutcome> {
-        let (mut d, mut p) = Preset::PaperD60.build(joint);
+        let (mut d, mut p) = study.rover.build_with(Preset::PaperD60, joint);
         set(&mut d, &mut p, "dt", step).unwrap();
         let m = RoverModel::new(&d, &p);
-        let proto = Protocol::default();
+        let proto = study.protocol;
         (0..16u64)
             .into_par_iter()
             .map(|k| {
-                let map = terrain((hurst, sigma), 256, 300 + k);
-                let ground = Ground::new(&map).with_soil(Some(soil));
-                let start = proto.start_pose(&ground, 13, k);
-                run_trial(&m, &ground, start, &proto, p.omega_desired, None).unwrap()
+                let map = generate(&fbm, &ground.grid, 300 + k);
+                let soil_ground = Ground::new(&map).with_soil(ground.soil);
+                let start = proto.start_pose(&soil_ground, 13, k);
+                run_trial(&m, &soil_ground, start, &proto, p.omega_desired, None).unwrap()
             })
             .collect()
     };
