@@ -247,6 +247,17 @@ fn share_of(tread: f64, soil: f64) -> f64 {
 /// quarters of the rests that left a rim point over 1 mm deep).
 const RESAMPLES: usize = 16;
 
+/// Where the soil law's load at the ring's rest is taken to meet the tyre's: within this
+/// fraction of the two loads' mean.
+const REST_TOLERANCE: f64 = 0.03;
+
+/// Raises of the sample's sections at most in the search for the soil law's rest.
+const REST_ITERATIONS: usize = 12;
+
+/// A bracket on the ring's rest this narrow, m, ends the search: a micrometre, where the
+/// load still differs (a very stiff soil), moves the ruts' press by as much.
+const REST_GAP: f64 = 1e-6;
+
 /// What a wheel's step on soil works in: the contact bounds at its tread rings and at its hub,
 /// the sections, and the elements of the disk being stepped.
 pub(super) struct SoilScratch<'s> {
@@ -356,11 +367,11 @@ impl Sampler<'_, '_> {
     /// rigid limit). The soil is sampled below the predicted rest, so that the sample finds
     /// the arc however stiff the soil (on stiff soil the ring rests a micrometre deep, and
     /// so shallow an arc falls between the sectors' rays); the power law of [`Ring`] carries
-    /// the load from the sample up to the rest. A sample far below the rest (the ground fell
-    /// away) is taken again nearer it, halving towards the sample while the ring finds no
-    /// soil, so that the power law is not stretched; then the sample's sections are found
-    /// again on the rim at the rest, so that the stresses are those of the arc the ring
-    /// bears on.
+    /// the load from the sample up towards the rest. A sample far below the rest (the ground
+    /// fell away) is taken again nearer it, halving towards the sample while the ring finds
+    /// no soil, so that the power law is not stretched; then the sample's sections are found
+    /// again on the rim where the soil law carries the tyre's load ([`Self::settle_raised`]),
+    /// so that the rest and the stresses are those of the arc the ring bears on.
     fn rest(
         &self,
         predicted: f64,
@@ -422,33 +433,159 @@ impl Sampler<'_, '_> {
             // The last sample found no soil: the sections are to be the last bearing one's.
             plane = self.sample(sampled, ruts, cache, sections).0;
         }
-        let rise = deflection - sampled;
-        let at_rest = WheelPose {
-            centre: w.pose.centre + self.up * deflection,
-            ..*w.pose
-        };
-        if rise > 0.0
-            && w.model.wheel.raise_soil_sections(
-                w.ground,
-                w.soil,
-                ruts,
-                &at_rest,
-                self.slip,
-                rise,
-                (sections, self.from),
-            )
-        {
-            // The stresses are the rest's: the sections were found again there.
-            (sampled, plane) = (deflection, self.bear(&mut sections[self.from..]).0);
+        let mut stiffness = ring.stiffness(deflection);
+        if deflection > sampled {
+            let top = (ring.at + ring.reach).min(clear);
+            let sample = (sampled, plane.norm());
+            // The last step's rest, carried with the hub, is nearer the soil law's than the
+            // power law's is, but for a ring that was in the air.
+            let first = if predicted > sampled && predicted < top {
+                predicted
+            } else {
+                deflection
+            };
+            let raised = self.settle_raised(sample, first, top, ruts, sections);
+            if let Some((at, load_plane, k)) = raised {
+                (sampled, deflection, plane, stiffness) = (at, at, load_plane, k);
+            }
         }
         self.start(&mut sections[self.from..]);
         Rest {
             sampled,
             deflection,
             plane,
-            stiffness: ring.stiffness(deflection),
+            stiffness,
             tyre_stiffness: tyre.at(deflection).stiffness,
         }
+    }
+
+    /// The sample's sections (at deflection `sampled`, carrying `load`) found again on the
+    /// rim where the soil law itself carries the tyre's load: false position (Illinois) on
+    /// g(δ) = L(δ) − T(δ) over [`sampled`, `top`], each L the normal force of the sample's
+    /// sections raised to δ ([`crate::rover::WheelContactModel::raise_soil_sections`]),
+    /// from `first`, until the two loads agree within [`REST_TOLERANCE`]. The first step
+    /// after `first` refits the power law of [`Ring`] where that raise bore, the later ones
+    /// take the secant through the last two raises, each kept inside the bracket.
+    ///
+    /// Why not the power law's rest: the power law is a virgin-soil law, and at rest the
+    /// ring bears mostly on soil it pressed the step before, on the stiffer reloading line,
+    /// where the power law's rest left the sections carrying 0.35–3.5 times the tyre's load
+    /// and the ring 7.7% deeper on `mars_gravel`'s ground (docs/soil.md). The sample's sections are raised,
+    /// not sampled afresh at the ring, so that an arc the sample found a margin below is not
+    /// lost between rays at the ring (the reason the earlier attempts failed the rigid
+    /// limit). Returns the rest, the sections' normal force there and the soil's stiffness
+    /// under the ring (the power law's, refitted there), or `None` where no raised section
+    /// bears (the sample's sections are then kept).
+    fn settle_raised(
+        &self,
+        (sampled, load): (f64, f64),
+        first: f64,
+        top: f64,
+        ruts: &Ruts,
+        sections: &mut Vec<SoilSection>,
+    ) -> Option<(f64, Vector3<f64>, f64)> {
+        let w = self.wheel;
+        let base: Vec<SoilSection> = sections[self.from..].to_vec();
+        let raise = |at: f64, sections: &mut Vec<SoilSection>| -> Option<(Vector3<f64>, f64)> {
+            sections.truncate(self.from);
+            sections.extend_from_slice(&base);
+            let pose = WheelPose {
+                centre: w.pose.centre + self.up * at,
+                ..*w.pose
+            };
+            let rise = at - sampled;
+            w.model
+                .wheel
+                .raise_soil_sections(
+                    w.ground,
+                    w.soil,
+                    ruts,
+                    &pose,
+                    self.slip,
+                    rise,
+                    (sections, self.from),
+                )
+                .then(|| self.bear(&mut sections[self.from..]))
+        };
+        // g(δ) = L(δ) − T(δ) falls with δ: positive at the sample (the power law fitted
+        // there meets the tyre above it), negative where the sample's arcs end.
+        // Illinois: the bracket's ends with their residuals as weighed (a stale end's halved).
+        let (mut lo, mut w_lo) = (sampled, load - self.tyre.at(sampled).magnitude);
+        let (mut hi, mut w_hi) = (top, -self.tyre.at(top).magnitude);
+        // The last raise that bore: its deflection, normal force and reach.
+        let mut bore: Option<(f64, Vector3<f64>, f64)> = None;
+        let mut at = first.clamp(lo, hi);
+        let mut side = 0;
+        // Whether the sections hold the last bearing raise's.
+        let mut current = false;
+        // The last evaluation, for the secant.
+        let mut last: Option<(f64, f64)> = None;
+        // Loads this small against a disk's share of the weight are met as well.
+        let floor = w.model.mass() * crate::STANDARD_GRAVITY / (4 * w.model.wheel.disks()) as f64;
+        for _ in 0..REST_ITERATIONS {
+            let found = raise(at, sections);
+            current = false;
+            let l = found.map_or(0.0, |(p, _)| p.norm());
+            let t = self.tyre.at(at).magnitude;
+            let g = l - t;
+            if let Some((p, reach)) = found {
+                bore = Some((at, p, reach));
+                current = true;
+                if g.abs() <= REST_TOLERANCE * (0.5 * (l + t)).max(floor) {
+                    break;
+                }
+            } else if t <= REST_TOLERANCE * floor {
+                break;
+            }
+            if g > 0.0 {
+                (lo, w_lo) = (at, g);
+                if side == 1 {
+                    w_hi *= 0.5;
+                }
+                side = 1;
+            } else {
+                (hi, w_hi) = (at, g);
+                if side == -1 {
+                    w_lo *= 0.5;
+                }
+                side = -1;
+            }
+            if hi - lo <= REST_GAP {
+                break;
+            }
+            // The power law refitted where the first raise bore, then the secant through
+            // the last two raises, kept inside the bracket by false position.
+            let next = match (last, found) {
+                (None, Some((p, reach))) => Ring {
+                    load: p.norm(),
+                    reach,
+                    exponent: w.soil.n + 0.5,
+                    at,
+                }
+                .settle(&self.tyre),
+                // Equal residuals give no finite secant: false position then.
+                (Some((a, g_a)), _) => at - g * (at - a) / (g - g_a),
+                _ => f64::NAN,
+            };
+            last = Some((at, g));
+            at = if next > lo && next < hi {
+                next
+            } else {
+                lo + (hi - lo) * w_lo / (w_lo - w_hi)
+            };
+        }
+        let (at, plane, reach) = bore?;
+        // The sections are to be the last bearing raise's.
+        if !current {
+            raise(at, sections)?;
+        }
+        // A raise that bears reaches below the soil (`raise_soil_sections`), so reach > 0.
+        let stiffness = if reach > 0.0 {
+            (w.soil.n + 0.5) * plane.norm() / reach
+        } else {
+            0.0
+        };
+        Some((at, plane, stiffness))
     }
 }
 
@@ -676,7 +813,120 @@ mod tests {
     use super::*;
     use crate::rover::{ContactCache, Joint, Preset, TyreParams};
     use crate::sim::dynamics::{StepReport, Wrenches};
-    use crate::terrain::Heightmap;
+    use crate::terrain::{Disk, Heightmap};
+
+    /// In its own rut the ring rests where the soil law carries the tyre's load: on level
+    /// gravel pressed 3 mm by the disk the step before, the sections found at the rest bear
+    /// the tyre's load within the search's tolerance. The virgin-soil power law fitted to the
+    /// sample a margin below (the rest until 2026-12-24) sinks the ring deeper, where they
+    /// bear more than the tyre: the soil it reloads is stiffer than virgin soil.
+    #[test]
+    fn in_its_own_rut_the_ring_rests_where_the_soil_law_carries_the_tyre() {
+        let (d, p) = Preset::PaperD90.build(Joint::Free);
+        let model = RoverModel::new(&d, &p);
+        let (n, dx) = (201, 0.0025);
+        let map =
+            Heightmap::new(n, n, (dx, dx), (-0.25, -0.25), vec![0.0; n * n]).expect("a valid map");
+        let soil = Soil::preset("gravel").expect("a preset");
+        let ground = Ground::new(&map).with_soil(Some(soil));
+        let mut ruts = Ruts::new(&ground);
+        let r = model.wheel.radius();
+        let disk = model.wheel.disks() / 2;
+        let slice = model.wheel.width() / model.wheel.disks() as f64;
+        let pressed = 0.003;
+        ruts.press(
+            &map,
+            &Disk {
+                centre: [0.0, 0.0, r - pressed],
+                radius: r,
+                width: slice,
+                axle: [0.0, 1.0, 0.0],
+            },
+            (-0.3 * r, 0.3 * r),
+        );
+        for below in [0.002, 0.004, 0.006] {
+            // The hub `below` m under the ring that sits at the rut's bottom.
+            let pose = WheelPose {
+                centre: Vector3::new(0.0, 0.0, r - pressed - below),
+                axle: Vector3::y(),
+                velocity: Vector3::zeros(),
+                angular_velocity: Vector3::zeros(),
+            };
+            let wheel = SoilWheel {
+                model: &model,
+                ground: &ground,
+                soil: &soil,
+                pose: &pose,
+                half: 0,
+                com: Vector3::zeros(),
+                carrier_spin: 0.0,
+            };
+            let mut elements = Vec::new();
+            let (mut cache, mut tyre_cache) = (ContactCache::default(), ContactCache::default());
+            model.wheel.soil_tyre_elements(
+                &ground,
+                &soil,
+                &ruts,
+                &pose,
+                &mut tyre_cache,
+                disk,
+                &mut elements,
+            );
+            let sampler = Sampler {
+                wheel: &wheel,
+                disk,
+                from: 0,
+                tyre: model.wheel.disk_tyre(&elements),
+                up: Vector3::z(),
+                slip: 0.0,
+                climb: 0.0,
+            };
+            let mut sections = Vec::new();
+            let rest = sampler.rest(below, &ruts, &mut cache, &mut sections);
+            let (load, tyre) = (
+                rest.plane.norm(),
+                sampler.tyre.at(rest.deflection).magnitude,
+            );
+            assert!(tyre > 0.1, "{below}: the tyre carries {tyre} N");
+            assert!(
+                (load - tyre).abs() <= REST_TOLERANCE * 0.5 * (load + tyre),
+                "{below}: the soil carries {load:.3} N at the rest, the tyre {tyre:.3} N"
+            );
+            // The power law's rest from the same sample, and what the sections found there bear.
+            let sampled = below - model.wheel.soil_sample_margin();
+            let (plane, reach) = sampler.sample(sampled, &ruts, &mut cache, &mut sections);
+            let ring = Ring {
+                load: plane.norm(),
+                reach,
+                exponent: soil.n + 0.5,
+                at: sampled,
+            };
+            let at = ring.settle(&sampler.tyre);
+            let raised = WheelPose {
+                centre: pose.centre + Vector3::z() * at,
+                ..pose
+            };
+            assert!(model.wheel.raise_soil_sections(
+                &ground,
+                &soil,
+                &ruts,
+                &raised,
+                0.0,
+                at - sampled,
+                (&mut sections, 0)
+            ));
+            // The reloading line is stiffer than the virgin one: the power law sinks the ring
+            // too deep, where the sections bear more than the tyre (1.6–2.0 times here).
+            let power_law = sampler.bear(&mut sections).0.norm() / sampler.tyre.at(at).magnitude;
+            assert!(
+                power_law > 1.3 && rest.deflection > at,
+                "{below}: the power law's rest {:.4} mm bears {power_law:.3} of the tyre's \
+                 load, the soil law's is {:.4} mm",
+                1e3 * at,
+                1e3 * rest.deflection
+            );
+        }
+    }
 
     /// The middle disk's section of the D90 wheel with its bottom `depth` m into level `soil`
     /// and its start forces taken at zero slip, with the share that makes it carry `load` N.
