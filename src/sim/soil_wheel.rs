@@ -815,6 +815,47 @@ mod tests {
     use crate::sim::dynamics::{StepReport, Wrenches};
     use crate::terrain::{Disk, Heightmap};
 
+    /// Runs `f` with a sampler of disk `disk` of `model`'s wheel at `pose` on `ground`, its
+    /// elements found as a step finds them, and a fresh contact cache.
+    fn with_sampler<R>(
+        (model, ground, ruts): (&RoverModel, &Ground, &Ruts),
+        pose: &WheelPose,
+        (disk, up): (usize, Vector3<f64>),
+        f: impl FnOnce(&Sampler, &mut ContactCache) -> R,
+    ) -> R {
+        let soil = ground.soil().expect("soil");
+        let wheel = SoilWheel {
+            model,
+            ground,
+            soil,
+            pose,
+            half: 0,
+            com: Vector3::zeros(),
+            carrier_spin: 0.0,
+        };
+        let mut elements = Vec::new();
+        let (mut cache, mut tyre_cache) = (ContactCache::default(), ContactCache::default());
+        model.wheel.soil_tyre_elements(
+            ground,
+            soil,
+            ruts,
+            pose,
+            &mut tyre_cache,
+            disk,
+            &mut elements,
+        );
+        let sampler = Sampler {
+            wheel: &wheel,
+            disk,
+            from: 0,
+            tyre: model.wheel.disk_tyre(&elements),
+            up,
+            slip: 0.0,
+            climb: 0.0,
+        };
+        f(&sampler, &mut cache)
+    }
+
     /// In its own rut the ring rests where the soil law carries the tyre's load: on level
     /// gravel pressed 3 mm by the disk the step before, the sections found at the rest bear
     /// the tyre's load within the search's tolerance. The virgin-soil power law fitted to the
@@ -852,78 +893,57 @@ mod tests {
                 velocity: Vector3::zeros(),
                 angular_velocity: Vector3::zeros(),
             };
-            let wheel = SoilWheel {
-                model: &model,
-                ground: &ground,
-                soil: &soil,
-                pose: &pose,
-                half: 0,
-                com: Vector3::zeros(),
-                carrier_spin: 0.0,
-            };
-            let mut elements = Vec::new();
-            let (mut cache, mut tyre_cache) = (ContactCache::default(), ContactCache::default());
-            model.wheel.soil_tyre_elements(
-                &ground,
-                &soil,
-                &ruts,
+            with_sampler(
+                (&model, &ground, &ruts),
                 &pose,
-                &mut tyre_cache,
-                disk,
-                &mut elements,
-            );
-            let sampler = Sampler {
-                wheel: &wheel,
-                disk,
-                from: 0,
-                tyre: model.wheel.disk_tyre(&elements),
-                up: Vector3::z(),
-                slip: 0.0,
-                climb: 0.0,
-            };
-            let mut sections = Vec::new();
-            let rest = sampler.rest(below, &ruts, &mut cache, &mut sections);
-            let (load, tyre) = (
-                rest.plane.norm(),
-                sampler.tyre.at(rest.deflection).magnitude,
-            );
-            assert!(tyre > 0.1, "{below}: the tyre carries {tyre} N");
-            assert!(
-                (load - tyre).abs() <= REST_TOLERANCE * 0.5 * (load + tyre),
-                "{below}: the soil carries {load:.3} N at the rest, the tyre {tyre:.3} N"
-            );
-            // The power law's rest from the same sample, and what the sections found there bear.
-            let sampled = below - model.wheel.soil_sample_margin();
-            let (plane, reach) = sampler.sample(sampled, &ruts, &mut cache, &mut sections);
-            let ring = Ring {
-                load: plane.norm(),
-                reach,
-                exponent: soil.n + 0.5,
-                at: sampled,
-            };
-            let at = ring.settle(&sampler.tyre);
-            let raised = WheelPose {
-                centre: pose.centre + Vector3::z() * at,
-                ..pose
-            };
-            assert!(model.wheel.raise_soil_sections(
-                &ground,
-                &soil,
-                &ruts,
-                &raised,
-                0.0,
-                at - sampled,
-                (&mut sections, 0)
-            ));
-            // The reloading line is stiffer than the virgin one: the power law sinks the ring
-            // too deep, where the sections bear more than the tyre (1.6–2.0 times here).
-            let power_law = sampler.bear(&mut sections).0.norm() / sampler.tyre.at(at).magnitude;
-            assert!(
-                power_law > 1.3 && rest.deflection > at,
-                "{below}: the power law's rest {:.4} mm bears {power_law:.3} of the tyre's \
+                (disk, Vector3::z()),
+                |sampler, cache| {
+                    let mut sections = Vec::new();
+                    let rest = sampler.rest(below, &ruts, cache, &mut sections);
+                    let (load, tyre) = (
+                        rest.plane.norm(),
+                        sampler.tyre.at(rest.deflection).magnitude,
+                    );
+                    assert!(tyre > 0.1, "{below}: the tyre carries {tyre} N");
+                    assert!(
+                        (load - tyre).abs() <= REST_TOLERANCE * 0.5 * (load + tyre),
+                        "{below}: the soil carries {load:.3} N at the rest, the tyre {tyre:.3} N"
+                    );
+                    // The power law's rest from the same sample, and what the sections found there bear.
+                    let sampled = below - model.wheel.soil_sample_margin();
+                    let (plane, reach) = sampler.sample(sampled, &ruts, cache, &mut sections);
+                    let ring = Ring {
+                        load: plane.norm(),
+                        reach,
+                        exponent: soil.n + 0.5,
+                        at: sampled,
+                    };
+                    let at = ring.settle(&sampler.tyre);
+                    let raised = WheelPose {
+                        centre: pose.centre + Vector3::z() * at,
+                        ..pose
+                    };
+                    assert!(model.wheel.raise_soil_sections(
+                        &ground,
+                        &soil,
+                        &ruts,
+                        &raised,
+                        0.0,
+                        at - sampled,
+                        (&mut sections, 0)
+                    ));
+                    // The reloading line is stiffer than the virgin one: the power law sinks the ring
+                    // too deep, where the sections bear more than the tyre (1.6–2.0 times here).
+                    let power_law =
+                        sampler.bear(&mut sections).0.norm() / sampler.tyre.at(at).magnitude;
+                    assert!(
+                        power_law > 1.3 && rest.deflection > at,
+                        "{below}: the power law's rest {:.4} mm bears {power_law:.3} of the tyre's \
                  load, the soil law's is {:.4} mm",
-                1e3 * at,
-                1e3 * rest.deflection
+                        1e3 * at,
+                        1e3 * rest.deflection
+                    );
+                },
             );
         }
     }
@@ -1178,38 +1198,13 @@ mod tests {
             velocity: Vector3::zeros(),
             angular_velocity: Vector3::zeros(),
         };
-        let wheel = SoilWheel {
-            model: &model,
-            ground: &ground,
-            soil: &soil,
-            pose: &pose,
-            half: 0,
-            com: Vector3::zeros(),
-            carrier_spin: 0.0,
-        };
-        let disks = model.wheel.disks();
-        let mut elements = Vec::new();
-        let (mut cache, mut tyre_cache) = (ContactCache::default(), ContactCache::default());
-        model.wheel.soil_tyre_elements(
-            &ground,
-            &soil,
-            &ruts,
+        let disk = model.wheel.disks() / 2;
+        let rest = with_sampler(
+            (&model, &ground, &ruts),
             &pose,
-            &mut tyre_cache,
-            disks / 2,
-            &mut elements,
+            (disk, up),
+            |sampler, cache| sampler.rest(0.0, &ruts, cache, &mut Vec::new()),
         );
-        let sampler = Sampler {
-            wheel: &wheel,
-            disk: disks / 2,
-            from: 0,
-            tyre: model.wheel.disk_tyre(&elements),
-            up,
-            slip: 0.0,
-            climb: 0.0,
-        };
-        let mut sections = Vec::new();
-        let rest = sampler.rest(0.0, &ruts, &mut cache, &mut sections);
         // The middle disk's line is the hub's; its rim, raised to the rest, against the face.
         let centre = pose.centre + up * rest.deflection;
         let deepest = (0..=600)
