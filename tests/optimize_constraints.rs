@@ -3,8 +3,9 @@
 
 use proptest::prelude::*;
 use rover_opt::optimize::{
-    Archive, ArchivePoint, Constraints, DesignSpace, Objectives, derived, dominates, dominates_on,
-    feasible, hypervolume, nelder_mead, particle_swarm, project, slope_limit, step_limit,
+    Archive, ArchivePoint, Constraints, DesignSpace, Objectives, RESOLUTION, derived, dominates,
+    dominates_on, feasible, hypervolume, nelder_mead, particle_swarm, project, slope_limit,
+    step_limit,
 };
 use rover_opt::rover::{Joint, Preset, RoverParams, TyreLaw, TyreParams};
 use rover_opt::sim::GRAVITY;
@@ -135,6 +136,39 @@ proptest! {
             let dist = |a: &[f64]| a.iter().zip(&u).map(|(x, y)| (x - y).powi(2)).sum::<f64>();
             prop_assert!(dist(&v) <= dist(&probe) + 1e-6);
         }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(500))]
+
+    /// A design is built to the resolution: each value on its grid (or at a bound), no more
+    /// than a step below the point it was asked at, and the same design again from its own
+    /// normalised coordinates, so the search meets a design it has simulated as that design.
+    #[test]
+    fn designs_are_built_to_the_resolution_and_found_again_from_their_coordinates(
+        u in prop::array::uniform4(0.0f64..1.0),
+    ) {
+        let s = space();
+        let d = s.design(&u, Joint::Free);
+        let values = [d.wheel_diameter, d.wheel_width, d.clearance(), d.radial_stiffness];
+        let bounds = [s.diameter, s.width, s.clearance, s.stiffness];
+        for i in 0..4 {
+            if i == 2 && d.gear_offset == 0.0 {
+                // No gear-unit offset: the clearance is the wheel's radius, D/2.
+                prop_assert_eq!(d.clearance(), d.wheel_diameter / 2.0);
+                continue;
+            }
+            let [lo, hi] = bounds[i];
+            let asked = lo + u[i] * (hi - lo);
+            let (v, step) = (values[i], RESOLUTION[i]);
+            let on_grid = ((v / step).round() * step - v).abs() <= 1e-9 * step;
+            prop_assert!(on_grid || v == lo || v == hi, "{i}: {v}");
+            // The clearance is D/2 plus the offset, to rounding.
+            prop_assert!(v <= asked + 1e-12 && v > asked - step - 1e-12, "{i}: {v} for {asked}");
+        }
+        let again = s.design(&s.normalise(&d), Joint::Free);
+        prop_assert_eq!(again, d);
     }
 }
 

@@ -65,6 +65,10 @@ pub struct Derived {
 /// Number of continuous variables.
 pub const DIM: usize = 4;
 
+/// What a design is built to, in [`DesignSpace`]'s order: wheel diameter, width and
+/// clearance to 0.1 mm, radial stiffness to 1 N/m (the report's own figures).
+pub const RESOLUTION: [f64; DIM] = [1e-4, 1e-4, 1e-4, 1.0];
+
 /// Smallest gear-unit offset above the axle, m: the gear unit must not hang below the hub.
 pub const MIN_GEAR_OFFSET: f64 = 0.0;
 
@@ -73,11 +77,22 @@ impl DesignSpace {
         [self.diameter, self.width, self.clearance, self.stiffness]
     }
 
-    /// The design at normalised coordinates `u` ∈ [0, 1]⁴ (clamped), with `joint`.
+    /// The design at normalised coordinates `u` ∈ [0, 1]⁴ (clamped), with `joint`, built to
+    /// [`RESOLUTION`]: each value rounded down onto its grid (or left at its bound), so
+    /// that a design inside the envelope and the budget stays inside (each limit grows with
+    /// D, w and c), and two points of the search closer than a drawing states a wheel are one
+    /// design, simulated once. (Unrounded, `mars_gravel`'s front held one design twice, its
+    /// values 10⁻¹⁶ apart, each with its own trials: 2026-12-24.)
     pub fn design(&self, u: &[f64], joint: Joint) -> Design {
         let b = self.bounds();
         let v: Vec<f64> = (0..DIM)
-            .map(|i| b[i][0] + u[i].clamp(0.0, 1.0) * (b[i][1] - b[i][0]))
+            .map(|i| {
+                let x = b[i][0] + u[i].clamp(0.0, 1.0) * (b[i][1] - b[i][0]);
+                // A millionth of a step up first: a value on the grid but for rounding (a design
+                // normalised again) stays where it is, within the limits' 1e-9 tolerance.
+                let steps = (x / RESOLUTION[i] + 1e-6).floor();
+                (steps * RESOLUTION[i]).clamp(b[i][0], b[i][1])
+            })
             .collect();
         Design {
             wheel_diameter: v[0],

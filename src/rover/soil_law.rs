@@ -146,12 +146,42 @@ pub fn pressure(soil: &Soil, k: f64, d: f64, z_max: f64) -> f64 {
 
 /// How far above the pressed depth the rebounded surface lies, m: `z_max` less its spring-back.
 #[inline]
-pub(super) fn rebounded(soil: &Soil, k: f64, z_max: f64) -> f64 {
+fn rebounded(soil: &Soil, k: f64, z_max: f64) -> f64 {
     if z_max <= 0.0 {
         0.0
     } else {
         (z_max - k * pow_n(z_max, soil.n) / soil.unload_modulus).max(0.0)
     }
+}
+
+/// How far the ruts' bilinear surface may lie below the rim of radius `radius` that pressed
+/// it, between the nodes of `ground`'s grid, m: (grid step)²/(4r), twice the chord sag of a
+/// circle of radius r over one step. A rim point within it of its pressed depth is still
+/// loading virgin soil, so interpolation never puts a loading point on the stiff unloading
+/// line.
+pub(super) fn rut_slack(ground: &Ground, radius: f64) -> f64 {
+    let m = ground.map();
+    m.dx().max(m.dy()).powi(2) / (4.0 * radius)
+}
+
+/// The soil's pressed depth as its pressure law reads it, m: the node's depth `pressed` less
+/// the slack ([`rut_slack`]).
+#[inline]
+fn law_depth(pressed: f64, slack: f64) -> f64 {
+    (pressed - slack).max(0.0)
+}
+
+/// How far below the original surface the soil's surface lies where it was pressed to
+/// `pressed`, m: the rebounded depth of the law's pressed depth, where its unloading line's
+/// pressure falls to zero. The bearing test, the stresses and the tyre's elements all take
+/// this one surface, so that a rim point bears exactly where its pressure is positive.
+/// (Taken from `pressed` itself, the bearing test put the surface of a rut deeper than the
+/// law's zero of pressure: on gravel an arc's end in a rut bore 14 kPa, and a section whose
+/// deepest sampled point lay in the rut left a raise while the rest of its arc bore,
+/// 2026-12-24.)
+#[inline]
+pub(super) fn surface_depth(soil: &Soil, k: f64, pressed: f64, slack: f64) -> f64 {
+    rebounded(soil, k, law_depth(pressed, slack))
 }
 
 /// One node of a section's quadrature: angle, weight (r·b_d·dθ, m²), normal stress (Pa).
@@ -350,10 +380,7 @@ struct Bearing<'a> {
     soil: &'a Soil,
     ruts: &'a Ruts,
     k: f64,
-    /// How far the ruts' bilinear surface may lie below the rim it was pressed by, between
-    /// nodes: (grid step)²/(4r), twice the chord sag of a circle of radius r over one step. A
-    /// rim point within it of its pressed depth is still loading virgin soil, so interpolation
-    /// never puts a loading point on the stiff unloading line.
+    /// The ruts' slack for the wheel's radius ([`rut_slack`]).
     slack: f64,
     /// tan φ and Rankine's N_φ, taken once a sample rather than once a section.
     tan_phi: f64,
@@ -371,13 +398,12 @@ impl<'a> Bearing<'a> {
         wheel: &WheelContactModel,
     ) -> Self {
         let (width, radius) = (wheel.width, wheel.radius);
-        let m = ground.map();
         Self {
             ground,
             soil,
             ruts,
             k: soil.modulus(width),
-            slack: m.dx().max(m.dy()).powi(2) / (4.0 * radius),
+            slack: rut_slack(ground, radius),
             tan_phi: soil.friction.tan(),
             passive: soil.passive_coefficient(),
             margin: wheel.soil_sample_margin(),
@@ -402,8 +428,8 @@ impl Bearing<'_> {
     /// The same at rim point `p`.
     #[inline]
     fn below_at(&self, p: &Vector3<f64>) -> f64 {
-        let (d, z_max) = self.depths(p);
-        d - rebounded(self.soil, self.k, z_max)
+        let (d, pressed) = self.depths(p);
+        d - surface_depth(self.soil, self.k, pressed, self.slack)
     }
 
     /// The end of a bearing arc between `inside` (bearing, value `g_in`) and `outside`:
@@ -801,11 +827,8 @@ fn section(
     let mut sinkage: f64 = 0.0;
     let (mut weighted, mut total) = (Vector3::zeros(), 0.0);
     let mut bulldozing = 0.0;
-    // Where a point bears (the same slack as its stress's): d > the rebounded surface.
-    let reach_at = |p: &Vector3<f64>| {
-        let (d, pressed) = bearing.depths(p);
-        d - rebounded(soil, bearing.k, (pressed - bearing.slack).max(0.0))
-    };
+    // Where a point bears: d below the soil's surface.
+    let reach_at = |p: &Vector3<f64>| bearing.below_at(p);
     let mut reach = reach_at(&rim.at(normal)).max(0.0);
     let mut probe = normal;
     // Rankine's ½γh²N_φ + 2ch√N_φ with N_φ taken once.
@@ -823,7 +846,7 @@ fn section(
         let (sin, cos) = rim_sin_cos(theta);
         let p = rim.at_sin_cos(sin, cos);
         let (d, pressed) = bearing.depths(&p);
-        let z_max = (pressed - bearing.slack).max(0.0);
+        let z_max = law_depth(pressed, bearing.slack);
         let sigma = pressure(soil, bearing.k, d, z_max);
         sinkage = sinkage.max(d);
         nodes[i] = Node {
@@ -841,7 +864,7 @@ fn section(
         // pressed. A rear point deeper than the soil was pressed (a wheel rolling off a bump)
         // loads it for the first time, and bears at least the virgin line's pressure.
         let (d_b, pressed_b) = bearing.depths(&back_p);
-        let z_b = (pressed_b - bearing.slack).max(0.0);
+        let z_b = law_depth(pressed_b, bearing.slack);
         let sigma_b = if d_b - bearing.margin > z_b {
             sigma.max(pressure(soil, bearing.k, d_b, z_b))
         } else {

@@ -270,6 +270,80 @@ fn a_wheel_rolling_into_a_rut_bears_on_its_edge() {
     );
 }
 
+/// A disk in the rut it pressed 3 mm into level gravel, raised out of it micrometre by
+/// micrometre: its arc ends where the soil's pressure falls to zero, so its load falls to
+/// zero with the arc, with no step. The bearing test and the pressure law read one surface
+/// ([`surface_depth`]). When the bearing test took the surface from the node's pressed depth
+/// and the law from that depth less the ruts' slack, the rim bore 15 kPa where the arc was
+/// taken to end (up to the slack's 89 µm on the reloading line's 2e8 Pa/m less the virgin
+/// line's 3e7; 2.2 kPa 3 mm down), and the load fell by 0.62 N of the 15.7 N it bore 3 mm
+/// down in one micrometre, 2.52 mm down, as the arc's ends left the rut's floor. Now the
+/// largest step is 0.23 N, where an end crosses a node and the arc's stresses redistribute.
+#[test]
+fn in_its_rut_a_disk_bears_nothing_where_its_arc_ends() {
+    let (soil, k, level) = level_gravel();
+    let ground = Ground::new(&level).with_soil(Some(soil));
+    let mut rut = Ruts::new(&ground);
+    let disk = crate::terrain::Disk {
+        centre: [0.0, 0.0, 0.045 - 0.003],
+        radius: 0.045,
+        width: 0.011,
+        axle: [0.0, 1.0, 0.0],
+    };
+    rut.press(&level, &disk, (-0.045, 0.045));
+    let (model, _) = disk_on_edge(0.0, 0.003);
+    let bearing = Bearing::new(&ground, &soil, &rut, &model);
+    let (mut first, mut last) = (None, (0.0, 0.0));
+    // One cache for the scan, as a wheel keeps its own: an arc narrower than the rays'
+    // spacing is found again where it was.
+    let (mut cache, mut out) = (ContactCache::default(), Vec::new());
+    for i in 0..1000 {
+        let depth = 0.003 - 1e-6 * f64::from(i);
+        let (_, pose) = disk_on_edge(0.0, depth);
+        model.soil_sections(&ground, &soil, &rut, &pose, 0.0, &mut cache, &mut out);
+        if out.is_empty() {
+            break;
+        }
+        let up: f64 = out.iter().map(|s| s.forces(&soil, 0.0, 0.0, 0.0).up).sum();
+        let rim = Rim {
+            c: pose.centre,
+            f: Vector3::x(),
+            u: Vector3::z(),
+            r: 0.045,
+        };
+        let at = |theta: f64| {
+            let (d, pressed) = bearing.depths(&rim.at(theta));
+            pressure(&soil, k, d, law_depth(pressed, bearing.slack))
+        };
+        for s in &out {
+            // A tenth of that 15 kPa: the end's search stops within a few micrometres of the
+            // surface on the reloading line, where the rut's bilinear surface kinks at nodes
+            // (377 Pa at the rut's rim).
+            let ends = at(s.entry).max(at(s.exit));
+            assert!(
+                ends < 1500.0,
+                "{ends} Pa at the ends, {depth} m deep: {s:?}"
+            );
+        }
+        // No step: a micrometre on the reloading line over the whole 0.7 rad arc is 0.07 N;
+        // an end crossing a node moves the Wong–Reece stresses by up to 0.23 N.
+        assert!(
+            (up - last.1).abs() < 0.3 || first.is_none(),
+            "{up} N after {last:?}"
+        );
+        first.get_or_insert(up);
+        last = (depth, up);
+    }
+    let first = first.expect("the disk bears in its rut");
+    assert!(first > 10.0, "{first} N 3 mm down");
+    assert!(
+        last.1 < 0.05,
+        "the arc left the soil {} m deep carrying {} N",
+        last.0,
+        last.1
+    );
+}
+
 /// A disk pressed 1 mm into level virgin gravel and not yet rolling: the rear of its arc is
 /// loading soil for the first time, as the front is, so it bears the virgin line's pressure
 /// there, and the disk bears about what a plate pressed to the rim's depth bears. Wong–Reece's

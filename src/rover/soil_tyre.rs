@@ -29,7 +29,7 @@ use nalgebra::Vector3;
 use super::contact::{WheelContactModel, WheelPose};
 use super::cull::{ContactCache, wheel_plane};
 use super::ground_law::NormalLaw;
-use super::soil_law::rebounded;
+use super::soil_law::{rut_slack, surface_depth};
 use crate::terrain::{Ground, Ruts, Soil};
 
 /// One radial element of a disk that reaches the soil's surface from the hub.
@@ -172,8 +172,9 @@ impl DiskTyre<'_> {
 impl WheelContactModel {
     /// The elements of disk `disk` that reach the soil's surface from the hub at `pose`,
     /// into `out` (cleared first): the rigid model's geometry on the original ground, each
-    /// distance carried on to the surface as pressed, which lies lower by the ruts' rebounded
-    /// depth at the element's surface point (ñ·e of the original ground's plane there).
+    /// distance carried on to the surface as pressed, which lies lower by the soil's surface
+    /// depth at the element's surface point ([`surface_depth`], the surface the soil law
+    /// bears on; ñ·e of the original ground's plane there).
     #[allow(clippy::too_many_arguments)]
     pub fn soil_tyre_elements(
         &self,
@@ -189,6 +190,7 @@ impl WheelContactModel {
         let (forward, up) = wheel_plane(pose.axle);
         let r = self.radius;
         let k = soil.modulus(self.width);
+        let slack = rut_slack(ground, r);
         cache.bind(ground, self.disks);
         let Some((centre, rays)) = cache.disk_rays(ground, self, pose, (forward, up), disk) else {
             return;
@@ -198,7 +200,7 @@ impl WheelContactModel {
                 continue;
             };
             let (e, cos, sin) = (ray.e, ray.cos, ray.sin);
-            let pressed = rebounded(soil, k, ruts.depth(hit.point.x, hit.point.y));
+            let pressed = surface_depth(soil, k, ruts.depth(hit.point.x, hit.point.y), slack);
             let to_surface = hit.r_m - pressed / hit.along;
             if to_surface >= r {
                 continue;
