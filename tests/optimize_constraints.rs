@@ -165,7 +165,9 @@ proptest! {
             let on_grid = ((v / step).round() * step - v).abs() <= 1e-9 * step;
             prop_assert!(on_grid || v == lo || v == hi, "{i}: {v}");
             // The clearance is D/2 plus the offset, to rounding.
-            prop_assert!(v <= asked + 1e-12 && v > asked - step - 1e-12, "{i}: {v} for {asked}");
+            // Up by at most the ten-thousandth of a step that keeps a value on the grid there.
+            let up = 1e-4 * step + 1e-12;
+            prop_assert!(v <= asked + up && v > asked - step, "{i}: {v} for {asked}");
         }
         let again = s.design(&s.normalise(&d), Joint::Free);
         prop_assert_eq!(again, d);

@@ -88,9 +88,11 @@ impl DesignSpace {
         let v: Vec<f64> = (0..DIM)
             .map(|i| {
                 let x = b[i][0] + u[i].clamp(0.0, 1.0) * (b[i][1] - b[i][0]);
-                // A millionth of a step up first: a value on the grid but for rounding (a design
-                // normalised again) stays where it is, within the limits' 1e-9 tolerance.
-                let steps = (x / RESOLUTION[i] + 1e-6).floor();
+                // A ten-thousandth of a step up first (10 nm, 10⁻⁴ N/m): a value on the grid but
+                // for rounding stays there, a design normalised again as well as one the
+                // envelope's projection left a nanometre inside its limit (the interior-point
+                // solver's margin), which lies on the grid where the limit does.
+                let steps = (x / RESOLUTION[i] + 1e-4).floor();
                 (steps * RESOLUTION[i]).clamp(b[i][0], b[i][1])
             })
             .collect();
