@@ -176,7 +176,7 @@ fn law_depth(pressed: f64, slack: f64) -> f64 {
 /// pressure falls to zero. The bearing test, the stresses and the tyre's elements all take
 /// this one surface, so that a rim point bears exactly where its pressure is positive.
 /// (Taken from `pressed` itself, the bearing test put the surface of a rut deeper than the
-/// law's zero of pressure: on gravel an arc's end in a rut bore 14 kPa, and a section whose
+/// law's zero of pressure: on gravel an arc's end in a rut bore up to 15 kPa, and a section whose
 /// deepest sampled point lay in the rut left a raise while the rest of its arc bore,
 /// 2026-12-24.)
 #[inline]
