@@ -173,7 +173,7 @@ impl WheelContactModel {
     /// The elements of disk `disk` that reach the soil's surface from the hub at `pose`,
     /// into `out` (cleared first): the rigid model's geometry on the original ground, each
     /// distance carried on to the surface as pressed, which lies lower by the soil's surface
-    /// depth at the element's surface point ([`surface_depth`], the surface the soil law
+    /// depth at the element's surface point (`surface_depth`, the surface the soil law
     /// bears on; ñ·e of the original ground's plane there).
     #[allow(clippy::too_many_arguments)]
     pub fn soil_tyre_elements(
