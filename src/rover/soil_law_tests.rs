@@ -391,7 +391,7 @@ fn reference_forces(
     let (t1, t2, tm) = (sec.entry, sec.exit, sec.peak);
     let pressure_at = |theta: f64| {
         let (d, pressed) = bearing.depths(&rim.at(theta));
-        let z = (pressed - bearing.slack).max(0.0);
+        let z = law_depth(pressed, bearing.slack);
         (pressure(soil, bearing.k, d, z), d, z)
     };
     let (mut up, mut fwd, mut torque) = (0.0, 0.0, 0.0);
