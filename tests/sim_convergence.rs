@@ -219,3 +219,61 @@ fn on_soil_the_flagship_studys_step_gives_the_crossings_time_and_energy_of_a_thi
         );
     }
 }
+
+/// A wheel's disks no wider than the terrain's grid step (`disk_pitch`) are converged on soil.
+/// A disk sees the ground along its mid-plane only, so a disk wider than the grid's step
+/// misses relief between its neighbours: Table 2's 55 mm wheel on five disks (11 mm each, on
+/// a 3.9 mm grid) spent 7% more energy a metre and slipped a fifth more on `mars_gravel`'s
+/// ground than on 14–28 (12 seeds, `docs/soil.md`, "The wheel's disks"). At the pitch the
+/// D90 rover on that ground (the study's step, soil and protocol) has 15 disks; against
+/// twice as many, over the same 8 terrains and starts, the median energy a metre agrees
+/// within 2% and the mean slip within 4% (measured 2026-12-24 on 12 seeds: 14, 20 and 28
+/// disks within 0.5% in energy, 2.1% in slip).
+#[test]
+fn on_soil_disks_no_wider_than_the_grid_step_give_the_energy_and_slip_of_twice_as_many() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/mars_gravel.toml");
+    let study = rover_opt::study::load(&path).unwrap();
+    let ground = &study.terrains[study.robustness.terrain];
+    let step = ground.grid.lx / ground.grid.nx as f64;
+    let runs = |pitch: f64| -> (usize, Vec<rover_opt::sim::TrialOutcome>) {
+        let (mut d, mut p) = study.rover.build_with(Preset::PaperD90, Joint::Free);
+        set(&mut d, &mut p, "disk_pitch", pitch).unwrap();
+        let m = RoverModel::new(&d, &p);
+        let proto = study.protocol;
+        let runs = (0..8u64)
+            .into_par_iter()
+            .map(|k| {
+                let map = generate(&ground.params, &ground.grid, 500 + k);
+                let soil_ground = Ground::new(&map).with_soil(ground.soil);
+                let start = proto.start_pose(&soil_ground, 17, k);
+                run_trial(&m, &soil_ground, start, &proto, p.omega_desired, None).unwrap()
+            })
+            .collect();
+        (p.disks_for(d.wheel_width), runs)
+    };
+    let ((n, coarse), (n2, fine)) = (runs(step), runs(step / 2.0));
+    assert_eq!(
+        (n, n2),
+        (15, 29),
+        "Table 2's 55 mm wheel on a {step} m grid"
+    );
+    let both: Vec<_> = coarse
+        .iter()
+        .zip(&fine)
+        .filter(|(a, b)| a.outcome == Outcome::Success && b.outcome == Outcome::Success)
+        .collect();
+    assert!(both.len() >= 6, "{} of 8 crossed both ways", both.len());
+    let mut energy: Vec<f64> = both
+        .iter()
+        .map(|(a, b)| (a.energy / a.distance) / (b.energy / b.distance))
+        .collect();
+    energy.sort_by(f64::total_cmp);
+    let energy = energy[energy.len() / 2];
+    let mean_slip = |v: &[rover_opt::sim::TrialOutcome]| {
+        v.iter().map(|r| r.mean_slip).sum::<f64>() / v.len() as f64
+    };
+    let slip = mean_slip(&coarse) / mean_slip(&fine);
+    assert!((energy - 1.0).abs() < 0.02, "energy × {energy}");
+    assert!((slip - 1.0).abs() < 0.04, "slip × {slip}");
+    assert!(mean_slip(&fine) > 0.01, "no slip to compare");
+}

@@ -219,8 +219,15 @@ pub struct RoverParams {
     /// How the drives and struts follow the design (`None`: as built, with `half_mass` and
     /// `stall_torque` as given). See [`Sizing`].
     pub sizing: Option<Sizing>,
-    /// Disks per wheel N (1 ..= [`MAX_DISKS`]). Default 5.
+    /// Disks per wheel N (1 ..= [`MAX_DISKS`]). Default 5. With `disk_pitch`, the fewest.
     pub disks: usize,
+    /// The widest a disk may be, m (> 0; `None`, the default: `disks` whatever the width).
+    /// A wheel gets ⌈width / pitch⌉ disks if that is more than `disks` (at most
+    /// [`MAX_DISKS`]): a disk sees the terrain only along its mid-plane, so a disk wider
+    /// than the terrain's grid step misses the relief between its neighbours. Set it to the
+    /// grid step (`docs/soil.md`, *The wheel's disks*).
+    #[serde(default)]
+    pub disk_pitch: Option<f64>,
     /// Sectors per disk M (8 ..= 720). Default 36: a gravel run's time to goal moves by under
     /// 0.3% against 144 sectors and 10 disks.
     pub sectors: usize,
@@ -318,6 +325,7 @@ impl Preset {
             body_friction: 0.4,
             sizing: None,
             disks: 5,
+            disk_pitch: None,
             sectors: 36,
             dt: 0.0005,
         };
@@ -369,6 +377,19 @@ impl Design {
 }
 
 impl RoverParams {
+    /// The disks a wheel of width `width` m gets: `disks`, or more where `disk_pitch` asks
+    /// for them (at most [`MAX_DISKS`]).
+    pub fn disks_for(&self, width: f64) -> usize {
+        match self.disk_pitch {
+            // A width a whole number of pitches wide, to rounding, takes that many disks.
+            Some(pitch) => {
+                let needed = (width / pitch * (1.0 - 1e-9)).ceil();
+                self.disks.max(needed.min(MAX_DISKS as f64) as usize)
+            }
+            None => self.disks,
+        }
+    }
+
     /// Total mass of the rover with `design`'s wheels, kg.
     pub fn total_mass(&self, design: &Design) -> f64 {
         self.mass_breakdown(design).total_kg
@@ -446,6 +467,9 @@ impl RoverParams {
         )?;
         // The text above spells MAX_DISKS out (an error's text is static).
         const _: () = assert!(MAX_DISKS == 64);
+        if let Some(pitch) = self.disk_pitch {
+            pos("disk_pitch", pitch)?;
+        }
         let sectors = self.sectors as f64;
         check(
             "sectors",
@@ -502,6 +526,7 @@ const SETTERS: &[(&str, Setter)] = &[
     }),
     ("body_friction", |_, p, v| p.body_friction = v),
     ("disks", |_, p, v| p.disks = whole(v)),
+    ("disk_pitch", |_, p, v| p.disk_pitch = Some(v)),
     ("sectors", |_, p, v| p.sectors = whole(v)),
     ("dt", |_, p, v| p.dt = v),
 ];
@@ -600,5 +625,29 @@ mod tests {
         let (mut d, mut p) = Preset::PaperD90.build(Joint::Free);
         assert!(set(&mut d, &mut p, "sectors", 36.5).is_err());
         assert!(set(&mut d, &mut p, "dt", f64::NAN).is_err());
+        for bad in [0.0, -0.004, f64::NAN, f64::INFINITY] {
+            let (mut d, mut p) = Preset::PaperD90.build(Joint::Free);
+            let e = set(&mut d, &mut p, "disk_pitch", bad).unwrap_err();
+            assert!(e.to_string().contains("disk_pitch"), "{e}");
+        }
+    }
+
+    #[test]
+    fn a_disk_pitch_gives_a_wide_wheel_disks_no_wider_than_it() {
+        let (_, mut p) = Preset::PaperD90.build(Joint::Free);
+        assert_eq!(p.disks_for(0.055), 5, "no pitch: the disks as given");
+        // The study grids' step, 1/256 m: Table 2's 55 mm wheel 14.08 steps wide.
+        let pitch = 1.0 / 256.0;
+        p.disk_pitch = Some(pitch);
+        let n = p.disks_for(0.055);
+        assert_eq!(n, 15);
+        // The fewest disks no wider than the pitch.
+        assert!(0.055 / n as f64 <= pitch && 0.055 / (n - 1) as f64 > pitch);
+        // A narrow wheel keeps the fewest it is given.
+        assert_eq!(p.disks_for(0.010), 5);
+        // Exactly ten pitches wide, to rounding: ten disks, not eleven.
+        p.disk_pitch = Some(0.0039);
+        assert_eq!(p.disks_for(10.0 * 0.0039), 10);
+        assert_eq!(p.disks_for(1.0), MAX_DISKS);
     }
 }

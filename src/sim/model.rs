@@ -158,7 +158,7 @@ impl RoverModel {
         let wheel = WheelContactModel::new(
             design.wheel_diameter,
             design.wheel_width,
-            p.disks,
+            p.disks_for(design.wheel_width),
             p.sectors,
             design.radial_stiffness,
             p.radial_damping,

@@ -279,12 +279,12 @@ impl Validator<'_> {
                 }
             }
             if let Target::Set(k) = &target {
-                if k == "disks" || k == "sectors" {
+                if matches!(k.as_str(), "disks" | "disk_pitch" | "sectors") {
                     return Err(self.bad(
                         p.name.span(),
                         &format!("{key}.name"),
                         format!("{name:?}"),
-                        "a continuous parameter (disks and sectors are counts, not fitted)",
+                        "a continuous parameter (disks, disk_pitch and sectors set the wheel's resolution, not fitted)",
                     ));
                 }
                 // The ends and the middle: the rover's limits are intervals, so a range whose
