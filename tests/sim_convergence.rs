@@ -263,6 +263,11 @@ fn on_soil_disks_no_wider_than_the_grid_step_give_the_energy_and_slip_of_twice_a
         .filter(|(a, b)| a.outcome == Outcome::Success && b.outcome == Outcome::Success)
         .collect();
     assert!(both.len() >= 6, "{} of 8 crossed both ways", both.len());
+    // The model takes the pitch's disks: the two runs are not the same runs.
+    assert!(
+        both.iter().any(|(a, b)| a.energy != b.energy),
+        "the pitch changed nothing"
+    );
     let mut energy: Vec<f64> = both
         .iter()
         .map(|(a, b)| (a.energy / a.distance) / (b.energy / b.distance))
