@@ -47,10 +47,10 @@ fn reference(preset: Preset, joint: Joint) -> State {
 }
 
 const GOLDEN: [(Preset, Joint, u64); 4] = [
-    (Preset::PaperD90, Joint::Free, 14_449_189_987_417_496_459),
-    (Preset::PaperD90, Joint::Fixed, 5_993_185_058_892_552_595),
-    (Preset::PaperD60, Joint::Free, 5_096_119_465_631_723_214),
-    (Preset::PaperD60, Joint::Fixed, 2_246_015_055_612_472_532),
+    (Preset::PaperD90, Joint::Free, 5_737_095_502_440_321_227),
+    (Preset::PaperD90, Joint::Fixed, 17_763_545_031_195_696_420),
+    (Preset::PaperD60, Joint::Free, 16_808_365_795_081_984_770),
+    (Preset::PaperD60, Joint::Fixed, 15_553_725_668_607_959_178),
 ];
 
 #[test]

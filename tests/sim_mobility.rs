@@ -47,10 +47,14 @@ fn on_incline(preset: Preset, deg: f64) -> (RoverModel, Heightmap, State) {
 /// Distance travelled along the slope in `seconds` of full drive after 0.3 s of settling with
 /// the motors holding the wheels.
 fn climb(preset: Preset, deg: f64, seconds: f64) -> f64 {
-    let (model, map, mut s) = on_incline(preset, deg);
-    run(&model, &map, &mut s, 0.0, 0.3);
+    let (model, map, s) = on_incline(preset, deg);
+    climb_with(&model, &map, s, deg, seconds)
+}
+
+fn climb_with(model: &RoverModel, map: &Heightmap, mut s: State, deg: f64, seconds: f64) -> f64 {
+    run(model, map, &mut s, 0.0, 0.3);
     let x0 = s.position.x;
-    run(&model, &map, &mut s, 3.0, seconds);
+    run(model, map, &mut s, 3.0, seconds);
     (s.position.x - x0) / deg.to_radians().cos()
 }
 
@@ -59,12 +63,13 @@ fn the_rover_climbs_below_the_traction_limit_and_slides_back_above_it() {
     // Four driven wheels with one friction coefficient: the rover holds on a slope while
     // tan θ < μ_x, whatever the load transfer; the motors' stall torque (0.5 N·m) exceeds
     // μ N R there, so traction, not torque, sets the limit: 42.0° (μ 0.9), 31.0° (μ 0.6).
-    // Bracketing it at ±1° puts the measured limit within 2° of the analytic one (measured:
-    // between 41.0° and 41.5°, and between 30.5° and 31.5°).
+    // Bracketing it at ±1° puts the measured limit within 2° of the analytic one. Near the
+    // limit the wheels start by slipping back while the motors spin up (at 41° the D90 rover
+    // is 15 mm below its start after 1 s and 33 mm above it after 2 s), so it drives 3 s.
     for (preset, mu) in [(Preset::PaperD90, 0.9f64), (Preset::PaperD60, 0.6f64)] {
         let limit = mu.atan().to_degrees();
-        let below = climb(preset, limit - 1.0, 1.5);
-        let above = climb(preset, limit + 1.0, 1.5);
+        let below = climb(preset, limit - 1.0, 3.0);
+        let above = climb(preset, limit + 1.0, 3.0);
         assert!(
             below > 0.01,
             "{preset:?} at {:.1}°: moved {below} m",
@@ -76,6 +81,28 @@ fn the_rover_climbs_below_the_traction_limit_and_slides_back_above_it() {
             limit + 1.0
         );
     }
+}
+
+/// The disks are a discretisation, not physics: on a plane, where every disk reads the same
+/// ground, the rover climbs the same whatever their number, near the traction limit (39°,
+/// μ_x 0.9) where the slip is large and the tyre law's stiffness and friction both act.
+/// (Before each section took its load's share of the wheel's C_t and C_α, the D90 rover
+/// climbed 231 mm in 3 s on five disks and 156 mm on thirty.)
+#[test]
+fn on_a_slope_the_rover_climbs_the_same_on_five_disks_as_on_thirty() {
+    let climbed = |disks: usize| {
+        let (d, mut p) = Preset::PaperD90.build(Joint::Free);
+        p.disks = disks;
+        p.disk_pitch = None;
+        let (_, map, s) = on_incline(Preset::PaperD90, 39.0);
+        climb_with(&RoverModel::new(&d, &p), &map, s, 39.0, 3.0)
+    };
+    let (five, thirty) = (climbed(5), climbed(30));
+    assert!(five > 0.1, "climbed {five} m");
+    assert!(
+        (five - thirty).abs() < 1e-3,
+        "five disks {five} m, thirty {thirty} m"
+    );
 }
 
 /// Whether the rover, driving at a step of `height` at x = 0.4, gets its rear axle past it.

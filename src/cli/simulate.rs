@@ -125,6 +125,9 @@ pub(super) fn run(a: SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> 
         })?;
     }
     let map = terrain_map(&a)?;
+    if !a.settings.iter().any(|(k, _)| k == "disk_pitch") {
+        params.fit_disks_to_grid(map.dx().min(map.dy()));
+    }
     let model = RoverModel::new(&design, &params);
     let soil = a.soil.soil()?;
     let ground = Ground::new(&map).with_soil(soil.as_ref().map(|s| s.1));

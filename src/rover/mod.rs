@@ -16,8 +16,8 @@ pub use contact::{ContactCache, Section, WheelContactModel, WheelPose};
 pub use ground_law::NormalLaw;
 pub use mass::{MassBreakdown, Sizing, SizingError, mass_defaults};
 pub use params::{
-    Design, Joint, MAX_DISKS, MassLaw, Preset, RoverError, RoverParams, TABLE2_D60, TABLE2_D90,
-    TyreLaw, WheelModel, keys, set,
+    DEFAULT_DISK_PITCH, Design, Joint, MAX_DISKS, MassLaw, Preset, RoverError, RoverParams,
+    TABLE2_D60, TABLE2_D90, TyreLaw, WheelModel, keys, set,
 };
 pub use soil_law::{SoilForces, SoilSection, pressure};
 pub use soil_tyre::{Carried, DiskTyre, TyreElement, TyreForce};

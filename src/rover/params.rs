@@ -10,6 +10,13 @@ use super::tyre::TyreParams;
 /// The most disks a wheel may have (each tread ring on soil keeps its deflection per disk).
 pub const MAX_DISKS: usize = 64;
 
+/// The widest a disk may be by default, m: the grid step of every shipped terrain (256 samples
+/// a metre). A disk reads the terrain only along its mid-plane, and five disks over a 55 mm
+/// wheel are 11 mm apart, so they miss the relief between them: that wheel spends 7% more
+/// energy a metre and slips a fifth more on soil than it does converged (`docs/soil.md`, *The
+/// wheel's disks*). Studies and `simulate` narrow it to a finer terrain's grid step.
+pub const DEFAULT_DISK_PITCH: f64 = 1.0 / 256.0;
+
 /// The body joint between the front and rear halves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum Joint {
@@ -221,11 +228,10 @@ pub struct RoverParams {
     pub sizing: Option<Sizing>,
     /// Disks per wheel N (1 ..= [`MAX_DISKS`]). Default 5. With `disk_pitch`, the fewest.
     pub disks: usize,
-    /// The widest a disk may be, m (> 0; `None`, the default: `disks` whatever the width).
-    /// A wheel gets ⌈width / pitch⌉ disks if that is more than `disks` (at most
-    /// [`MAX_DISKS`]): a disk sees the terrain only along its mid-plane, so a disk wider
-    /// than the terrain's grid step misses the relief between its neighbours. Set it to the
-    /// grid step (`docs/soil.md`, *The wheel's disks*).
+    /// The widest a disk may be, m (> 0; default [`DEFAULT_DISK_PITCH`]; `None`: `disks`
+    /// whatever the width). A wheel gets ⌈width / pitch⌉ disks if that is more than `disks`
+    /// (at most [`MAX_DISKS`]): a disk sees the terrain only along its mid-plane, so a disk
+    /// wider than the terrain's grid step misses the relief between its neighbours.
     #[serde(default)]
     pub disk_pitch: Option<f64>,
     /// Sectors per disk M (8 ..= 720). Default 36: a gravel run's time to goal moves by under
@@ -325,7 +331,7 @@ impl Preset {
             body_friction: 0.4,
             sizing: None,
             disks: 5,
-            disk_pitch: None,
+            disk_pitch: Some(DEFAULT_DISK_PITCH),
             sectors: 36,
             dt: 0.0005,
         };
@@ -387,6 +393,14 @@ impl RoverParams {
                 self.disks.max(needed.min(MAX_DISKS as f64) as usize)
             }
             None => self.disks,
+        }
+    }
+
+    /// Narrows `disk_pitch` to a terrain's grid step `step` m where the step is the finer (no
+    /// pitch stays none): what `simulate` does unless the pitch is set.
+    pub fn fit_disks_to_grid(&mut self, step: f64) {
+        if let Some(pitch) = self.disk_pitch.as_mut() {
+            *pitch = pitch.min(step);
         }
     }
 
@@ -635,10 +649,9 @@ mod tests {
     #[test]
     fn a_disk_pitch_gives_a_wide_wheel_disks_no_wider_than_it() {
         let (_, mut p) = Preset::PaperD90.build(Joint::Free);
-        assert_eq!(p.disks_for(0.055), 5, "no pitch: the disks as given");
-        // The study grids' step, 1/256 m: Table 2's 55 mm wheel 14.08 steps wide.
+        // By default, the study grids' step, 1/256 m: Table 2's 55 mm wheel 14.08 steps wide.
         let pitch = 1.0 / 256.0;
-        p.disk_pitch = Some(pitch);
+        assert_eq!(p.disk_pitch, Some(pitch));
         let n = p.disks_for(0.055);
         assert_eq!(n, 15);
         // The fewest disks no wider than the pitch.
@@ -649,5 +662,7 @@ mod tests {
         p.disk_pitch = Some(0.0039);
         assert_eq!(p.disks_for(10.0 * 0.0039), 10);
         assert_eq!(p.disks_for(1.0), MAX_DISKS);
+        p.disk_pitch = None;
+        assert_eq!(p.disks_for(0.055), 5, "no pitch: the disks as given");
     }
 }

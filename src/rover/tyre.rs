@@ -168,12 +168,21 @@ pub struct SectionLaw {
 }
 
 impl SectionLaw {
-    /// The law of a section pressed with `fv` N (≤ 0: no force).
-    pub fn new(tyre: &TyreParams, fv: f64) -> Self {
-        let laws = (fv > 0.0).then(|| {
+    /// The law of a section pressed with `fv` N (≤ 0: no force) on a wheel whose sections
+    /// carry `wheel_load` N in all.
+    ///
+    /// C_t and C_α are the wheel's (Table 2: "wheel stiffness"), so a section gets the share
+    /// of them that it carries of the load: on level ground the sections' forces then sum to
+    /// Gim's law for the whole wheel, whatever the disks. (Eqs 14–19 applied to each section
+    /// with the wheel's C make the wheel's slip stiffness N·C_t on N disks: five disks made
+    /// the D90 wheel five times stiffer than Table 2, fifteen disks fifteen.) Every section's
+    /// critical slip is then the wheel's, 3μ·wheel_load / C.
+    pub fn new(tyre: &TyreParams, fv: f64, wheel_load: f64) -> Self {
+        let laws = (fv > 0.0 && wheel_load > 0.0).then(|| {
+            let share = (fv / wheel_load).min(1.0);
             (
-                DirectionLaw::new(tyre.longitudinal_stiffness, tyre.mu_x, fv),
-                DirectionLaw::new(tyre.lateral_stiffness, tyre.mu_y, fv),
+                DirectionLaw::new(share * tyre.longitudinal_stiffness, tyre.mu_x, fv),
+                DirectionLaw::new(share * tyre.lateral_stiffness, tyre.mu_y, fv),
             )
         });
         Self { laws }
@@ -278,18 +287,48 @@ mod tests {
         assert_relative_eq!(last, mu * fv, epsilon = 1e-9);
     }
 
+    /// A wheel's load split over any number of equally loaded sections at one slip gives the
+    /// force of the wheel's law on one section carrying it all: C_t and C_α are the wheel's.
+    #[test]
+    fn sections_sharing_a_wheels_load_sum_to_the_wheels_own_law() {
+        let load = 10.0;
+        for slip in [
+            Slip::new(0.134, 0.0, 0.135),
+            Slip::new(0.12, 0.004, 0.135),
+            Slip::new(0.05, 0.02, 0.135),
+            Slip::new(0.0, 0.0, 0.135),
+        ] {
+            let (whole_t, whole_a) = SectionLaw::new(&D90, load, load).forces(slip);
+            assert!(whole_t > 0.0, "{slip:?}");
+            for n in [2, 5, 15, 64] {
+                let part = SectionLaw::new(&D90, load / n as f64, load).forces(slip);
+                assert_relative_eq!(n as f64 * part.0, whole_t, max_relative = 1e-12);
+                assert_relative_eq!(n as f64 * part.1, whole_a, max_relative = 1e-12);
+            }
+        }
+        // Unequal shares: every section's critical slip is the wheel's, 3 μ_x W / C_t = 0.54,
+        // so each carries its load's share of the wheel's force, and the sum is the wheel's.
+        let slip = Slip::new(0.12, 0.0, 0.135);
+        let parts: f64 = [1.0, 2.5, 6.5]
+            .iter()
+            .map(|&f| SectionLaw::new(&D90, f, load).forces(slip).0)
+            .sum();
+        let whole = SectionLaw::new(&D90, load, load).forces(slip).0;
+        assert_relative_eq!(parts, whole, max_relative = 1e-12);
+    }
+
     #[test]
     fn driving_pushes_forward_and_braking_backward() {
         // Tread faster than ground: driving, S < 0, force forward.
         let drive = Slip::new(0.10, 0.0, 0.135);
         assert!(drive.longitudinal < 0.0);
-        let (ft, _) = SectionLaw::new(&D90, 5.0).forces(drive);
+        let (ft, _) = SectionLaw::new(&D90, 5.0, 5.0).forces(drive);
         assert!(ft > 0.0);
         let brake = Slip::new(0.135, 0.0, 0.10);
-        let (fb, _) = SectionLaw::new(&D90, 5.0).forces(brake);
+        let (fb, _) = SectionLaw::new(&D90, 5.0, 5.0).forces(brake);
         assert!(fb < 0.0);
         // No relative motion, no force.
-        let (f0, fa0) = SectionLaw::new(&D90, 5.0).forces(Slip::new(0.1, 0.0, 0.1));
+        let (f0, fa0) = SectionLaw::new(&D90, 5.0, 5.0).forces(Slip::new(0.1, 0.0, 0.1));
         assert_relative_eq!(f0, 0.0);
         assert_relative_eq!(fa0, 0.0);
     }
@@ -312,7 +351,7 @@ mod tests {
     fn response_slopes_match_finite_differences_of_the_forces() {
         // Points in every regime: driving and braking, above and below the speed floor,
         // sticking and fully sliding, with and without sideways motion.
-        let law = SectionLaw::new(&D90, 6.0);
+        let law = SectionLaw::new(&D90, 6.0, 6.0);
         let (mut checked, mut total) = (0, 0);
         for &v in &[-0.05, -0.0004, 0.0003, 0.02, 0.1, 0.13] {
             for &v_lat in &[0.0, 0.003, -0.01, 0.04] {

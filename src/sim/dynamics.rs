@@ -288,13 +288,16 @@ pub fn step(
         // The sections' geometry is fixed while the spin is solved: compute it once.
         let patches = &mut scratch.patches;
         patches.clear();
+        let wheel_load: f64 = (scratch.sections.iter())
+            .map(|s| s.force.dot(&s.normal).max(0.0))
+            .sum();
         patches.extend(scratch.sections.iter().filter_map(|s| {
             let n = s.normal;
             let t_long = axle.cross(&n).try_normalize(1e-12)?;
             let t_lat = n.cross(&t_long);
             let v_lat = pose.velocity.dot(&t_lat);
             Some(FramedSection {
-                law: SectionLaw::new(&model.tyre, s.force.dot(&n)),
+                law: SectionLaw::new(&model.tyre, s.force.dot(&n), wheel_load),
                 t_long,
                 t_lat,
                 arm: s.point - centre,

@@ -26,8 +26,8 @@ const REFERENCE_SOIL: Soil = Soil {
 /// Raised with each change to the simulator's arithmetic that the reference trials below may
 /// not show (one that acts only on rarer ground than theirs): 1, the tyre in series' sample
 /// kept near the ring's rest on jagged ground; 2, one surface for the ruts (the bearing test's
-/// and the tyre's, the soil law's).
-const REVISION: u64 = 2;
+/// and the tyre's, the soil law's); 3, each section's share of the wheel's C_t and C_α.
+const REVISION: u64 = 3;
 
 /// The revision above and the bits of two short reference trials (paper-d90 on a small rough
 /// patch, `protocol` with a 0.5 s drive), one on rigid ground and one on the firm gravel
@@ -38,7 +38,10 @@ pub fn physics_fingerprint(protocol: &Protocol) -> u64 {
     let grid = GridSpec::new(64, 64, 0.5, 0.5).expect("valid grid");
     let fbm = FbmParams::new(0.36, 0.008, Band::ALL).expect("valid fBm");
     let map = generate(&fbm, &grid, 1);
-    let (d, p) = Preset::PaperD90.build(Joint::Free);
+    let (d, mut p) = Preset::PaperD90.build(Joint::Free);
+    // Its own disks, five, as the soil above is its own: a change of the default parameters,
+    // which journal keys already hold, is not a change of arithmetic.
+    p.disk_pitch = None;
     let protocol = Protocol {
         time_limit: 0.5,
         ..*protocol

@@ -683,7 +683,11 @@ impl SoilWheel<'_> {
             state.tyre_deflection[i][d] = rest.deflection;
             lifted[d] = (rest.deflection, rest.sampled);
         }
-        // Each section's tread, at the section's load as its disk carries it.
+        // Each section's tread, at the section's load as its disk carries it, with its share
+        // of the wheel's tread stiffness.
+        let wheel_load: f64 = (sections.iter())
+            .map(|sec| (share[sec.disk] * sec.start.0).max(0.0))
+            .sum();
         let treads: Vec<Tread> = sections
             .iter()
             .map(|sec| {
@@ -692,7 +696,7 @@ impl SoilWheel<'_> {
                 Tread {
                     sec,
                     soil: self.soil,
-                    law: SectionLaw::new(&model.tyre, load),
+                    law: SectionLaw::new(&model.tyre, load, wheel_load),
                     share,
                     radius: model.radius,
                     load,
@@ -998,7 +1002,7 @@ mod tests {
         let load = 2.0; // a disk's share of the D90 wheel's 10 N
         let tread_on = |soil: &Soil, params: &TyreParams, depth: f64| {
             let (sec, share) = level_section(soil, depth, load);
-            (sec, SectionLaw::new(params, load), share)
+            (sec, SectionLaw::new(params, load, load), share)
         };
         let (s, s_lat) = (0.05, 0.04);
         for (soil, params, depth, tread_takes) in [

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use super::schema::{self, RawBackend, RawStudy, S};
 use super::*;
 use crate::cluster::SlurmSpec;
+use crate::rover::DEFAULT_DISK_PITCH;
 
 /// Reads and validates a study file.
 pub fn load(path: &Path) -> Result<Study, StudyError> {
@@ -245,6 +246,14 @@ impl Validator<'_> {
                 .collect();
             // The file's own overrides come after, so they win.
             rover.overrides.splice(0..0, set);
+        }
+        // A disk reads the ground along its mid-plane only: on a terrain finer than the default
+        // pitch the disks narrow to its grid step, unless the study sets the pitch itself.
+        let finest = (terrains.iter().map(|t| t.grid.step())).fold(DEFAULT_DISK_PITCH, f64::min);
+        if finest < DEFAULT_DISK_PITCH && !rover.overrides.iter().any(|(k, _)| k == "disk_pitch") {
+            rover
+                .overrides
+                .insert(0, ("disk_pitch".to_string(), finest));
         }
         let protocol = self.protocol(raw.protocol.unwrap_or_default())?;
         let estimator = self.estimator(&raw.estimator)?;

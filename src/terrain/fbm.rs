@@ -105,6 +105,11 @@ impl GridSpec {
         }
         Ok(Self { nx, ny, lx, ly })
     }
+
+    /// The finer of the two sample spacings, m.
+    pub fn step(&self) -> f64 {
+        (self.lx / self.nx as f64).min(self.ly / self.ny as f64)
+    }
 }
 
 /// Generates one fBm terrain, deterministically from `seed`.
