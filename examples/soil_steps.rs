@@ -37,6 +37,6 @@ fn main() {
     println!("spin {:?}", state.spin);
     println!(
         "tyre deflection, wheel 0 {:?}",
-        &state.tyre_deflection[0][..p.disks]
+        &state.tyre_deflection[0][..p.disks_for(d.wheel_width)]
     );
 }

@@ -46,6 +46,26 @@ fn simulate_prints_the_outcome_and_writes_trace_and_figure() {
     assert!(
         ["success", "out", "stuck", "timeout", "tipped"].contains(&v["outcome"].as_str().unwrap())
     );
+    // Table 2's 55 mm wheel on disks no wider than 1/256 m: 15; on a 512-sample metre, whose
+    // step is half that, 29.
+    assert_eq!(v["disks"], 15, "{v}");
+    let fine = d.run(&[
+        "simulate",
+        "--preset",
+        "paper-d90",
+        "--hurst",
+        "0.33",
+        "--sigma",
+        "0.0035",
+        "--seed",
+        "2",
+        "--n",
+        "512",
+        "--json",
+    ]);
+    assert!(fine.status.success());
+    let fine: serde_json::Value = serde_json::from_str(&stdout(&fine)).unwrap();
+    assert_eq!(fine["disks"], 29, "{fine}");
     let csv = std::fs::read_to_string(d.path("t.csv")).unwrap();
     let rows = csv.lines().count();
     // A trace sample every 20 ms over the drive.

@@ -446,3 +446,23 @@ fn a_long_course_is_a_rectangular_patch_and_crossings_cover_its_length() {
         "{e}"
     );
 }
+
+/// A disk reads the ground along its mid-plane only: on a terrain finer than the default pitch
+/// (1/256 m) a study narrows the disks to the finest grid's step, leaves a coarser grid's
+/// wheels on the default, and leaves a pitch the study sets alone.
+#[test]
+fn a_finer_grid_narrows_the_disks_to_its_step_unless_the_study_sets_them() {
+    let pitch = |text: &str| {
+        let s = study::parse(Path::new("pitch.toml"), text).unwrap();
+        let (d, p) = s.rover.build();
+        (p.disk_pitch, p.disks_for(d.wheel_width))
+    };
+    // 128 samples a metre: the default pitch, Table 2's 55 mm wheel on 15 disks.
+    assert_eq!(pitch(SMALL), (Some(1.0 / 256.0), 15));
+    let fine = SMALL.replace("samples = 128", "samples = 512");
+    assert_eq!(pitch(&fine), (Some(1.0 / 512.0), 29));
+    let set = format!(
+        "{fine}\n[rover]\npreset = \"paper-d90\"\njoint = \"free\"\n[rover.set]\ndisk_pitch = 0.01\n"
+    );
+    assert_eq!(pitch(&set), (Some(0.01), 6));
+}

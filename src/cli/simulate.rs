@@ -105,6 +105,8 @@ struct Summary {
     body_contact_s: f64,
     mass_kg: f64,
     clearance_m: f64,
+    /// Disks across each wheel (no wider than the pitch, which a finer grid narrows).
+    disks: usize,
 }
 
 #[derive(Serialize)]
@@ -198,6 +200,7 @@ pub(super) fn run(a: SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> 
         body_contact_s: r.body_contact_time,
         mass_kg: model.mass(),
         clearance_m: design.clearance(),
+        disks: model.wheel.disks(),
     };
     if a.json {
         print_json(out, &s)?;
