@@ -12,10 +12,10 @@
 //! The soil is `Soil::rigid_limit` with k_φ = K_PHI N/m³ (default 1e12), elastic (unloading
 //! line = loading line), c = 0, Janosi K = K_M m (default 1 µm) and tan φ = TAN_PHI (default
 //! 1.2, the D 90 mm tread's larger μ) and Wong–Reece's a0, a1 (default 0.4, 0.15). SECTORS and
-//! DISKS set the wheels' rays and disks on both grounds (default Table 2's 36 and 5). The
-//! environment's `TYRE_STIFFNESS_SCALE` and `TYRE_DAMPING_SCALE` scale the tyre's radial
-//! spring and damper on both grounds. Each stop's cause is printed as the trial protocol names
-//! it.
+//! DISKS set the wheels' rays and disks on both grounds (default 36 rays and the default
+//! pitch's disks, 15 on Table 2's 55 mm wheel). The environment's `TYRE_STIFFNESS_SCALE` and
+//! `TYRE_DAMPING_SCALE` scale the tyre's radial spring and damper on both grounds. Each stop's
+//! cause is printed as the trial protocol names it.
 
 use rover_opt::rover::{Joint, Preset};
 use rover_opt::sim::{Outcome, Protocol, RoverModel, run_trial_with_ruts};
@@ -64,7 +64,11 @@ fn main() {
         })
     };
     p.sectors = count(5, p.sectors);
-    p.disks = count(6, p.disks);
+    if args.get(6).is_some() {
+        // Exactly the disks asked for, not the default pitch's.
+        p.disks = count(6, p.disks);
+        p.disk_pitch = None;
+    }
     // The tyre's radial spring and damper scaled on both grounds (the residual of the limit
     // is the tyre's damper: docs/soil.md).
     let scale = |name: &str| -> f64 {

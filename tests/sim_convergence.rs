@@ -36,9 +36,10 @@ fn time_to_goal_on_gravel_changes_by_under_2_percent_with_half_the_step_or_twice
     };
     let base = time(&model(Preset::PaperD90, &[]));
     let fine_step = time(&model(Preset::PaperD90, &[("dt", 0.00025)]));
+    // Twice the disks (half the default pitch: 29 instead of 15) and twice the sectors.
     let fine_elements = time(&model(
         Preset::PaperD90,
-        &[("disks", 10.0), ("sectors", 72.0)],
+        &[("disk_pitch", 1.0 / 512.0), ("sectors", 72.0)],
     ));
     assert!(
         (fine_step / base - 1.0).abs() < 0.02,
@@ -85,7 +86,8 @@ fn success_counts_on_brick_agree_within_their_noise_across_step_and_element_coun
     let noise = 1.96 * (n as f64 * p * (1.0 - p)).sqrt().max(1.0);
     for overrides in [
         &[("dt", 0.00025)][..],
-        &[("disks", 10.0), ("sectors", 72.0)][..],
+        // Twice the disks (half the default pitch: the D60 wheel's 7 become 13) and sectors.
+        &[("disk_pitch", 1.0 / 512.0), ("sectors", 72.0)][..],
     ] {
         let other = successes(overrides, n) as f64;
         assert!(

@@ -41,6 +41,8 @@ fn at_rest_the_wheels_carry_the_weight_and_sink_by_a_quarter_of_it_over_k() {
             let (mut d, mut p) = preset.build(Joint::Free);
             set(&mut d, &mut p, "disks", n).unwrap();
             set(&mut d, &mut p, "sectors", m).unwrap();
+            // Exactly n disks, not the default pitch's.
+            p.disk_pitch = None;
             let model = RoverModel::new(&d, &p);
             let z0 = touching(&p, d.gear_offset, d.wheel_diameter / 2.0);
             let mut s = State::at_rest(Vector3::new(0.5, 0.5, z0), 0.0);

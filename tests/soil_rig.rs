@@ -286,9 +286,14 @@ fn stiff() -> Soil {
     Soil::rigid_limit().validated().unwrap()
 }
 
-/// The D90 rover with `joint` and `disks` disks a wheel on Table 1's brick (fBm, H 0.36, σ 8
-/// mm), seed by seed: its trial on rigid ground and on the stiff soil of the same terrain.
-fn rigid_and_stiff(joint: Joint, disks: usize, seeds: u64) -> Vec<(TrialOutcome, TrialOutcome)> {
+/// The D90 rover with `joint` and `disks` disks a wheel (`None`: the preset's, at the default
+/// pitch) on Table 1's brick (fBm, H 0.36, σ 8 mm), seed by seed: its trial on rigid ground
+/// and on the stiff soil of the same terrain.
+fn rigid_and_stiff(
+    joint: Joint,
+    disks: Option<usize>,
+    seeds: u64,
+) -> Vec<(TrialOutcome, TrialOutcome)> {
     rigid_and_stiff_at(0.008, joint, disks, seeds)
 }
 
@@ -296,12 +301,15 @@ fn rigid_and_stiff(joint: Joint, disks: usize, seeds: u64) -> Vec<(TrialOutcome,
 fn rigid_and_stiff_at(
     sigma: f64,
     joint: Joint,
-    disks: usize,
+    disks: Option<usize>,
     seeds: u64,
 ) -> Vec<(TrialOutcome, TrialOutcome)> {
     use rover_opt::terrain::{Band, FbmParams, GridSpec, generate};
     let (d, mut p) = Preset::PaperD90.build(joint);
-    p.disks = disks;
+    if let Some(n) = disks {
+        p.disks = n;
+        p.disk_pitch = None;
+    }
     let model = RoverModel::new(&d, &p);
     let protocol = Protocol::default();
     let params = FbmParams::new(0.36, sigma, Band::ALL).unwrap();
@@ -333,8 +341,7 @@ fn rigid_and_stiff_at(
 /// failed; without the tread the wheels gripped this soil at no slip and crossed 15–33% faster.
 #[test]
 fn on_very_stiff_soil_the_rover_does_what_it_does_on_rigid_ground() {
-    let disks = Preset::PaperD90.build(Joint::Fixed).1.disks;
-    for (seed, (rigid, soil)) in rigid_and_stiff(Joint::Fixed, disks, 8).iter().enumerate() {
+    for (seed, (rigid, soil)) in rigid_and_stiff(Joint::Fixed, None, 8).iter().enumerate() {
         assert_eq!(
             rigid.outcome, soil.outcome,
             "seed {seed}: {rigid:?} vs {soil:?}"
@@ -361,7 +368,10 @@ fn on_very_stiff_soil_the_rover_does_what_it_does_on_rigid_ground() {
 #[test]
 fn the_wheels_leave_stiff_soil_as_often_as_rigid_ground_with_one_disk_or_five() {
     for disks in [1, 5] {
-        for (seed, (rigid, soil)) in rigid_and_stiff(Joint::Fixed, disks, 4).iter().enumerate() {
+        for (seed, (rigid, soil)) in rigid_and_stiff(Joint::Fixed, Some(disks), 4)
+            .iter()
+            .enumerate()
+        {
             assert!(
                 (soil.wheel_lift - rigid.wheel_lift).abs() < 0.08,
                 "{disks} disks, seed {seed}: off the ground {:.3} of the time on soil, {:.3} rigid",
@@ -381,8 +391,7 @@ fn the_wheels_leave_stiff_soil_as_often_as_rigid_ground_with_one_disk_or_five() 
 /// ground 0.09–0.17 of the time over seeds 0–15.)
 #[test]
 fn on_nearly_level_stiff_soil_the_wheels_stay_on_the_ground() {
-    let disks = Preset::PaperD90.build(Joint::Fixed).1.disks;
-    for (seed, (rigid, soil)) in rigid_and_stiff_at(0.0005, Joint::Fixed, disks, 2)
+    for (seed, (rigid, soil)) in rigid_and_stiff_at(0.0005, Joint::Fixed, None, 2)
         .iter()
         .enumerate()
     {

@@ -12,9 +12,9 @@ pub const MAX_DISKS: usize = 64;
 
 /// The widest a disk may be by default, m: the grid step of every shipped terrain (256 samples
 /// a metre). A disk reads the terrain only along its mid-plane, and five disks over a 55 mm
-/// wheel are 11 mm apart, so they miss the relief between them: that wheel spends 7% more
-/// energy a metre and slips a fifth more on soil than it does converged (`docs/soil.md`, *The
-/// wheel's disks*). Studies and `simulate` narrow it to a finer terrain's grid step.
+/// wheel are 11 mm apart, so they miss the relief between them: that wheel spends 4% more
+/// energy a metre on soil, and 6% more on rigid ground, than it does converged (`docs/soil.md`,
+/// *The wheel's disks*). Studies and `simulate` narrow it to a finer terrain's grid step.
 pub const DEFAULT_DISK_PITCH: f64 = 1.0 / 256.0;
 
 /// The body joint between the front and rear halves.
