@@ -137,7 +137,8 @@ fn the_mean_free_path_front_is_drawn_on_a_log_axis_of_metres() {
     let svg = std::fs::read_to_string(d.path("out/pareto.svg")).unwrap();
     roxmltree::Document::parse(&svg).unwrap();
     assert!(svg.contains("mean distance between immobilisations [m, log scale]"));
-    // Decade ticks: some of 0.01, 0.10, 1.0, 10, 100 m appear, and no half-decade (3.2, 32).
+    // Decade ticks: some of 0.01, 0.10, 1.0, 10, 100 m appear (on a span of under three
+    // decades the axis adds half-decades, 0.32, 3.2, 32, between them).
     let ticks = ["0.01", "0.10", "1.0", "10", "100"];
     let texts: Vec<String> = roxmltree::Document::parse(&svg)
         .unwrap()
@@ -153,8 +154,9 @@ fn the_mean_free_path_front_is_drawn_on_a_log_axis_of_metres() {
             >= 2,
         "{texts:?}"
     );
+    // A linear axis would label its ticks in equal steps, none of them a power of ten apart.
     assert!(
-        !texts.iter().any(|t| t == "3.2" || t == "32" || t == "316"),
+        !texts.iter().any(|t| t == "20" || t == "40" || t == "50"),
         "{texts:?}"
     );
     assert_no_overlapping_text(&d.path("out/pareto.svg"));
