@@ -403,3 +403,75 @@ fn on_nearly_level_stiff_soil_the_wheels_stay_on_the_ground() {
         );
     }
 }
+
+/// Energy on flat soil: the motors' work a metre is at least the work of pressing the ruts a
+/// metre of travel leaves, per unit area ∫₀^z k z'^n dz' less the elastic energy the unloading
+/// line gives back, p²/(2 k_u), p = k z^n (the soil's shear and the tyre's dampers only add to
+/// it). Measured on the steady strip the four wheels have rolled over, for tyres from soft to
+/// stiff: an 80 × 10 mm wheel on `gravel`.
+///
+/// It fails on the current model, which creates energy under a tyre that deflects: K_v 1500
+/// N/m 2.22 J/m paid against 2.90 pressed, K_v 8000 1.09 against 3.19 (K_v 1e6 3.07 against
+/// 2.52 passes). The turn of a disk's load to where its elements bear (`Carried::turn`)
+/// rotates the soil's compaction tilt away by the share of the load its flank elements carry,
+/// while the ring still sinks and presses the ruts under all of it; with the turn taken out
+/// the three pay 3.30, 3.19 and 2.82 J/m against 2.93, 2.83 and 2.46 (docs/soil.md, *Energy
+/// on flat soil*). Ignored until the tyre's flanks bear on the soil they press.
+#[test]
+#[ignore = "fails: the turn of a deflected tyre's load creates energy on yielding soil (docs/soil.md, Energy on flat soil)"]
+fn on_flat_soil_the_motors_pay_for_the_ruts_they_press() {
+    let map = flat();
+    let gravel = soil("gravel");
+    let ground = Ground::new(&map).with_soil(Some(gravel));
+    for k_v in [1500.0, 8000.0, 1e6] {
+        let (mut d, mut p) = Preset::PaperD90.build(Joint::Free);
+        for (key, value) in [
+            ("wheel_diameter", 0.08),
+            ("wheel_width", 0.01),
+            ("radial_stiffness", k_v),
+        ] {
+            rover_opt::rover::set(&mut d, &mut p, key, value).unwrap();
+        }
+        let model = RoverModel::new(&d, &p);
+        let start = StartPose {
+            x: 0.25,
+            y: 0.5,
+            yaw: 0.0,
+        };
+        let (out, ruts) = run_trial_with_ruts(
+            &model,
+            &ground,
+            start,
+            &Protocol::default(),
+            p.omega_desired,
+            None,
+        )
+        .unwrap();
+        let ruts = ruts.expect("soil leaves ruts");
+        let m = ruts.map();
+        let (xa, xb) = (start.x + 0.15, start.x + out.distance - 0.15);
+        assert!(xb - xa > 0.2, "{out:?}");
+        let k = gravel.k_c / d.wheel_width + gravel.k_phi;
+        let mut work = 0.0;
+        for j in 0..m.ny() {
+            for i in 0..m.nx() {
+                let x = m.origin().0 + i as f64 * m.dx();
+                let z = m.at(i, j);
+                if x < xa || x > xb || z <= 0.0 {
+                    continue;
+                }
+                let pressure = k * z.powf(gravel.n);
+                work += (k * z.powf(gravel.n + 1.0) / (gravel.n + 1.0)
+                    - pressure * pressure / (2.0 * gravel.unload_modulus))
+                    * m.dx()
+                    * m.dy();
+            }
+        }
+        let (paid, pressed) = (out.energy / out.distance, work / (xb - xa));
+        eprintln!("K_v {k_v}: motors {paid:.3} J/m, ruts {pressed:.3} J/m");
+        assert!(
+            paid >= pressed,
+            "K_v {k_v}: motors {paid} J/m, ruts {pressed} J/m"
+        );
+    }
+}
