@@ -2,9 +2,9 @@
 //! independent quadrature of Wong–Reece and what ruts must do.
 
 use nalgebra::Vector3;
-use rover_opt::rover::{Joint, Preset};
+use rover_opt::rover::{Design, Joint, Preset, RoverParams};
 use rover_opt::sim::{Protocol, Rig, RoverModel, StartPose, TrialOutcome, run_trial_with_ruts};
-use rover_opt::terrain::{Ground, Heightmap, Soil};
+use rover_opt::terrain::{Ground, Heightmap, Ruts, Soil};
 
 fn soil(name: &str) -> Soil {
     Soil::preset(name).expect("a shipped preset")
@@ -232,28 +232,36 @@ fn flat() -> Heightmap {
     Heightmap::new(nx, ny, (0.0025, 0.0025), (0.0, 0.0), vec![0.0; nx * ny]).unwrap()
 }
 
-#[test]
-fn a_rover_driving_straight_leaves_ruts_of_its_wheels_width() {
-    let map = flat();
-    let ground = Ground::new(&map).with_soil(Some(soil("gravel")));
-    let (d, p) = Preset::PaperD90.build(Joint::Free);
-    let model = RoverModel::new(&d, &p);
-    let start = StartPose {
-        x: 0.25,
-        y: 0.5,
-        yaw: 0.0,
-    };
+/// Where the straight runs on [`flat`] start: 0.25 m in, on its centre line, heading +x.
+const STRAIGHT: StartPose = StartPose {
+    x: 0.25,
+    y: 0.5,
+    yaw: 0.0,
+};
+
+/// The rover `(d, p)` driving straight across `ground` (soil) from [`STRAIGHT`] under the
+/// default protocol: its outcome and the ruts it left.
+fn drive_straight(ground: &Ground, d: &Design, p: &RoverParams) -> (TrialOutcome, Ruts) {
+    let model = RoverModel::new(d, p);
     let (out, ruts) = run_trial_with_ruts(
         &model,
-        &ground,
-        start,
+        ground,
+        STRAIGHT,
         &Protocol::default(),
         p.omega_desired,
         None,
     )
     .unwrap();
+    (out, ruts.expect("soil leaves ruts"))
+}
+
+#[test]
+fn a_rover_driving_straight_leaves_ruts_of_its_wheels_width() {
+    let map = flat();
+    let ground = Ground::new(&map).with_soil(Some(soil("gravel")));
+    let (d, p) = Preset::PaperD90.build(Joint::Free);
+    let (out, ruts) = drive_straight(&ground, &d, &p);
     assert!(out.distance > 0.3, "{out:?}");
-    let ruts = ruts.expect("soil leaves ruts");
     // Across the track at x = 0.45 m: each pressed band is one wheel, as wide as it.
     let i = (0.45 / 0.0025) as usize;
     let pressed: Vec<bool> = (0..ruts.map().ny())
@@ -432,24 +440,9 @@ fn on_flat_soil_the_motors_pay_for_the_ruts_they_press() {
         ] {
             rover_opt::rover::set(&mut d, &mut p, key, value).unwrap();
         }
-        let model = RoverModel::new(&d, &p);
-        let start = StartPose {
-            x: 0.25,
-            y: 0.5,
-            yaw: 0.0,
-        };
-        let (out, ruts) = run_trial_with_ruts(
-            &model,
-            &ground,
-            start,
-            &Protocol::default(),
-            p.omega_desired,
-            None,
-        )
-        .unwrap();
-        let ruts = ruts.expect("soil leaves ruts");
+        let (out, ruts) = drive_straight(&ground, &d, &p);
         let m = ruts.map();
-        let (xa, xb) = (start.x + 0.15, start.x + out.distance - 0.15);
+        let (xa, xb) = (STRAIGHT.x + 0.15, STRAIGHT.x + out.distance - 0.15);
         assert!(xb - xa > 0.2, "{out:?}");
         let k = gravel.k_c / d.wheel_width + gravel.k_phi;
         let mut work = 0.0;
