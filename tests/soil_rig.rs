@@ -412,8 +412,9 @@ fn on_nearly_level_stiff_soil_the_wheels_stay_on_the_ground() {
     }
 }
 
-/// Energy on flat soil: the motors' work a metre is at least the work of pressing the ruts a
-/// metre of travel leaves, per unit area ∫₀^z k z'^n dz' less the elastic energy the unloading
+/// Energy on flat soil: the motors' work a metre (their positive work, as `energy` counts it,
+/// which is at least their net work) is at least the work of pressing the ruts a metre of
+/// travel leaves, per unit area ∫₀^z k z'^n dz' less the elastic energy the unloading
 /// line gives back, p²/(2 k_u), p = k z^n (the soil's shear and the tyre's dampers only add to
 /// it). Measured on the steady strip the four wheels have rolled over, for tyres from soft to
 /// stiff: an 80 × 10 mm wheel on `gravel`.
