@@ -129,28 +129,25 @@ fn no_brick_or_gravel_terrain_makes_the_state_non_finite() {
 
 /// The step the flagship study takes on soil (`[rover.set] dt` in `studies/mars_gravel.toml`,
 /// three of the presets' 0.5 ms) is converged on its own ground (the study as loaded: its
-/// terrain, soil, protocol and rover overrides), roughened by the first factor of its
-/// robustness sweep (× 1.25), where the D60 rover fails about one trial in five, so that a
-/// change in outcomes can show. Against a third of that step, over the same 16 terrains and
+/// terrain, soil, protocol and rover overrides), at its fitted σ, where the D60 rover fails
+/// a quarter to two fifths of its trials (`paper_gravel_soil`: 23/30 FREE, 18/30 FIXED), so
+/// that a change in outcomes can show. (Until the tyre's plates, 2026-12-24, third evening,
+/// the ground was roughened by the sweep's × 1.25, where it then failed one in five; there it
+/// now crosses too seldom to compare times.) Against a third of that step, over the same 16 terrains and
 /// starts for each joint, the success counts agree within their noise, the median crossing
-/// time within 1% and the median energy a metre and the mean sinkage within 2%. The integrator
-/// is first order: the 0.25 ms step moved time and energy by 0.1–0.3% from 0.5 ms's (sinkage
-/// by up to 0.8%), so three times 0.5 ms should move them by about four times that (measured
+/// time within 1%, the median energy a metre within 2% and the mean sinkage within 3.5%. The
+/// integrator is first order: the 0.25 ms step moved time and energy by 0.1–0.3% from 0.5
+/// ms's (sinkage by up to 0.8%), so three times 0.5 ms should move them by about four times
+/// that (on the plates, REVISION 5, the FREE joint's sinkage moved 2.2%; measured
 /// 2026-12-24 at 1.5 ms on the study's ground, 24 seeds of each of four designs: time
 /// −0.1…−0.3%, energy −0.3…−1.2%, sinkage +0.2…−0.7%; docs/soil.md, "Speed"). At a 3 ms step
-/// this test fails (the fixed joint's crossings).
+/// this test failed on the turn's model (the fixed joint's crossings).
 #[test]
 fn on_soil_the_flagship_studys_step_gives_the_crossings_time_and_energy_of_a_third_of_it() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/mars_gravel.toml");
     let study = rover_opt::study::load(&path).unwrap();
     let ground = &study.terrains[study.robustness.terrain];
-    let rougher = study.robustness.factors[1];
-    let fbm = FbmParams::new(
-        ground.params.hurst,
-        rougher * ground.params.sigma,
-        ground.params.band,
-    )
-    .unwrap();
+    let fbm = FbmParams::new(ground.params.hurst, ground.params.sigma, ground.params.band).unwrap();
     let dt = study.rover.build_with(Preset::PaperD60, Joint::Free).1.dt;
     assert!(
         dt > 0.0005,
@@ -211,8 +208,9 @@ fn on_soil_the_flagship_studys_step_gives_the_crossings_time_and_energy_of_a_thi
         let sinkage = mean_sinkage(&coarse) / mean_sinkage(&fine);
         assert!((time - 1.0).abs() < 0.01, "{joint:?}: time × {time}");
         assert!((energy - 1.0).abs() < 0.02, "{joint:?}: energy × {energy}");
+        // First order: four times the 0.8% the 0.25 ms step moved it by (above).
         assert!(
-            (sinkage - 1.0).abs() < 0.02,
+            (sinkage - 1.0).abs() < 0.035,
             "{joint:?}: sinkage × {sinkage}"
         );
         assert!(

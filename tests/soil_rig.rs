@@ -340,13 +340,16 @@ fn rigid_and_stiff_at(
 }
 
 /// The rigid limit on rough ground: on Table 1's brick (fBm, H 0.36, σ 8 mm), the fixed-joint
-/// rover on soil stiff and strong in shear crosses where it does on rigid ground, at the same
-/// pace, because the tyre's tread is in series with the soil's shear and the soil then leaves
-/// the tread's law, the rigid model's, and the tyre's radial elements bear on the soil's
-/// surface as on rigid ground. The crossing times agree to 4%: over seeds 0–7 within 1.7%,
-/// over seeds 0–63 0.95–1.07, median 1.00 (docs/soil.md). With the tread ring on the disk's
-/// whole share of K_v and c, as until 2026-12-23, seeds 0–7 were 3–6% slower and this bound
-/// failed; without the tread the wheels gripped this soil at no slip and crossed 15–33% faster.
+/// rover on soil stiff and strong in shear crosses where it does on rigid ground, because the
+/// tyre's tread is in series with the soil's shear and the soil then leaves the tread's law,
+/// the rigid model's. It is not faster there, and at most 15% slower: where the tyre's
+/// elements bear on the soil alone they push on the tread's normal, a frictionless contact,
+/// and on a face that lends the wheel none of the lift the rigid model's radial law gives it
+/// (docs/soil.md, *The rigid limit*). Measured over seeds 0–63: 64 and 64 crossings, the time
+/// on soil 1.07–1.13 of rigid's, median 1.10 (seeds 0–7 1.08–1.12). Until 2026-12-24, third
+/// evening, the elements on the surface pushed along their rays, and the times agreed within
+/// 4% (0.95–1.07 over 64 seeds); that model created energy under a deflected tyre on yielding
+/// soil (`on_flat_soil_the_motors_pay_for_the_ruts_they_press`).
 #[test]
 fn on_very_stiff_soil_the_rover_does_what_it_does_on_rigid_ground() {
     for (seed, (rigid, soil)) in rigid_and_stiff(Joint::Fixed, None, 8).iter().enumerate() {
@@ -354,8 +357,9 @@ fn on_very_stiff_soil_the_rover_does_what_it_does_on_rigid_ground() {
             rigid.outcome, soil.outcome,
             "seed {seed}: {rigid:?} vs {soil:?}"
         );
+        let pace = soil.time / rigid.time;
         assert!(
-            (soil.time / rigid.time - 1.0).abs() < 0.04,
+            (0.99..1.15).contains(&pace),
             "seed {seed}: {} s on soil, {} s rigid",
             soil.time,
             rigid.time
@@ -417,26 +421,29 @@ fn on_nearly_level_stiff_soil_the_wheels_stay_on_the_ground() {
 /// travel leaves, per unit area ∫₀^z k z'^n dz' less the elastic energy the unloading
 /// line gives back, p²/(2 k_u), p = k z^n (the soil's shear and the tyre's dampers only add to
 /// it). Measured on the steady strip the four wheels have rolled over, for tyres from soft to
-/// stiff: an 80 × 10 mm wheel on `gravel`.
+/// stiff, 80 × 10 mm wheels on `gravel`, and the wide 40 × 70 mm wheel the design studies
+/// weigh against them.
 ///
-/// It fails on the current model, which creates energy under a tyre that deflects: K_v 1500
-/// N/m 2.22 J/m paid against 2.90 pressed, K_v 8000 1.09 against 3.19 (K_v 1e6 3.07 against
-/// 2.52 passes). The turn of a disk's load to where its elements bear (`Carried::turn`)
-/// rotates the soil's compaction tilt away by the share of the load its flank elements carry,
-/// while the ring still sinks and presses the ruts under all of it; with the turn taken out
-/// the three pay 3.30, 3.19 and 2.82 J/m against 2.93, 2.83 and 2.46 (docs/soil.md, *Energy
-/// on flat soil*). Ignored until the tyre's flanks bear on the soil they press.
+/// Soft tyres are the test: their flattened patch bears on the soil through the tyre's
+/// elements as plates (`DiskTyre`), and under the turn that came before them a 1500 N/m tyre
+/// paid 2.22 J/m against 2.90 pressed, 8000 N/m 1.09 against 3.19 (docs/soil.md, *Energy on
+/// flat soil*). Now each pays 1.02–1.14 times the ruts' work.
 #[test]
-#[ignore = "fails: the turn of a deflected tyre's load creates energy on yielding soil (docs/soil.md, Energy on flat soil)"]
 fn on_flat_soil_the_motors_pay_for_the_ruts_they_press() {
     let map = flat();
     let gravel = soil("gravel");
     let ground = Ground::new(&map).with_soil(Some(gravel));
-    for k_v in [1500.0, 8000.0, 1e6] {
+    let mut balance = Vec::new();
+    for (diameter, width, k_v) in [
+        (0.08, 0.01, 1500.0),
+        (0.08, 0.01, 8000.0),
+        (0.08, 0.01, 1e6),
+        (0.04, 0.07, 1500.0),
+    ] {
         let (mut d, mut p) = Preset::PaperD90.build(Joint::Free);
         for (key, value) in [
-            ("wheel_diameter", 0.08),
-            ("wheel_width", 0.01),
+            ("wheel_diameter", diameter),
+            ("wheel_width", width),
             ("radial_stiffness", k_v),
         ] {
             rover_opt::rover::set(&mut d, &mut p, key, value).unwrap();
@@ -462,10 +469,14 @@ fn on_flat_soil_the_motors_pay_for_the_ruts_they_press() {
             }
         }
         let (paid, pressed) = (out.energy / out.distance, work / (xb - xa));
-        eprintln!("K_v {k_v}: motors {paid:.3} J/m, ruts {pressed:.3} J/m");
+        let tyre = format!("{diameter} × {width} m, K_v {k_v} N/m");
+        eprintln!("{tyre}: motors {paid:.3} J/m, ruts {pressed:.3} J/m");
+        balance.push((tyre, paid, pressed));
+    }
+    for (tyre, paid, pressed) in balance {
         assert!(
             paid >= pressed,
-            "K_v {k_v}: motors {paid} J/m, ruts {pressed} J/m"
+            "{tyre}: motors {paid} J/m, ruts {pressed} J/m"
         );
     }
 }

@@ -144,6 +144,21 @@ pub fn pressure(soil: &Soil, k: f64, d: f64, z_max: f64) -> f64 {
     }
 }
 
+/// The rate of [`pressure`] with the depth `d`, Pa/m: the virgin line's k n dⁿ⁻¹, the
+/// unloading line's k_u where it bears, 0 above the soil.
+#[inline]
+pub(super) fn pressure_slope(soil: &Soil, k: f64, d: f64, z_max: f64) -> f64 {
+    if d <= 0.0 {
+        0.0
+    } else if d >= z_max {
+        soil.n * k * pow_n(d, soil.n) / d
+    } else if pressure(soil, k, d, z_max) > 0.0 {
+        soil.unload_modulus
+    } else {
+        0.0
+    }
+}
+
 /// How far above the pressed depth the rebounded surface lies, m: `z_max` less its spring-back.
 #[inline]
 fn rebounded(soil: &Soil, k: f64, z_max: f64) -> f64 {
@@ -167,7 +182,7 @@ pub(super) fn rut_slack(ground: &Ground, radius: f64) -> f64 {
 /// The soil's pressed depth as its pressure law reads it, m: the node's depth `pressed` less
 /// the slack ([`rut_slack`]).
 #[inline]
-fn law_depth(pressed: f64, slack: f64) -> f64 {
+pub(super) fn law_depth(pressed: f64, slack: f64) -> f64 {
     (pressed - slack).max(0.0)
 }
 
@@ -223,6 +238,10 @@ pub struct SoilSection {
     tan_phi: f64,
     /// sin θ₁ and cos θ₁.
     entry_sin_cos: (f64, f64),
+    /// Where the soil under the arc began to be sheared, rad (≥ θ₁), with its sin and cos:
+    /// the entry of the contact patch the arc is part of ([`SoilSection::shear_from`]).
+    shear_entry: f64,
+    shear_entry_sin_cos: (f64, f64),
     nodes: [Node; 2 * GAUSS.len()],
     /// The hub's speed along `up` over the tread speed, v_u/(rω): the shear's kinematics
     /// (0 for a hub that neither rises nor sinks, as on a rig). Set by the caller for the
@@ -289,14 +308,29 @@ impl SoilSection {
     #[inline]
     fn shear(&self, soil: &Soil, n: &Node, x: f64, (nu, inv_w): (f64, f64)) -> (f64, f64) {
         let r = self.radius;
-        let (sin1, cos1) = self.entry_sin_cos;
+        let (sin1, cos1) = self.shear_entry_sin_cos;
         let inv_k = 1.0 / soil.shear_modulus;
-        let arc = self.entry - n.theta;
+        let arc = self.shear_entry - n.theta;
         let dj = r * inv_w * arc; // ∂j/∂x
         let j = r * inv_w * ((nu + x) * arc - nu * (sin1 - n.sin) + self.climb * (cos1 - n.cos));
         let strength = soil.cohesion + n.sigma * self.tan_phi;
         let e = (-j.abs() * inv_k).exp();
         (strength * (1.0 - e) * j.signum(), strength * e * inv_k * dj)
+    }
+
+    /// Takes the soil under the arc to have been sheared from `entry` on (rad, where it lies
+    /// ahead of the arc's own entry θ₁): the front of a deflected tyre's contact patch, whose
+    /// plates bear on the soil ahead of the ring's arc ([`crate::rover::DiskTyre`]). Soil
+    /// under the arc has then slipped under the plates first, as under a rigid wheel it
+    /// slips from θ₁ on. Returns whether it moved.
+    pub fn shear_from(&mut self, entry: f64) -> bool {
+        if entry > self.shear_entry {
+            self.shear_entry = entry;
+            self.shear_entry_sin_cos = entry.sin_cos();
+            true
+        } else {
+            false
+        }
     }
 
     /// The forces at slip `s` (positive driving, [−1, 1]) and lateral slip ratio `s_lat` ≥ 0,
@@ -354,7 +388,7 @@ impl SoilSection {
     /// r(1 − s)(θ₁ − θ)tan β when driving.
     pub fn lateral(&self, soil: &Soil, s_lat: f64, s: f64, side: f64) -> (f64, f64) {
         let r = self.radius;
-        let t1 = self.entry;
+        let t1 = self.shear_entry;
         // 1/(ŵ K_y): j_y/K_y is r(θ₁ − θ)·s_lat times this.
         let inv_ky = motion(s).1 / soil.shear_modulus_lateral;
         let (mut force, mut slope) = (0.0, 0.0);
@@ -960,6 +994,8 @@ fn section(
         radius: rim.r,
         tan_phi: bearing.tan_phi,
         entry_sin_cos: entry.sin_cos(),
+        shear_entry: entry,
+        shear_entry_sin_cos: entry.sin_cos(),
         nodes,
         reach,
         probe,

@@ -14,7 +14,7 @@ use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 
 use super::body::{ColumnCache, body_contact};
 use super::model::{GRAVITY, Half, RoverModel};
-use super::soil_wheel::{SoilScratch, SoilWheel};
+use super::soil_wheel::{PlatePress, SoilScratch, SoilWheel};
 use crate::rover::{
     ContactCache, Joint, MAX_DISKS, Rates, Section, SectionLaw, SoilSection, TyreElement, WheelPose,
 };
@@ -198,6 +198,8 @@ pub struct Scratch {
     tyre_contact: [ContactCache; 4],
     /// The elements of the disk being stepped on soil.
     tyre_elements: Vec<TyreElement>,
+    /// The plates a wheel on soil presses into the ruts after its step.
+    plates: Vec<PlatePress>,
     /// What the wheels have pressed into soil so far (per trial: one ground).
     ruts: Option<Ruts>,
 }
@@ -272,6 +274,7 @@ pub fn step(
                     sections: &mut scratch.soil_sections,
                     tyre_cache: &mut scratch.tyre_contact[i],
                     elements: &mut scratch.tyre_elements,
+                    plates: &mut scratch.plates,
                 },
                 (&mut wrench, &mut scratch.dampers, &mut report),
             );

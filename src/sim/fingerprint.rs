@@ -28,8 +28,10 @@ const REFERENCE_SOIL: Soil = Soil {
 /// kept near the ring's rest on jagged ground; 2, one surface for the ruts (the bearing test's
 /// and the tyre's, the soil law's); 3, each section's share of the wheel's C_t and C_α; 4, the
 /// soil's shear displacement from the slip velocity braking as driving, and the sidewall's
-/// bulldozing over the whole arc.
-const REVISION: u64 = 4;
+/// bulldozing over the whole arc; 5, the tyre's elements bearing on the soil alone as Bekker
+/// plates on the deformed tread's normal, the ring resting on its own elements' load, the
+/// arcs' shear from the contact patch's front (no turn).
+const REVISION: u64 = 5;
 
 /// The revision above and the bits of two short reference trials (paper-d90 on a small rough
 /// patch, `protocol` with a 0.5 s drive), one on rigid ground and one on the firm gravel

@@ -2,7 +2,7 @@
 //! backward-Euler spin update on their shear torque, the forces on the carrier, the implicit
 //! dampers from their slip slopes, and the ruts the wheel leaves.
 
-use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
+use nalgebra::{Matrix3, Vector3};
 
 use super::dynamics::{Damper, State, StepReport, Wrenches};
 use super::model::RoverModel;
@@ -265,6 +265,20 @@ pub(super) struct SoilScratch<'s> {
     pub(super) sections: &'s mut Vec<SoilSection>,
     pub(super) tyre_cache: &'s mut ContactCache,
     pub(super) elements: &'s mut Vec<TyreElement>,
+    pub(super) plates: &'s mut Vec<PlatePress>,
+}
+
+/// A tyre element bearing on the soil alone, whose plate presses the ruts after the step:
+/// its disk, the distance of its tip from the hub along its ray, cos θ and sin θ of its
+/// angle from straight down, and its tip's depth.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct PlatePress {
+    disk: usize,
+    tip: f64,
+    cos: f64,
+    sin: f64,
+    /// Its tip's depth below the original surface, m.
+    depth: f64,
 }
 
 /// A wheel on soil for one step.
@@ -364,8 +378,9 @@ impl Sampler<'_, '_> {
     }
 
     /// The tyre in series: a rigid tread ring, massless, on the rigid-ground model's radial
-    /// elements ([`crate::rover::DiskTyre`]), so it rests where the elements' force T(δ)
-    /// meets the soil's, F_soil(δ). A tyre much stiffer than the soil
+    /// elements ([`crate::rover::DiskTyre`]), so it rests where the force T(δ) of the
+    /// elements bearing on it (not those bearing on the soil alone, as plates) meets the
+    /// soil's under it, F_soil(δ). A tyre much stiffer than the soil
     /// leaves the soil's law; soil much stiffer than the tyre leaves the tyre's elements (the
     /// rigid limit). The soil is sampled below the predicted rest, so that the sample finds
     /// the arc however stiff the soil (on stiff soil the ring rests a micrometre deep, and
@@ -608,6 +623,7 @@ impl SoilWheel<'_> {
             sections,
             tyre_cache,
             elements,
+            plates,
         } = scratch;
         let dt = model.params.dt;
         let axle = pose.axle;
@@ -629,10 +645,15 @@ impl SoilWheel<'_> {
         // disks comply apart): on an asperity under one disk, that disk's elements bear it.
         let disks = model.wheel.disks();
         let mut share = [0.0; MAX_DISKS];
-        // The angle about the axle from each disk's soil force to where its load bears.
-        let mut turn = [0.0; MAX_DISKS];
+        // Each disk's ring's own share of its sections' normal force (the rest of their
+        // shear's scale is the plates' load, whose normal part bears on the tread's normal,
+        // `on_plates`).
+        let mut ring_share = [0.0; MAX_DISKS];
+        // The plates' mean normal, where they bear (the direction of their load).
+        let mut plate_normal: [Option<Vector3<f64>>; MAX_DISKS] = [None; MAX_DISKS];
         let mut lifted = [(0.0, 0.0); MAX_DISKS];
         let mut tyre = 0.0;
+        let mut sinkage: f64 = 0.0;
         // The hub's rise over the tread speed, for the shear's kinematics (fixed for the step,
         // as θm is), normalised as the slip is.
         let climb =
@@ -641,6 +662,10 @@ impl SoilWheel<'_> {
         let previous = state.tread_split[i];
         let soil_slip0 = previous.map(|[tread, _]| (slip0 - tread).clamp(-1.0, 1.0));
         sections.clear();
+        plates.clear();
+        // The plates' force on the tread's normal, each taken at its disk's centre, and its
+        // moment about the half's centre of mass.
+        let (mut on_plates, mut plates_moment) = (Vector3::zeros(), Vector3::zeros());
         for d in 0..disks {
             model.wheel.soil_tyre_elements(
                 self.ground,
@@ -655,7 +680,7 @@ impl SoilWheel<'_> {
                 wheel: self,
                 disk: d,
                 from: sections.len(),
-                tyre: model.wheel.disk_tyre(elements),
+                tyre: model.wheel.disk_tyre(elements, axle),
                 up,
                 slip: soil_slip0[d],
                 wheel_slip: slip0,
@@ -668,21 +693,50 @@ impl SoilWheel<'_> {
             let predicted = (state.tyre_deflection[i][d] - pose.velocity.dot(&up) * dt).max(0.0);
             let rest = sampler.rest(predicted, ruts, cache, sections);
             let soil_up = rest.plane.norm();
+            // The elements' dampers see the hub's approach to the ground, those bearing on
+            // the ring the tyre's share of it as springs in series share a displacement (all
+            // of it on rigid ground: the rigid model's c ḣ).
+            let both = rest.stiffness + rest.tyre_stiffness;
+            // Neither stiff (a ring that rests where the soil lets go): the tyre's own.
+            let series = if both > 0.0 {
+                rest.stiffness / both
+            } else {
+                1.0
+            };
+            let carried = sampler.tyre.carried(rest.deflection, series);
+            tyre += carried.magnitude();
+            on_plates += carried.on_surface;
+            plate_normal[d] = carried.on_surface.try_normalize(0.0);
+            let disk_centre = pose.centre + axle * model.wheel.disk_offset(d);
+            plates_moment += (disk_centre - self.com).cross(&carried.on_surface);
             if soil_up > 0.0 {
-                // The elements' dampers see the hub's approach to the ground, those bearing
-                // on the ring the tyre's share of it as springs in series share a
-                // displacement (all of it on rigid ground: the rigid model's c ḣ).
-                let both = rest.stiffness + rest.tyre_stiffness;
-                // Neither stiff (a ring that rests where the soil lets go): the tyre's own.
-                let series = if both > 0.0 {
-                    rest.stiffness / both
-                } else {
-                    1.0
-                };
-                let carried = sampler.tyre.carried(rest.deflection, series);
+                // The sections' shear carries the whole load's (the plates' shear taken at
+                // the ring's mobilisation, as the tread's law takes a section's), their normal
+                // stresses the ring's own.
                 share[d] = carried.magnitude() / soil_up;
-                tyre += carried.magnitude();
-                turn[d] = carried.turn(rest.plane, axle);
+                ring_share[d] = carried.on_ring.norm() / soil_up;
+            }
+            // The patch's front: the front-most plate's footprint, where it lies ahead of the
+            // ring's arcs, is where the soil under them began to slip.
+            let mut front = f64::NEG_INFINITY;
+            for e in sampler.tyre.plates(rest.deflection) {
+                front = front.max(e.theta() + model.wheel.half_sector());
+                let (cos, sin) = e.angle();
+                plates.push(PlatePress {
+                    disk: d,
+                    tip: e.tip(),
+                    cos,
+                    sin,
+                    depth: e.depth(),
+                });
+                sinkage = sinkage.max(e.depth());
+            }
+            let mut moved = false;
+            for sec in &mut sections[sampler.from..] {
+                moved |= sec.shear_from(front);
+            }
+            if moved {
+                sampler.start(&mut sections[sampler.from..]);
             }
             state.tyre_deflection[i][d] = rest.deflection;
             lifted[d] = (rest.deflection, rest.sampled);
@@ -724,7 +778,6 @@ impl SoilWheel<'_> {
         let v_w = tread(new_spin);
         let (slip, [d_long, d_lat]) = Slip::with_rates(v, v_lat, v_w);
         let mut damping = Matrix3::zeros();
-        let mut sinkage: f64 = 0.0;
         // The wheel turns about the hub: the carrier sheds the moments about the hub's axle.
         let centre = pose.centre;
         let (s1, s_lat) = (-slip.longitudinal, slip.lateral);
@@ -745,14 +798,22 @@ impl SoilWheel<'_> {
                 },
             ];
             let (long_share, lat_share) = split.shares;
-            // The load bears where the tyre's elements carry it (`Carried::turn`).
-            let (up_s, forward_s) = if turn[sec.disk] != 0.0 {
-                let r = Rotation3::from_axis_angle(&Unit::new_unchecked(axle), turn[sec.disk]);
-                (r * sec.up, r * sec.forward)
-            } else {
-                (sec.up, sec.forward)
-            };
-            let force = (up_s * f.up + forward_s * f.forward - axle * (f.lateral * side)) * share;
+            let (up_s, forward_s) = (sec.up, sec.forward);
+            // The arc's normal stresses and its shear in the wheel's plane: the ring's own
+            // share bears on the arc; the plates' share of the shear (their load's, at the
+            // ring's mobilisation) bears on the plates' tread, turned from the arc's normal to
+            // theirs (`plate_normal`), as their normal load bears along it (`on_plates`).
+            let (normal_up, normal_forward) = sec.normal_resultant();
+            let normal = up_s * normal_up + forward_s * normal_forward;
+            let shear = up_s * (f.up - normal_up) + forward_s * (f.forward - normal_forward);
+            let mut force =
+                (normal + shear) * ring_share[sec.disk] - axle * (f.lateral * side) * share;
+            if let Some(to) = plate_normal[sec.disk] {
+                let from = normal.try_normalize(0.0).unwrap_or(up_s);
+                let (t_from, t_to) = (axle.cross(&from), axle.cross(&to));
+                force += (t_to * shear.dot(&t_from) + to * shear.dot(&from))
+                    * (share - ring_share[sec.disk]);
+            }
             // The carrier takes the force but not its moment about the axle: the shear's
             // torque turns the wheel (above), the motor's reaction closes the balance.
             wrench.force[self.half] += force;
@@ -776,7 +837,12 @@ impl SoilWheel<'_> {
                 c: damping,
             });
         }
-        self.press(ruts, sections, up, &lifted);
+        // The plates' force, at the disks' centres: as for the arcs, the carrier takes no
+        // moment about the axle (on the tread's normal a plate's push misses the hub by
+        // little; the shear's torque is the spin's).
+        wrench.force[self.half] += on_plates;
+        wrench.torque[self.half] += plates_moment;
+        self.press(ruts, (sections, plates), up, (&lifted, &ring_share));
         wrench.torque[self.half] -= axle * motor;
         report.wheel_load[i] = tyre;
         report.wheel_sinkage[i] = sinkage;
@@ -785,32 +851,52 @@ impl SoilWheel<'_> {
         state.spin[i] = new_spin;
     }
 
-    /// Presses each section's arc into the ruts, from its disk's ring at rest (`lifted`: each
-    /// disk's deflection along `up`, and where it was sampled).
+    /// Presses into the ruts each section's arc, from its disk's ring at rest (`lifted`: each
+    /// disk's deflection along `up`, and where it was sampled) where the ring carries load of
+    /// its own (`ring_share`), and each plate's footprint at its tip's depth (one sinkage, a
+    /// Bekker plate's): the disk's width by its element's arc, θ ± half the rays' spacing.
     fn press(
         &self,
         ruts: &mut Ruts,
-        sections: &[SoilSection],
+        (sections, plates): (&[SoilSection], &[PlatePress]),
         up: Vector3<f64>,
-        lifted: &[(f64, f64)],
+        (lifted, ring_share): (&[(f64, f64)], &[f64]),
     ) {
         let wheel = &self.model.wheel;
         let axle = self.pose.axle;
         let slice = wheel.width() / wheel.disks() as f64;
         let r = wheel.radius();
-        for sec in sections {
-            let offset = wheel.disk_offset(sec.disk);
-            let c = self.pose.centre + up * lifted[sec.disk].0 + axle * offset;
-            let disk = Disk {
+        let disk_at = |disk: usize, lift: f64, radius: f64| {
+            let c = self.pose.centre + up * lift + axle * wheel.disk_offset(disk);
+            Disk {
                 centre: [c.x, c.y, c.z],
-                radius: r,
+                radius,
                 width: slice,
                 axle: [axle.x, axle.y, axle.z],
-            };
+            }
+        };
+        for sec in sections.iter().filter(|sec| ring_share[sec.disk] > 0.0) {
             ruts.press(
                 self.ground.map(),
-                &disk,
+                &disk_at(sec.disk, lifted[sec.disk].0, r),
                 (r * sec.exit.sin(), r * sec.entry.sin()),
+            );
+        }
+        // A plate's footprint: its element's arc, θ ± half the rays' spacing, seen from above,
+        // 2 t cos θ sin(Δθ/2) along the track, the disk's width across.
+        let sin_h = wheel.half_sector().sin();
+        let forward = axle.cross(&Vector3::z()).normalize();
+        let along = [forward.x, forward.y];
+        for p in plates {
+            let c = self.pose.centre
+                + axle * wheel.disk_offset(p.disk)
+                + (forward * p.sin - up * p.cos) * p.tip;
+            ruts.press_plate(
+                self.ground.map(),
+                [c.x, c.y],
+                along,
+                (p.tip * p.cos.abs() * sin_h, 0.5 * slice),
+                p.depth,
             );
         }
     }
@@ -856,7 +942,7 @@ mod tests {
             wheel: &wheel,
             disk,
             from: 0,
-            tyre: model.wheel.disk_tyre(&elements),
+            tyre: model.wheel.disk_tyre(&elements, pose.axle),
             up,
             slip: 0.0,
             wheel_slip: 0.0,
@@ -894,7 +980,9 @@ mod tests {
             },
             (-0.3 * r, 0.3 * r),
         );
-        for below in [0.002, 0.004, 0.006] {
+        // (6 mm under, the tyre's elements bear on the rut alone, as plates on its reloading
+        // line, and the ring carries nothing.)
+        for below in [0.002, 0.004] {
             // The hub `below` m under the ring that sits at the rut's bottom.
             let pose = WheelPose {
                 centre: Vector3::new(0.0, 0.0, r - pressed - below),
@@ -1115,6 +1203,7 @@ mod tests {
                 sections: &mut sections,
                 tyre_cache: &mut tyre_cache,
                 elements: &mut elements,
+                plates: &mut Vec::new(),
             },
             (&mut wrench, &mut Vec::new(), &mut report),
         );

@@ -72,6 +72,18 @@ impl Ruts {
         }
     }
 
+    /// The gradient of the pressed depth at (x, y), per metre (x, y, 0; zero where nothing
+    /// has been pressed).
+    #[inline]
+    pub fn depth_gradient(&self, x: f64, y: f64) -> nalgebra::Vector3<f64> {
+        if self.pressed {
+            let [gx, gy] = self.depth.height_gradient(x, y).1;
+            nalgebra::Vector3::new(gx, gy, 0.0)
+        } else {
+            nalgebra::Vector3::zeros()
+        }
+    }
+
     /// The pressed depths as a height map (for figures).
     pub fn map(&self) -> &Heightmap {
         &self.depth
@@ -148,6 +160,62 @@ impl Ruts {
                 let k = j * nx + i;
                 if d > depth[k] {
                     depth[k] = d;
+                    self.pressed = true;
+                }
+            }
+        }
+    }
+}
+
+impl Ruts {
+    /// Presses the nodes under a flat plate one sinkage deep: the rectangle centred at
+    /// `centre` (x, y, m) of half-length `half_length` along the unit horizontal `along`
+    /// and half-width `half_width` across it, each node in it pressed to the larger of its
+    /// own depth and `depth` (m below the original surface, as [`Ruts::press`] keeps it).
+    /// The footprint of a tyre element bearing on the soil alone (a Bekker plate).
+    pub fn press_plate(
+        &mut self,
+        original: &Heightmap,
+        centre: [f64; 2],
+        along: [f64; 2],
+        (half_length, half_width): (f64, f64),
+        depth: f64,
+    ) {
+        if depth <= 0.0 {
+            return;
+        }
+        let (dx, dy) = (original.dx(), original.dy());
+        let (ox, oy) = original.origin();
+        let (nx, ny) = (original.nx(), original.ny());
+        // The rectangle's bounding box, in node indices.
+        let reach_x = half_length * along[0].abs() + half_width * along[1].abs();
+        let reach_y = half_length * along[1].abs() + half_width * along[0].abs();
+        let first =
+            |c: f64, o: f64, d: f64, n: usize| (((c - o) / d).ceil().max(0.0) as usize).min(n);
+        let last = |c: f64, o: f64, d: f64, n: usize| {
+            ((((c - o) / d).floor()).max(-1.0) + 1.0).min(n as f64) as usize
+        };
+        let (i0, i1) = (
+            first(centre[0] - reach_x, ox, dx, nx),
+            last(centre[0] + reach_x, ox, dx, nx),
+        );
+        let (j0, j1) = (
+            first(centre[1] - reach_y, oy, dy, ny),
+            last(centre[1] + reach_y, oy, dy, ny),
+        );
+        let samples = self.depth.samples_mut();
+        for j in j0..j1 {
+            let y = oy + j as i64 as f64 * dy - centre[1];
+            for i in i0..i1 {
+                let x = ox + i as i64 as f64 * dx - centre[0];
+                let a = x * along[0] + y * along[1];
+                let c = y * along[0] - x * along[1];
+                if a.abs() > half_length || c.abs() > half_width {
+                    continue;
+                }
+                let k = j * nx + i;
+                if depth > samples[k] {
+                    samples[k] = depth;
                     self.pressed = true;
                 }
             }
