@@ -158,8 +158,8 @@ impl Plate<'_> {
 }
 
 /// The force the tyre carries at rest ([`DiskTyre::carried`]), N (world): that of the
-/// elements bearing on the ring, and that of those bearing on the soil alone (along their
-/// rays).
+/// elements bearing on the ring (along their rays), and that of those bearing on the soil
+/// alone (on the deformed tread's normal).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Carried {
     /// See the type.

@@ -729,6 +729,8 @@ impl SoilWheel<'_> {
                     sin,
                     depth: e.depth(),
                 });
+                // Vertical: on a face of α it overstates the sinkage along the normal by
+                // 1/cos α (the arcs' is taken along it, below).
                 sinkage = sinkage.max(e.depth());
             }
             let mut moved = false;

@@ -72,18 +72,6 @@ impl Ruts {
         }
     }
 
-    /// The gradient of the pressed depth at (x, y), per metre (x, y, 0; zero where nothing
-    /// has been pressed).
-    #[inline]
-    pub fn depth_gradient(&self, x: f64, y: f64) -> nalgebra::Vector3<f64> {
-        if self.pressed {
-            let [gx, gy] = self.depth.height_gradient(x, y).1;
-            nalgebra::Vector3::new(gx, gy, 0.0)
-        } else {
-            nalgebra::Vector3::zeros()
-        }
-    }
-
     /// The pressed depths as a height map (for figures).
     pub fn map(&self) -> &Heightmap {
         &self.depth
@@ -165,9 +153,7 @@ impl Ruts {
             }
         }
     }
-}
 
-impl Ruts {
     /// Presses the nodes under a flat plate one sinkage deep: the rectangle centred at
     /// `centre` (x, y, m) of half-length `half_length` along the unit horizontal `along`
     /// and half-width `half_width` across it, each node in it pressed to the larger of its
@@ -226,6 +212,37 @@ impl Ruts {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A plate's footprint, 10 × 4 mm turned 30° from the x axis, presses exactly the nodes
+    /// inside its rectangle to its depth, keeps a deeper node's depth, and leaves the rest.
+    #[test]
+    fn a_plate_presses_the_nodes_under_its_footprint_to_its_depth() {
+        let (n, dx) = (41, 0.001);
+        let map = Heightmap::new(n, n, (dx, dx), (-0.02, -0.02), vec![0.0; n * n]).unwrap();
+        let mut ruts = Ruts::new(&Ground::new(&map));
+        let deep = (20 + 1, 20);
+        ruts.depth.samples_mut()[deep.1 * n + deep.0] = 0.005;
+        let (cos, sin) = (30f64.to_radians().cos(), 30f64.to_radians().sin());
+        ruts.press_plate(&map, [0.0, 0.0], [cos, sin], (0.005, 0.002), 0.001);
+        let mut inside = 0;
+        for j in 0..n {
+            for i in 0..n {
+                let (x, y) = (-0.02 + i as f64 * dx, -0.02 + j as f64 * dx);
+                let (a, c) = (x * cos + y * sin, y * cos - x * sin);
+                let d = ruts.map().at(i, j);
+                if (i, j) == deep {
+                    assert_eq!(d, 0.005);
+                } else if a.abs() <= 0.005 - 1e-9 && c.abs() <= 0.002 - 1e-9 {
+                    assert_eq!(d, 0.001, "({x}, {y})");
+                    inside += 1;
+                } else if a.abs() > 0.005 + 1e-9 || c.abs() > 0.002 + 1e-9 {
+                    assert_eq!(d, 0.0, "({x}, {y})");
+                }
+            }
+        }
+        // About the rectangle's area over a node's: 40 mm² / 1 mm².
+        assert!((30..=50).contains(&inside), "{inside}");
+    }
 
     /// A wheel standing across a slope of 0.2 is rolled by it: its rim's lowest point lies
     /// r sin φ across from the hub, and r (1 − cos φ) higher than an upright rim's. Pressed
