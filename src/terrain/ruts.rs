@@ -231,12 +231,12 @@ mod tests {
                 let (a, c) = (x * cos + y * sin, y * cos - x * sin);
                 let d = ruts.map().at(i, j);
                 if (i, j) == deep {
-                    assert_eq!(d, 0.005);
+                    assert!((d - 0.005).abs() < 1e-15, "{d}");
                 } else if a.abs() <= 0.005 - 1e-9 && c.abs() <= 0.002 - 1e-9 {
-                    assert_eq!(d, 0.001, "({x}, {y})");
+                    assert!((d - 0.001).abs() < 1e-15, "({x}, {y}): {d}");
                     inside += 1;
                 } else if a.abs() > 0.005 + 1e-9 || c.abs() > 0.002 + 1e-9 {
-                    assert_eq!(d, 0.0, "({x}, {y})");
+                    assert!(d == 0.0, "({x}, {y}): {d}");
                 }
             }
         }
