@@ -107,20 +107,14 @@ impl Ruts {
         let corners = [(xi.0, -half), (xi.0, half), (xi.1, -half), (xi.1, half)];
         let xs = corners.map(|(p, q)| c[0] + p * f[0] + q * across_dir[0]);
         let ys = corners.map(|(p, q)| c[1] + p * f[1] + q * across_dir[1]);
-        let lo = |v: [f64; 4], o: f64, d: f64, n: usize| {
-            (((v.iter().fold(f64::INFINITY, |a, &b| a.min(b)) - o) / d)
-                .ceil()
-                .max(0.0) as usize)
-                .min(n)
-        };
-        let hi = |v: [f64; 4], o: f64, d: f64, n: usize| {
-            ((((v.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b)) - o) / d).floor()).max(-1.0)
-                + 1.0)
-                .min(n as f64) as usize
+        let span = |v: [f64; 4], o: f64, d: f64, n: usize| {
+            let min = v.iter().fold(f64::INFINITY, |a, &b| a.min(b));
+            let max = v.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b));
+            node_span((min, max), o, d, n)
         };
         let (nx, ny) = (original.nx(), original.ny());
-        let (i0, i1) = (lo(xs, ox, dx, nx), hi(xs, ox, dx, nx));
-        let (j0, j1) = (lo(ys, oy, dy, ny), hi(ys, oy, dy, ny));
+        let (i0, i1) = span(xs, ox, dx, nx);
+        let (j0, j1) = span(ys, oy, dy, ny);
         let depth = self.depth.samples_mut();
         for j in j0..j1 {
             // Node coordinates through i64: one conversion instruction on x86-64, where
@@ -176,19 +170,8 @@ impl Ruts {
         // The rectangle's bounding box, in node indices.
         let reach_x = half_length * along[0].abs() + half_width * along[1].abs();
         let reach_y = half_length * along[1].abs() + half_width * along[0].abs();
-        let first =
-            |c: f64, o: f64, d: f64, n: usize| (((c - o) / d).ceil().max(0.0) as usize).min(n);
-        let last = |c: f64, o: f64, d: f64, n: usize| {
-            ((((c - o) / d).floor()).max(-1.0) + 1.0).min(n as f64) as usize
-        };
-        let (i0, i1) = (
-            first(centre[0] - reach_x, ox, dx, nx),
-            last(centre[0] + reach_x, ox, dx, nx),
-        );
-        let (j0, j1) = (
-            first(centre[1] - reach_y, oy, dy, ny),
-            last(centre[1] + reach_y, oy, dy, ny),
-        );
+        let (i0, i1) = node_span((centre[0] - reach_x, centre[0] + reach_x), ox, dx, nx);
+        let (j0, j1) = node_span((centre[1] - reach_y, centre[1] + reach_y), oy, dy, ny);
         let samples = self.depth.samples_mut();
         for j in j0..j1 {
             let y = oy + j as i64 as f64 * dy - centre[1];
@@ -207,6 +190,14 @@ impl Ruts {
             }
         }
     }
+}
+
+/// The nodes of one axis (origin `o`, step `d`, `n` nodes) that lie in [min, max]: the range
+/// of their indices, empty where none does.
+fn node_span((min, max): (f64, f64), o: f64, d: f64, n: usize) -> (usize, usize) {
+    let first = (((min - o) / d).ceil().max(0.0) as usize).min(n);
+    let last = ((((max - o) / d).floor()).max(-1.0) + 1.0).min(n as f64) as usize;
+    (first, last)
 }
 
 #[cfg(test)]
