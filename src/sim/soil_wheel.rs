@@ -868,19 +868,17 @@ impl SoilWheel<'_> {
         let axle = self.pose.axle;
         let slice = wheel.width() / wheel.disks() as f64;
         let r = wheel.radius();
-        let disk_at = |disk: usize, lift: f64, radius: f64| {
-            let c = self.pose.centre + up * lift + axle * wheel.disk_offset(disk);
-            Disk {
+        for sec in sections.iter().filter(|sec| ring_share[sec.disk] > 0.0) {
+            let c = self.pose.centre + up * lifted[sec.disk].0 + axle * wheel.disk_offset(sec.disk);
+            let disk = Disk {
                 centre: [c.x, c.y, c.z],
-                radius,
+                radius: r,
                 width: slice,
                 axle: [axle.x, axle.y, axle.z],
-            }
-        };
-        for sec in sections.iter().filter(|sec| ring_share[sec.disk] > 0.0) {
+            };
             ruts.press(
                 self.ground.map(),
-                &disk_at(sec.disk, lifted[sec.disk].0, r),
+                &disk,
                 (r * sec.exit.sin(), r * sec.entry.sin()),
             );
         }
